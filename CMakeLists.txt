@@ -1,0 +1,45 @@
+cmake_minimum_required(VERSION 3.25)
+project(qlasim VERSION 0.1.0 DESCRIPTION "Gate-level quantum circuit simulator with a QLA compiler backend" LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(QLASIM_NATIVE "Compile for the building machine (-march=native)" ON)
+option(QLASIM_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(QLASIM_BUILD_BENCH "Build the Google Benchmark binaries" ON)
+option(QLASIM_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
+set(QLASIM_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+include(cmake/Dependencies.cmake)
+
+# Options shared by every qlasim target (no global flags: targets link this).
+add_library(qlasim_options INTERFACE)
+add_library(qlasim::options ALIAS qlasim_options)
+target_compile_features(qlasim_options INTERFACE cxx_std_20)
+target_compile_options(qlasim_options INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
+  $<$<CONFIG:Release>:-O3>
+  $<$<BOOL:${QLASIM_NATIVE}>:-march=native>
+  $<$<BOOL:${QLASIM_WARNINGS_AS_ERRORS}>:-Werror>)
+if(QLASIM_SANITIZE)
+  target_compile_options(qlasim_options INTERFACE -fsanitize=${QLASIM_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  target_link_options(qlasim_options INTERFACE -fsanitize=${QLASIM_SANITIZE})
+endif()
+target_include_directories(qlasim_options INTERFACE ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)
+configure_file(cmake/version.hpp.in ${PROJECT_BINARY_DIR}/generated/qlasim_version.hpp @ONLY)
+
+add_subdirectory(circuit)
+add_subdirectory(simulator)
+add_subdirectory(qla)
+add_subdirectory(tools)
+
+if(QLASIM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,44 @@
+#pragma once
+// Typed exceptions shared by every qlasim library. Libraries throw; only main() prints.
+#include <cstddef>
+#include <stdexcept>
+#include <string>
+
+namespace qlasim {
+
+// Base of every error qlasim throws on purpose.
+class Error : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// A caller passed a value outside the allowed range. The message names the operation, the
+// argument, the bad value and what is allowed.
+class InvalidArgument : public Error {
+ public:
+  using Error::Error;
+};
+
+// A request would exceed a resource bound (memory, qubits, nesting, ...), refused before spending it.
+class ResourceLimit : public Error {
+ public:
+  using Error::Error;
+};
+
+// Malformed input text; the message starts with "file:line:col: ".
+class ParseError : public Error {
+ public:
+  ParseError(std::string file, std::size_t line, std::size_t column, const std::string& what)
+      : Error(file + ":" + std::to_string(line) + ":" + std::to_string(column) + ": " + what),
+        file_(std::move(file)), line_(line), column_(column) {}
+  const std::string& file() const noexcept { return file_; }
+  std::size_t line() const noexcept { return line_; }
+  std::size_t column() const noexcept { return column_; }
+
+ private:
+  std::string file_;
+  std::size_t line_;
+  std::size_t column_;
+};
+
+}  // namespace qlasim

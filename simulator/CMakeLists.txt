@@ -1,0 +1,8 @@
+add_library(qlasim_simulator
+  parallel.cpp
+  state_vector.cpp
+  kernels.cpp
+  measure.cpp
+  executor.cpp)
+add_library(qlasim::simulator ALIAS qlasim_simulator)
+target_link_libraries(qlasim_simulator PUBLIC qlasim::circuit qlasim::options OpenMP::OpenMP_CXX)

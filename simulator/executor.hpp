@@ -1,0 +1,34 @@
+#pragma once
+// The executor maps a Circuit's operations onto kernel calls. It is the seam where later backends
+// (fused and cache-blocked execution, a distributed state) slot in: circuit/ and qla/ call only
+// this interface.
+#include <cstdint>
+#include <vector>
+
+#include "circuit/circuit.hpp"
+#include "simulator/parallel.hpp"
+#include "simulator/random.hpp"
+#include "simulator/state_vector.hpp"
+
+namespace qlasim {
+
+class Executor {
+ public:
+  explicit Executor(Parallel parallel = {}) : parallel_(parallel) {}
+  const Parallel& parallel() const noexcept { return parallel_; }
+
+  // Applies one unitary gate (barriers are no-ops). The gate must come from a Circuit with at
+  // most state.num_qubits() qubits; throws InvalidArgument for measure/reset (they need a
+  // generator: use run) and for qubits beyond the state.
+  void apply(StateVector& state, const Gate& gate) const;
+  // Runs a whole circuit. Measurements write `clbits` (resized to the circuit's clbit count),
+  // conditions read them, `rng` drives measurement and reset. The global phase is applied.
+  void run(const Circuit& circuit, StateVector& state, Rng& rng, std::vector<std::uint8_t>& clbits) const;
+  // Runs a unitary circuit (throws InvalidArgument if it measures, resets or is conditioned).
+  void run(const Circuit& circuit, StateVector& state) const;
+
+ private:
+  Parallel parallel_;
+};
+
+}  // namespace qlasim

@@ -1,0 +1,63 @@
+#pragma once
+// State-vector kernels: free functions over an amplitude array of 2^n entries.
+//
+// Every kernel builds the indices it touches by inserting zero bits at the sorted positions of
+// its target and control qubits into a loop counter, then OR-ing in the control values: a gate
+// with k targets and c controls visits 2^(n-c) amplitudes in 2^(n-k-c) groups and never scans
+// indices to test bits.
+//
+// Preconditions (checked by Circuit::append, not here): qubits are distinct and < n, control
+// qubits are disjoint from targets, matrices have the right size.
+#include <complex>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "circuit/gate.hpp"
+#include "simulator/parallel.hpp"
+
+namespace qlasim::kernels {
+
+using Amp = std::complex<double>;
+
+// Control qubits as bit masks: the gate acts where (index & mask) == values.
+struct ControlSet {
+  std::uint64_t mask = 0;
+  std::uint64_t values = 0;
+  static ControlSet from(const std::vector<Control>& controls) noexcept;
+};
+
+// Sorted bit positions with a fast "insert a zero bit at each position" map.
+struct BitPositions {
+  int count = 0;
+  int pos[64] = {};
+  static BitPositions from_mask(std::uint64_t mask) noexcept;
+  std::uint64_t insert_zeros(std::uint64_t i) const noexcept {
+    for (int j = 0; j < count; ++j) {
+      const std::uint64_t low = (std::uint64_t{1} << pos[j]) - 1;
+      i = (i & low) | ((i & ~low) << 1);
+    }
+    return i;
+  }
+};
+
+// General 2x2 matrix m = {m00, m01, m10, m11} on `target`.
+void apply_1q(Amp* a, int n, int target, const Amp m[4], ControlSet controls, const Parallel& par);
+// Diagonal diag(d0, d1) on `target`; with d0 == 1 only the |1> half is touched.
+void apply_diagonal(Amp* a, int n, int target, Amp d0, Amp d1, ControlSet controls, const Parallel& par);
+// Multiplies by `phase` every amplitude whose bits under `mask` equal `values`: the phase of one
+// basis state of the masked qubits. A multi-controlled Z or P over all n qubits touches exactly
+// one amplitude (the Grover oracle).
+void apply_basis_phase(Amp* a, int n, std::uint64_t mask, std::uint64_t values, Amp phase, const Parallel& par);
+// X on `target`: swaps pairs, no arithmetic.
+void apply_x(Amp* a, int n, int target, ControlSet controls, const Parallel& par);
+// SWAP of q0 and q1: exchanges |..0..1..> and |..1..0..>, no arithmetic.
+void apply_swap(Amp* a, int n, int q0, int q1, ControlSet controls, const Parallel& par);
+// Dense 2^k x 2^k matrix (row-major) on targets (targets[0] = least significant bit of the matrix
+// index), k = targets.size() <= 10.
+void apply_dense(Amp* a, int n, std::span<const int> targets, const Amp* matrix, ControlSet controls,
+                 const Parallel& par);
+// Multiplies every amplitude by `factor` (global phase).
+void scale(Amp* a, int n, Amp factor, const Parallel& par);
+
+}  // namespace qlasim::kernels

@@ -1,0 +1,91 @@
+#include "simulator/measure.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "circuit/error.hpp"
+#include "simulator/kernels.hpp"
+
+namespace qlasim {
+
+std::vector<double> probabilities(const StateVector& s, const Parallel& par) {
+  std::vector<double> p(s.size());
+  const Amp* a = s.data();
+  double* out = p.data();
+  for_each_index(s.size(), par, [=](std::uint64_t i) { out[i] = std::norm(a[i]); });
+  return p;
+}
+
+double norm_squared(const StateVector& s, const Parallel& par) {
+  const Amp* a = s.data();
+  return sum_over(s.size(), par, [=](std::uint64_t i) { return std::norm(a[i]); });
+}
+
+double probability_one(const StateVector& s, int q, const Parallel& par) {
+  if (q < 0 || q >= s.num_qubits())
+    throw InvalidArgument("probability_one: qubit " + std::to_string(q) + " is out of range, allowed 0.." +
+                          std::to_string(s.num_qubits() - 1));
+  const Amp* a = s.data();
+  const auto fixed = kernels::BitPositions::from_mask(std::uint64_t{1} << q);
+  const std::uint64_t b = std::uint64_t{1} << q;
+  return sum_over(s.size() / 2, par, [=](std::uint64_t i) { return std::norm(a[fixed.insert_zeros(i) | b]); });
+}
+
+std::vector<std::uint64_t> sample(const StateVector& s, std::uint64_t shots, Rng& rng) {
+  if (shots > kMaxShots)
+    throw ResourceLimit("sample: " + std::to_string(shots) + " shots requested, allowed at most " +
+                        std::to_string(kMaxShots));
+  const double total = norm_squared(s);
+  if (!(total > 0.0)) throw InvalidArgument("sample: the state has zero norm");
+  std::vector<double> u(shots);
+  for (auto& x : u) x = uniform01(rng) * total;
+  std::vector<std::uint64_t> order(shots);
+  for (std::uint64_t i = 0; i < shots; ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](std::uint64_t x, std::uint64_t y) { return u[x] < u[y]; });
+  std::vector<std::uint64_t> out(shots);
+  double cumulative = 0.0;
+  std::uint64_t index = 0, last_nonzero = 0;
+  const Amp* a = s.data();
+  for (std::uint64_t k = 0; k < shots; ++k) {
+    const double target = u[order[k]];
+    while (index < s.size()) {
+      const double p = std::norm(a[index]);
+      if (p > 0.0) last_nonzero = index;
+      if (cumulative + p > target) break;
+      cumulative += p;
+      ++index;
+    }
+    // Rounding can leave the last draws past the end: they belong to the last non-zero amplitude.
+    out[order[k]] = index < s.size() ? index : last_nonzero;
+  }
+  return out;
+}
+
+bool measure(StateVector& s, int q, Rng& rng, const Parallel& par) {
+  const double p1 = probability_one(s, q, par);
+  const double total = norm_squared(s, par);
+  const bool one = uniform01(rng) * total < p1;
+  const double kept = one ? p1 : total - p1;
+  const Amp factor = kept > 0.0 ? 1.0 / std::sqrt(kept) : 0.0;
+  const std::uint64_t b = std::uint64_t{1} << q;
+  const auto fixed = kernels::BitPositions::from_mask(b);
+  Amp* a = s.data();
+  for_each_index(s.size() / 2, par, [=](std::uint64_t i) {
+    const std::uint64_t i0 = fixed.insert_zeros(i);
+    a[i0] = one ? Amp(0.0) : a[i0] * factor;
+    a[i0 | b] = one ? a[i0 | b] * factor : Amp(0.0);
+  });
+  return one;
+}
+
+void reset(StateVector& s, int q, Rng& rng, const Parallel& par) {
+  if (measure(s, q, rng, par)) kernels::apply_x(s.data(), s.num_qubits(), q, {}, par);
+}
+
+void normalize(StateVector& s, const Parallel& par) {
+  const double n2 = norm_squared(s, par);
+  if (n2 > 0.0) kernels::scale(s.data(), s.num_qubits(), 1.0 / std::sqrt(n2), par);
+}
+
+}  // namespace qlasim

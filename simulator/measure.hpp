@@ -1,0 +1,29 @@
+#pragma once
+// Reading a state: probabilities, sampling, measure-and-collapse, reset, norm.
+#include <cstdint>
+#include <vector>
+
+#include "simulator/parallel.hpp"
+#include "simulator/random.hpp"
+#include "simulator/state_vector.hpp"
+
+namespace qlasim {
+
+// |a_i|^2 for every basis index i.
+std::vector<double> probabilities(const StateVector& state, const Parallel& par = {});
+// Sum of |a_i|^2.
+double norm_squared(const StateVector& state, const Parallel& par = {});
+// Probability that `qubit` reads 1.
+double probability_one(const StateVector& state, int qubit, const Parallel& par = {});
+// `shots` basis indices drawn from |a_i|^2 (normalised by the state's own norm), in random order.
+// One pass over the state whatever the number of shots. Throws ResourceLimit past kMaxShots.
+inline constexpr std::uint64_t kMaxShots = std::uint64_t{1} << 30;
+std::vector<std::uint64_t> sample(const StateVector& state, std::uint64_t shots, Rng& rng);
+// Measures `qubit`, collapses and renormalises the state, returns the outcome.
+bool measure(StateVector& state, int qubit, Rng& rng, const Parallel& par = {});
+// Measures `qubit` and flips it to |0> if it read 1.
+void reset(StateVector& state, int qubit, Rng& rng, const Parallel& par = {});
+// Divides by the norm (no-op on a zero vector).
+void normalize(StateVector& state, const Parallel& par = {});
+
+}  // namespace qlasim

@@ -1,0 +1,83 @@
+#pragma once
+// The one place OpenMP lives. Kernels call for_each_index / sum_over with a Parallel policy;
+// below the threshold no thread team is started at all.
+#include <cstdint>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace qlasim {
+
+struct Parallel {
+  // Loops over fewer indices than this run serially on the calling thread.
+  static constexpr std::uint64_t kDefaultThreshold = std::uint64_t{1} << 14;
+  std::uint64_t threshold = kDefaultThreshold;
+  // Thread count for parallel loops; 0 = the OpenMP default (OMP_NUM_THREADS or all cores).
+  int threads = 0;
+
+  static Parallel serial() { return {UINT64_MAX, 1}; }
+  // Always parallel (tests use this to exercise the threaded path on small states).
+  static Parallel forced(int threads = 0) { return {0, threads}; }
+  bool runs_parallel(std::uint64_t count) const noexcept { return count >= threshold && threads != 1; }
+};
+
+// Number of threads an OpenMP team would use under `p`.
+int parallel_threads(const Parallel& p) noexcept;
+// Whether this build has OpenMP.
+bool have_openmp() noexcept;
+
+namespace detail {
+int team_size(const Parallel& p) noexcept;
+}
+
+// body(i) for i in [0, count), statically scheduled across threads when count is large enough.
+template <class Body>
+inline void for_each_index(std::uint64_t count, const Parallel& p, Body&& body) {
+  if (!p.runs_parallel(count)) {
+    for (std::uint64_t i = 0; i < count; ++i) body(i);
+    return;
+  }
+  const int threads = detail::team_size(p);
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (std::uint64_t i = 0; i < count; ++i) body(i);
+}
+
+// body(begin, end) over contiguous chunks covering [0, count), one chunk per thread (or one chunk
+// in all when serial). For kernels that need per-thread scratch space.
+template <class Body>
+inline void for_each_chunk(std::uint64_t count, const Parallel& p, Body&& body) {
+  if (!p.runs_parallel(count)) {
+    body(std::uint64_t{0}, count);
+    return;
+  }
+  const int threads = detail::team_size(p);
+#pragma omp parallel num_threads(threads)
+  {
+#ifdef _OPENMP
+    const auto t = static_cast<std::uint64_t>(omp_get_thread_num());
+    const auto nt = static_cast<std::uint64_t>(omp_get_num_threads());
+#else
+    const std::uint64_t t = 0, nt = 1;
+#endif
+    const std::uint64_t begin = count * t / nt, end = count * (t + 1) / nt;
+    body(begin, end);
+  }
+}
+
+// Sum of term(i) over [0, count), with the same scheduling rule. Serial and parallel sums may differ
+// in the last bits (different association), nothing more.
+template <class Term>
+inline double sum_over(std::uint64_t count, const Parallel& p, Term&& term) {
+  double total = 0.0;
+  if (!p.runs_parallel(count)) {
+    for (std::uint64_t i = 0; i < count; ++i) total += term(i);
+    return total;
+  }
+  const int threads = detail::team_size(p);
+#pragma omp parallel for schedule(static) num_threads(threads) reduction(+ : total)
+  for (std::uint64_t i = 0; i < count; ++i) total += term(i);
+  return total;
+}
+
+}  // namespace qlasim

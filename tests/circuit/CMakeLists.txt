@@ -1,0 +1,1 @@
+qlasim_add_test(test_circuit test_circuit.cpp)

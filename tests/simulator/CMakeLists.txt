@@ -1,0 +1,1 @@
+qlasim_add_test(test_simulator_smoke test_smoke.cpp)

@@ -1,0 +1,8 @@
+// qlasim compile / stats / learn: the QLA compiler and learner. Registered here by issue 4.
+#include "tools/commands.hpp"
+
+namespace qlasim::cli {
+
+void add_qla_commands(CLI::App& /*app*/) {}
+
+}  // namespace qlasim::cli

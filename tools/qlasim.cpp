@@ -1,0 +1,41 @@
+// qlasim: the command-line front end. Thin: parses options, calls the libraries, prints.
+// Exit codes: 0 success, 1 bad input or failed run (qlasim::Error), 2 usage error,
+// 3 resource limit, 4 internal error.
+#include <CLI/CLI.hpp>
+#include <exception>
+#include <iostream>
+
+#include "circuit/error.hpp"
+#include "qlasim_version.hpp"
+#include "tools/commands.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"qlasim: a gate-level quantum circuit simulator with a QLA compiler backend"};
+  app.set_version_flag("--version", std::string("qlasim ") + QLASIM_VERSION);
+  app.require_subcommand(1);
+  qlasim::cli::add_info_command(app);
+  qlasim::cli::add_qasm_commands(app);
+  qlasim::cli::add_qla_commands(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return 2;
+  } catch (const qlasim::ResourceLimit& e) {
+    std::cerr << "qlasim: error: " << e.what() << '\n';
+    return 3;
+  } catch (const qlasim::Error& e) {
+    std::cerr << "qlasim: error: " << e.what() << '\n';
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "qlasim: internal error: " << e.what() << '\n';
+    return 4;
+  }
+  return 0;
+}
