@@ -2,6 +2,7 @@ add_executable(qlasim
   qlasim.cpp
   cmd_info.cpp
   cmd_qasm.cpp
+  cmd_compile.cpp
   cmd_qla.cpp)
 target_link_libraries(qlasim PRIVATE qlasim::circuit qlasim::simulator CLI11::CLI11 nlohmann_json::nlohmann_json)
 if(TARGET qlasim::qla)

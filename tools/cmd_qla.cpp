@@ -1,4 +1,4 @@
-// qlasim compile / stats / learn: the QLA compiler and learner. Registered here by issue 4.
+// qlasim learn: the QLA learner on gridworlds. Registered here by issue 4.
 #include "tools/commands.hpp"
 
 namespace qlasim::cli {

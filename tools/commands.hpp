@@ -8,6 +8,7 @@ namespace qlasim::cli {
 
 void add_info_command(CLI::App& app);
 void add_qasm_commands(CLI::App& app);  // run, convert (tools/cmd_qasm.cpp)
-void add_qla_commands(CLI::App& app);   // compile, stats, learn (tools/cmd_qla.cpp)
+void add_compile_commands(CLI::App& app);  // compile, stats (tools/cmd_compile.cpp)
+void add_qla_commands(CLI::App& app);      // learn (tools/cmd_qla.cpp)
 
 }  // namespace qlasim::cli

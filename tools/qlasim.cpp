@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   qlasim::cli::add_info_command(app);
   qlasim::cli::add_qasm_commands(app);
+  qlasim::cli::add_compile_commands(app);
   qlasim::cli::add_qla_commands(app);
   try {
     app.parse(argc, argv);
