@@ -15,3 +15,4 @@ endfunction()
 
 add_subdirectory(circuit)
 add_subdirectory(simulator)
+add_subdirectory(qla)

@@ -1,0 +1,150 @@
+#include "qla/compiler.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "circuit/error.hpp"
+
+namespace qlasim::qla {
+namespace {
+
+std::string show(double v) {
+  std::ostringstream s;
+  s.precision(17);
+  s << v;
+  return s.str();
+}
+
+void check_qubits(const char* where, int num_qubits) {
+  if (num_qubits < 1 || num_qubits > kMaxRegisterQubits)
+    throw InvalidArgument(std::string(where) + ": num_qubits is " + std::to_string(num_qubits) +
+                          ", allowed 1.." + std::to_string(kMaxRegisterQubits));
+}
+
+void check_spec(const char* where, const IterationSpec& spec) {
+  check_qubits(where, spec.num_qubits);
+  const std::uint64_t actions = std::uint64_t{1} << spec.num_qubits;
+  if (spec.action >= actions)
+    throw InvalidArgument(std::string(where) + ": action is " + std::to_string(spec.action) + ", allowed 0.." +
+                          std::to_string(actions - 1) + " for " + std::to_string(spec.num_qubits) + " qubits");
+  if (spec.phase) {
+    if (!std::isfinite(spec.phi))
+      throw InvalidArgument(std::string(where) + ": phi is " + show(spec.phi) + ", allowed any finite angle (radians)");
+    if (!std::isfinite(spec.varphi))
+      throw InvalidArgument(std::string(where) + ": varphi is " + show(spec.varphi) +
+                            ", allowed any finite angle (radians)");
+  }
+  if (spec.form != OracleForm::ExplicitX && spec.form != OracleForm::NegatedControls)
+    throw InvalidArgument(std::string(where) + ": form is " + std::to_string(static_cast<int>(spec.form)) +
+                          ", allowed ExplicitX or NegatedControls");
+}
+
+std::vector<Qubit> range_qubits(int first, int last) {  // first..last-1
+  std::vector<Qubit> qs;
+  for (Qubit q = first; q < last; ++q) qs.push_back(q);
+  return qs;
+}
+
+// The phase flip of |1...1> over qubits 0..n-1: z, cz, ccz, mcz (targets qubit n-1), or the
+// multi-controlled phase p(angle) when `phase` is set.
+Gate all_ones_phase(int n, bool phase, double angle) {
+  const std::vector<Qubit> controls = range_qubits(0, n - 1);
+  if (phase) return gates::mcp(angle, controls, n - 1);
+  return gates::mcz(controls, n - 1);
+}
+
+bool bit(std::uint64_t a, int q) { return ((a >> q) & 1U) != 0; }
+
+void append_oracle(Circuit& out, const IterationSpec& spec) {
+  const int n = spec.num_qubits;
+  if (spec.form == OracleForm::ExplicitX) {
+    for (Qubit q = 0; q < n; ++q)
+      if (!bit(spec.action, q)) out.append(gates::x(q));
+    out.append(all_ones_phase(n, spec.phase, spec.phi));
+    for (Qubit q = 0; q < n; ++q)
+      if (!bit(spec.action, q)) out.append(gates::x(q));
+    return;
+  }
+  // NegatedControls: the phase gate is symmetric in its qubits, so the target is the highest qubit
+  // where a has a 1 bit and every other qubit is a control on |a_q>. Only for a = 0 is there no
+  // such qubit: then qubit n-1 is the target, conjugated by X.
+  Qubit target = -1;
+  for (Qubit q = n - 1; q >= 0; --q)
+    if (bit(spec.action, q)) {
+      target = q;
+      break;
+    }
+  const bool flip_target = target < 0;
+  if (flip_target) target = n - 1;
+  Gate g = spec.phase ? gates::p(spec.phi, target) : gates::z(target);
+  std::vector<Control> controls;
+  for (Qubit q = 0; q < n; ++q)
+    if (q != target) controls.push_back({q, bit(spec.action, q)});
+  g = gates::controlled(g, controls);
+  if (flip_target) out.append(gates::x(target));
+  out.append(g);
+  if (flip_target) out.append(gates::x(target));
+}
+
+void append_diffusion(Circuit& out, const IterationSpec& spec) {
+  const int n = spec.num_qubits;
+  for (Qubit q = 0; q < n; ++q) out.append(gates::h(q));
+  for (Qubit q = 0; q < n; ++q) out.append(gates::x(q));
+  out.append(all_ones_phase(n, spec.phase, spec.varphi));
+  for (Qubit q = 0; q < n; ++q) out.append(gates::x(q));
+  for (Qubit q = 0; q < n; ++q) out.append(gates::h(q));
+  // The gates give H X (I - (1 - e^{i varphi})|0><0|) X H = I - (1 - e^{i varphi})|a0><a0|, the
+  // negative of the diffusion (1 - e^{i varphi})|a0><a0| - I (for varphi = pi: 2|a0><a0| - I).
+  // The factor -1 = e^{i pi} goes into the circuit's global phase, so the iteration is exact.
+  out.add_global_phase(std::numbers::pi);
+}
+
+}  // namespace
+
+int register_qubits(std::uint64_t actions) {
+  constexpr std::uint64_t kMaxActions = std::uint64_t{1} << kMaxRegisterQubits;
+  if (actions < 2 || actions > kMaxActions)
+    throw InvalidArgument("register_qubits: actions is " + std::to_string(actions) + ", allowed 2.." +
+                          std::to_string(kMaxActions));
+  int n = 0;
+  while ((std::uint64_t{1} << n) < actions) ++n;
+  return n;
+}
+
+Circuit preparation(int num_qubits) {
+  check_qubits("preparation", num_qubits);
+  Circuit c(num_qubits);
+  for (Qubit q = 0; q < num_qubits; ++q) c.append(gates::h(q));
+  return c;
+}
+
+void append_iteration(Circuit& out, const IterationSpec& spec) {
+  check_spec("append_iteration", spec);
+  if (out.num_qubits() < spec.num_qubits)
+    throw InvalidArgument("append_iteration: the circuit has " + std::to_string(out.num_qubits()) +
+                          " qubits, the register needs " + std::to_string(spec.num_qubits));
+  append_oracle(out, spec);
+  append_diffusion(out, spec);
+}
+
+Circuit iterations(const IterationSpec& spec, int count) {
+  check_spec("iterations", spec);
+  if (count < 0) throw InvalidArgument("iterations: count is " + std::to_string(count) + ", allowed 0 or more");
+  Circuit c(spec.num_qubits);
+  for (int i = 0; i < count; ++i) append_iteration(c, spec);
+  return c;
+}
+
+Circuit register_circuit(const IterationSpec& spec, int count) {
+  check_spec("register_circuit", spec);
+  if (count < 0)
+    throw InvalidArgument("register_circuit: count is " + std::to_string(count) + ", allowed 0 or more");
+  Circuit c = preparation(spec.num_qubits);
+  c.compose(iterations(spec, count));
+  return c;
+}
+
+}  // namespace qlasim::qla
