@@ -1,1 +1,3 @@
 qlasim_add_test(test_simulator_smoke test_smoke.cpp)
+qlasim_add_test(test_gate_placements test_gate_placements.cpp)
+qlasim_add_test(test_kernels test_kernels.cpp)

@@ -1,0 +1,44 @@
+#pragma once
+// Moving states between the simulator and the dense reference, and the execution paths every
+// kernel test runs under.
+#include <gtest/gtest.h>
+
+#include <span>
+#include <string>
+#include <vector>
+
+#include "reference/dense_reference.hpp"
+#include "simulator/parallel.hpp"
+#include "simulator/state_vector.hpp"
+
+namespace qlasim::test_support {
+
+// Every kernel comparison uses this absolute tolerance on each amplitude (states have norm 1, so
+// this is about 10^4 ulps of the largest amplitude: rounding only, never a wrong entry).
+inline constexpr double kTol = 1e-12;
+
+struct Path {
+  const char* name;
+  Parallel parallel;
+};
+
+// The serial path and the threaded path with a forced 2-thread team (threshold 0).
+inline std::vector<Path> both_paths() { return {{"serial", Parallel::serial()}, {"forced(2)", Parallel::forced(2)}}; }
+
+inline ref::Vec to_vec(const StateVector& s) {
+  ref::Vec v(static_cast<Eigen::Index>(s.size()));
+  for (std::uint64_t i = 0; i < s.size(); ++i) v(static_cast<Eigen::Index>(i)) = s[i];
+  return v;
+}
+
+inline void load(StateVector& s, const ref::Vec& v) {
+  s.assign(std::span<const std::complex<double>>(v.data(), static_cast<std::size_t>(v.size())));
+}
+
+inline StateVector from_vec(const ref::Vec& v, int n) {
+  StateVector s(n, Parallel::serial());
+  load(s, v);
+  return s;
+}
+
+}  // namespace qlasim::test_support
