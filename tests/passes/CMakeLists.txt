@@ -1,0 +1,1 @@
+qlasim_add_test(test_decompose test_decompose.cpp)
