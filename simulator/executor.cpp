@@ -83,7 +83,7 @@ void Executor::apply(StateVector& s, const Gate& g) const {
 
 void Executor::run(const Circuit& c, StateVector& s, Rng& rng, std::vector<std::uint8_t>& clbits) const {
   check_fits(c, s);
-  clbits.resize(static_cast<std::size_t>(c.num_clbits()), 0);
+  clbits.assign(static_cast<std::size_t>(c.num_clbits()), 0);  // every run starts with all bits 0
   for (const auto& g : c.ops()) {
     if (!condition_holds(g, clbits)) continue;
     if (g.kind == GateKind::Measure) {

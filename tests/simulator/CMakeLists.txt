@@ -1,3 +1,5 @@
-qlasim_add_test(test_simulator_smoke test_smoke.cpp)
 qlasim_add_test(test_gate_placements test_gate_placements.cpp)
 qlasim_add_test(test_kernels test_kernels.cpp)
+qlasim_add_test(test_executor test_executor.cpp)
+qlasim_add_test(test_measure test_measure.cpp)
+qlasim_add_test(test_fast_paths test_fast_paths.cpp)
