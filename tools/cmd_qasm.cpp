@@ -1,8 +1,325 @@
-// qlasim run / convert: OpenQASM in and out. Registered here by the OpenQASM work (issue 3).
+// qlasim run / convert: OpenQASM in and out (issue 3).
+//
+// run: parse, simulate, print probabilities (of the state before the final measurements),
+// counts (--shots), amplitudes (--statevector), as a table or as JSON.
+// convert: parse and print as OpenQASM 2.0 or 3.0.
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <queue>
+#include <random>
+#include <sstream>
+#include <nlohmann/json.hpp>
+
+#include "circuit/error.hpp"
+#include "circuit/qasm/qasm.hpp"
+#include "simulator/executor.hpp"
+#include "simulator/measure.hpp"
+#include "simulator/state_vector.hpp"
 #include "tools/commands.hpp"
 
 namespace qlasim::cli {
+namespace {
 
-void add_qasm_commands(CLI::App& /*app*/) {}
+constexpr int kListAllUpTo = 20;  // registers above this size never list all 2^n states
+
+struct RunOptions {
+  std::string file;
+  std::uint64_t shots = 0;
+  std::uint64_t seed = 0;
+  bool seed_given = false;
+  bool statevector = false;
+  bool json = false;
+  std::size_t top = 0;  // 0 = default
+  double threshold = 1e-10;
+};
+
+// The circuit split into the part that runs before its final measurements and those measurements.
+struct Split {
+  Circuit body;
+  std::vector<std::pair<Qubit, int>> final_measures;  // qubit -> clbit, in order
+  bool dynamic = false;                               // body measures, resets or is conditioned
+  bool measures = false;                              // the circuit measures anywhere
+};
+
+Split split_final_measurements(const Circuit& c) {
+  std::size_t end = c.size();
+  while (end > 0) {
+    const Gate& g = c.ops()[end - 1];
+    if (g.condition) break;
+    if (g.kind != GateKind::Measure && g.kind != GateKind::Barrier) break;
+    --end;
+  }
+  Split s{Circuit(c.num_qubits(), c.num_clbits()), {}, false, false};
+  s.body.reserve(end);
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const Gate& g = c.ops()[i];
+    if (g.kind == GateKind::Measure) s.measures = true;
+    if (i < end) {
+      s.body.append(g);
+      if (g.kind == GateKind::Measure || g.kind == GateKind::Reset || g.condition) s.dynamic = true;
+    } else if (g.kind == GateKind::Measure) {
+      for (std::size_t k = 0; k < g.targets.size(); ++k) s.final_measures.emplace_back(g.targets[k], g.clbits[k]);
+    }
+  }
+  s.body.add_global_phase(c.global_phase());
+  return s;
+}
+
+std::string bitstring(std::uint64_t index, int n) {
+  std::string s(static_cast<std::size_t>(n), '0');
+  for (int i = 0; i < n; ++i)
+    if ((index >> i) & 1U) s[static_cast<std::size_t>(n - 1 - i)] = '1';
+  return s;
+}
+
+std::string clbit_string(const std::vector<std::uint8_t>& bits) {
+  std::string s(bits.size(), '0');
+  for (std::size_t i = 0; i < bits.size(); ++i)
+    if (bits[i]) s[bits.size() - 1 - i] = '1';
+  return s;
+}
+
+// Counts of outcomes over `shots` runs. A circuit that never measures is sampled in the
+// computational basis of its qubits (bitstrings q[n-1]..q[0]); otherwise the keys are the
+// classical bits c[m-1]..c[0].
+std::map<std::string, std::uint64_t> sample_counts(const Circuit& c, const Split& s, const StateVector* state,
+                                                   std::uint64_t shots, Rng& rng) {
+  std::map<std::string, std::uint64_t> counts;
+  if (!s.dynamic) {
+    const std::vector<std::uint64_t> draws = sample(*state, shots, rng);
+    std::vector<std::uint8_t> bits(static_cast<std::size_t>(c.num_clbits()));
+    for (std::uint64_t idx : draws) {
+      if (!s.measures) {
+        ++counts[bitstring(idx, c.num_qubits())];
+        continue;
+      }
+      std::fill(bits.begin(), bits.end(), 0);
+      for (const auto& [q, b] : s.final_measures) bits[static_cast<std::size_t>(b)] = (idx >> q) & 1U;
+      ++counts[clbit_string(bits)];
+    }
+    return counts;
+  }
+  // Mid-circuit measurement, reset or if: run the whole circuit once per shot, starting each shot
+  // from the state reached by the unitary prefix.
+  std::size_t first_dynamic = 0;
+  while (first_dynamic < c.size()) {
+    const Gate& g = c.ops()[first_dynamic];
+    if (g.kind == GateKind::Measure || g.kind == GateKind::Reset || g.condition) break;
+    ++first_dynamic;
+  }
+  Circuit prefix(c.num_qubits()), rest(c.num_qubits(), c.num_clbits());
+  for (std::size_t i = 0; i < c.size(); ++i) (i < first_dynamic ? prefix : rest).append(c.ops()[i]);
+  rest.add_global_phase(c.global_phase());
+  const Executor ex;
+  StateVector start(c.num_qubits());
+  ex.run(prefix, start);
+  for (std::uint64_t shot = 0; shot < shots; ++shot) {
+    StateVector st = start;
+    std::vector<std::uint8_t> bits;
+    ex.run(rest, st, rng, bits);
+    ++counts[s.measures ? clbit_string(bits) : bitstring(sample(st, 1, rng).front(), c.num_qubits())];
+  }
+  return counts;
+}
+
+struct Entry {
+  std::uint64_t index;
+  double probability;
+};
+
+// The basis states above the threshold: all of them by index, or the `top` most probable.
+// Returns the listed entries and sets `above` to how many states are above the threshold.
+std::vector<Entry> select_states(const StateVector& st, double threshold, std::size_t top, std::uint64_t& above) {
+  above = 0;
+  std::vector<Entry> out;
+  auto worse = [](const Entry& a, const Entry& b) {
+    return a.probability > b.probability || (a.probability == b.probability && a.index < b.index);
+  };
+  std::priority_queue<Entry, std::vector<Entry>, decltype(worse)> heap(worse);  // top = least probable kept
+  for (std::uint64_t i = 0; i < st.size(); ++i) {
+    const double p = std::norm(st[i]);
+    if (p <= threshold) continue;
+    ++above;
+    if (top == 0) {
+      out.push_back({i, p});
+    } else if (heap.size() < top) {
+      heap.push({i, p});
+    } else if (worse({i, p}, heap.top())) {
+      heap.pop();
+      heap.push({i, p});
+    }
+  }
+  if (top != 0) {
+    while (!heap.empty()) {
+      out.push_back(heap.top());
+      heap.pop();
+    }
+    std::sort(out.begin(), out.end(), worse);
+  }
+  return out;
+}
+
+nlohmann::json amp_json(const Amp& a) { return nlohmann::json::array({a.real(), a.imag()}); }
+
+void run_command(const RunOptions& o) {
+  const qasm::Limits limits;
+  const std::string text = qasm::read_source(o.file, limits.max_file_bytes);
+  const Circuit c = qasm::parse(text, o.file == "-" ? std::string("<stdin>") : o.file, limits);
+  const int n = c.num_qubits();
+  const Split s = split_final_measurements(c);
+  if (o.statevector && s.dynamic)
+    throw InvalidArgument("run: --statevector needs a circuit without mid-circuit measurement, reset or if ('" + o.file +
+                          "' has them); use --shots");
+  std::uint64_t shots = o.shots;
+  if (s.dynamic && shots == 0) {
+    shots = 1024;
+    std::cerr << "qlasim: note: the circuit has mid-circuit measurement, reset or if; sampling " << shots
+              << " shots (set the number with --shots)\n";
+  }
+  std::uint64_t seed = o.seed;
+  if (!o.seed_given) seed = (static_cast<std::uint64_t>(std::random_device{}()) << 32) ^ std::random_device{}();
+  Rng rng(seed);
+
+  std::optional<StateVector> state;
+  if (!s.dynamic) {
+    state.emplace(n);
+    Executor().run(s.body, *state);
+  }
+  std::map<std::string, std::uint64_t> counts;
+  if (shots > 0) counts = sample_counts(c, s, state ? &*state : nullptr, shots, rng);
+
+  const bool list_all = n <= kListAllUpTo;
+  const std::size_t top = o.top != 0 ? o.top : (list_all ? 0 : 20);
+
+  if (o.json) {
+    nlohmann::json j;
+    j["num_qubits"] = n;
+    j["num_clbits"] = c.num_clbits();
+    if (state) {
+      if (list_all) {
+        std::vector<double> probs = probabilities(*state);
+        j["probabilities"] = probs;
+        if (o.statevector) {
+          nlohmann::json amps = nlohmann::json::array();
+          for (std::uint64_t i = 0; i < state->size(); ++i) amps.push_back(amp_json((*state)[i]));
+          j["amplitudes"] = amps;
+        }
+      } else {
+        std::uint64_t above = 0;
+        const auto entries = select_states(*state, o.threshold, top, above);
+        nlohmann::json list = nlohmann::json::array();
+        for (const auto& e : entries) {
+          nlohmann::json item{{"index", e.index}, {"bitstring", bitstring(e.index, n)}, {"probability", e.probability}};
+          if (o.statevector) item["amplitude"] = amp_json((*state)[e.index]);
+          list.push_back(item);
+        }
+        j["top"] = list;
+        j["omitted"] = above - entries.size();
+        j["threshold"] = o.threshold;
+      }
+    }
+    if (shots > 0) {
+      j["shots"] = shots;
+      j["counts"] = counts;
+    }
+    std::cout << j.dump() << '\n';
+    return;
+  }
+
+  if (shots > 0) {
+    std::vector<std::pair<std::string, std::uint64_t>> rows(counts.begin(), counts.end());
+    std::stable_sort(rows.begin(), rows.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
+    const std::size_t shown = (top == 0) ? rows.size() : std::min(rows.size(), top);
+    const bool clbits = s.measures;
+    std::cout << "# " << shots << " shots; bitstrings are "
+              << (clbits ? "c[" + std::to_string(c.num_clbits() - 1) + "]..c[0]"
+                         : "q[" + std::to_string(n - 1) + "]..q[0]")
+              << '\n';
+    const std::size_t width = std::max<std::size_t>(rows.empty() ? 0 : rows[0].first.size(), 9);
+    std::cout << std::left << std::setw(static_cast<int>(width)) << "bitstring" << "  count\n";
+    for (std::size_t i = 0; i < shown; ++i)
+      std::cout << std::left << std::setw(static_cast<int>(width)) << rows[i].first << "  " << rows[i].second << '\n';
+    if (shown < rows.size()) std::cout << "# " << rows.size() - shown << " more outcomes not shown (--top)\n";
+    return;
+  }
+
+  std::uint64_t above = 0;
+  const auto entries = select_states(*state, o.threshold, top, above);
+  std::cout << "# " << n << " qubit" << (n == 1 ? "" : "s") << "; bitstrings are q[" << n - 1 << "]..q[0]";
+  if (!s.final_measures.empty()) std::cout << "; probabilities before the final measurements";
+  std::cout << '\n';
+  const int width = std::max(n, 9);
+  std::cout << std::left << std::setw(width) << "bitstring" << "  probability";
+  if (o.statevector) std::cout << "  amplitude";
+  std::cout << '\n';
+  for (const auto& e : entries) {
+    std::cout << std::left << std::setw(width) << bitstring(e.index, n) << "  ";
+    if (o.statevector) std::cout << std::setw(11);
+    std::cout << std::setprecision(6) << e.probability;
+    if (o.statevector) {
+      const Amp a = (*state)[e.index];
+      std::ostringstream amp;
+      amp << std::setprecision(6) << a.real() << (a.imag() < 0 ? "-" : "+") << std::abs(a.imag()) << "i";
+      std::cout << "  " << amp.str();
+    }
+    std::cout << '\n';
+  }
+  if (above > entries.size())
+    std::cout << "# " << above - entries.size() << " more states with probability > " << o.threshold
+              << " not shown (--top K to list more)\n";
+}
+
+void convert_command(const std::string& in, const std::string& to, const std::string& out) {
+  const Circuit c = qasm::parse_file(in);
+  const std::string text = to == "qasm2" ? qasm::to_qasm2(c) : qasm::to_qasm3(c);
+  if (out.empty() || out == "-") {
+    std::cout << text;
+    return;
+  }
+  std::ofstream f(out, std::ios::binary);
+  if (!f) throw InvalidArgument("convert: cannot open '" + out + "' for writing");
+  f << text;
+  if (!f) throw InvalidArgument("convert: writing '" + out + "' failed");
+}
+
+}  // namespace
+
+void add_qasm_commands(CLI::App& app) {
+  auto opts = std::make_shared<RunOptions>();
+  auto* run = app.add_subcommand("run", "Simulate an OpenQASM 2.0 or 3.0 file and print its outcome probabilities");
+  run->add_option("file", opts->file, "OpenQASM file ('-' reads standard input)")->required();
+  run->add_option("--shots", opts->shots, "Sample N outcomes and print their counts instead of probabilities")
+      ->check(CLI::Range(std::uint64_t{1}, kMaxShots));
+  auto* seed = run->add_option("--seed", opts->seed, "Seed of the random generator (default: random)");
+  run->add_flag("--statevector", opts->statevector, "Also print the amplitudes of the final state");
+  run->add_flag("--json", opts->json,
+                "Print JSON: num_qubits, probabilities (by basis index), counts (with --shots), amplitudes");
+  run->add_option("--top", opts->top,
+                  "List only the K most probable states (default: all for up to 20 qubits, 20 above)")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{1} << 20));
+  run->add_option("--threshold", opts->threshold, "Hide states with probability at or below P (default 1e-10)")
+      ->check(CLI::Range(0.0, 1.0));
+  run->footer(
+      "Bitstrings are written q[n-1]..q[0] (qubit 0 is the least significant bit of a basis index).\n"
+      "Probabilities are those of the state just before the final measurements. Mid-circuit measure,\n"
+      "reset and if are sampled per shot (1024 shots unless --shots is given).");
+  run->callback([opts, seed] {
+    opts->seed_given = seed->count() > 0;
+    run_command(*opts);
+  });
+
+  auto in = std::make_shared<std::string>();
+  auto to = std::make_shared<std::string>();
+  auto out = std::make_shared<std::string>();
+  auto* convert = app.add_subcommand("convert", "Read OpenQASM 2.0 or 3.0 and write it as OpenQASM 2.0 or 3.0");
+  convert->add_option("input", *in, "OpenQASM file ('-' reads standard input)")->required();
+  convert->add_option("--to", *to, "Output language: qasm2 or qasm3")->required()->check(CLI::IsMember({"qasm2", "qasm3"}));
+  convert->add_option("-o,--output", *out, "Output file (default: standard output)");
+  convert->callback([in, to, out] { convert_command(*in, *to, *out); });
+}
 
 }  // namespace qlasim::cli

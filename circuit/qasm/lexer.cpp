@@ -1,0 +1,181 @@
+#include "circuit/qasm/lexer.hpp"
+
+#include <cctype>
+
+namespace qlasim::qasm::detail {
+namespace {
+
+bool ident_start(unsigned char c) { return std::isalpha(c) || c == '_' || c >= 0x80; }
+bool ident_char(unsigned char c) { return std::isalnum(c) || c == '_' || c >= 0x80; }
+bool digit(unsigned char c) { return std::isdigit(c) != 0; }
+
+class Lexer {
+ public:
+  explicit Lexer(std::string_view s) : s_(s) {}
+
+  std::vector<Token> run() {
+    std::vector<Token> out;
+    while (true) {
+      skip_space_and_comments(out);
+      Token t;
+      t.line = line_;
+      t.column = col_;
+      if (pos_ >= s_.size()) {
+        t.kind = Tok::End;
+        out.push_back(std::move(t));
+        return out;
+      }
+      const auto c = static_cast<unsigned char>(s_[pos_]);
+      if (ident_start(c)) {
+        t.kind = Tok::Identifier;
+        while (pos_ < s_.size() && ident_char(static_cast<unsigned char>(s_[pos_]))) t.text += take();
+      } else if (digit(c) || (c == '.' && pos_ + 1 < s_.size() && digit(static_cast<unsigned char>(s_[pos_ + 1])))) {
+        number(t);
+      } else if (c == '"' || c == '\'') {
+        string(t, static_cast<char>(c));
+      } else {
+        symbol(t);
+      }
+      out.push_back(std::move(t));
+    }
+  }
+
+ private:
+  char peek(std::size_t ahead = 0) const { return pos_ + ahead < s_.size() ? s_[pos_ + ahead] : '\0'; }
+  char take() {
+    const char c = s_[pos_++];
+    if (c == '\n') {
+      ++line_;
+      col_ = 1;
+    } else if ((static_cast<unsigned char>(c) & 0xC0) != 0x80) {
+      ++col_;  // count UTF-8 sequences as one column
+    }
+    return c;
+  }
+
+  void skip_space_and_comments(std::vector<Token>& out) {
+    while (pos_ < s_.size()) {
+      const char c = peek();
+      if (c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v') {
+        take();
+      } else if (c == '/' && peek(1) == '/') {
+        while (pos_ < s_.size() && peek() != '\n') take();
+      } else if (c == '/' && peek(1) == '*') {
+        Token t;
+        t.line = line_;
+        t.column = col_;
+        take();
+        take();
+        bool closed = false;
+        while (pos_ < s_.size()) {
+          if (peek() == '*' && peek(1) == '/') {
+            take();
+            take();
+            closed = true;
+            break;
+          }
+          take();
+        }
+        if (!closed) {
+          t.kind = Tok::Bad;
+          t.text = "unterminated /* comment";
+          out.push_back(std::move(t));
+        }
+      } else {
+        return;
+      }
+    }
+  }
+
+  void number(Token& t) {
+    t.kind = Tok::Integer;
+    while (digit(static_cast<unsigned char>(peek())) || peek() == '_') {
+      const char c = take();
+      if (c != '_') t.text += c;
+    }
+    if (peek() == '.') {
+      t.kind = Tok::Real;
+      t.text += take();
+      while (digit(static_cast<unsigned char>(peek()))) t.text += take();
+    }
+    if ((peek() == 'e' || peek() == 'E') &&
+        (digit(static_cast<unsigned char>(peek(1))) ||
+         ((peek(1) == '+' || peek(1) == '-') && digit(static_cast<unsigned char>(peek(2)))))) {
+      t.kind = Tok::Real;
+      t.text += take();
+      if (peek() == '+' || peek() == '-') t.text += take();
+      while (digit(static_cast<unsigned char>(peek()))) t.text += take();
+    }
+    if (ident_start(static_cast<unsigned char>(peek()))) {
+      // "2pi" or "12abc": not a number and not a name.
+      t.kind = Tok::Bad;
+      while (pos_ < s_.size() && ident_char(static_cast<unsigned char>(peek()))) t.text += take();
+      t.text = "malformed number '" + t.text + "'";
+    }
+  }
+
+  void string(Token& t, char quote) {
+    take();
+    while (pos_ < s_.size() && peek() != quote && peek() != '\n') t.text += take();
+    if (peek() != quote) {
+      t.kind = Tok::Bad;
+      t.text = "unterminated string";
+      return;
+    }
+    take();
+    t.kind = Tok::String;
+  }
+
+  void symbol(Token& t) {
+    static constexpr std::string_view two[] = {"**", "==", "->", "<=", ">=", "!=", "&&", "||", "<<", ">>", "++", "+=", "-="};
+    t.kind = Tok::Symbol;
+    for (auto s : two)
+      if (peek() == s[0] && peek(1) == s[1]) {
+        take();
+        take();
+        t.text = std::string(s);
+        return;
+      }
+    static constexpr std::string_view one = ";,()[]{}+-*/^@=<>:!~&|%.#$?";
+    const char c = peek();
+    if (one.find(c) != std::string_view::npos) {
+      t.text = std::string(1, take());
+      return;
+    }
+    t.kind = Tok::Bad;
+    const auto u = static_cast<unsigned char>(take());
+    static constexpr char hex[] = "0123456789abcdef";
+    t.text = "unexpected character ";
+    if (std::isprint(u)) {
+      t.text += '\'';
+      t.text += static_cast<char>(u);
+      t.text += '\'';
+    } else {
+      t.text += "0x";
+      t.text += hex[u >> 4];
+      t.text += hex[u & 15];
+    }
+  }
+
+  std::string_view s_;
+  std::size_t pos_ = 0;
+  std::size_t line_ = 1;
+  std::size_t col_ = 1;
+};
+
+}  // namespace
+
+std::vector<Token> tokenize(std::string_view source) { return Lexer(source).run(); }
+
+std::string describe(const Token& t) {
+  switch (t.kind) {
+    case Tok::End: return "end of file";
+    case Tok::String: return "string \"" + t.text + "\"";
+    case Tok::Integer:
+    case Tok::Real: return "number '" + (t.text.size() > 40 ? t.text.substr(0, 40) + "..." : t.text) + "'";
+    case Tok::Bad: return t.text;
+    default: return "'" + (t.text.size() > 40 ? t.text.substr(0, 40) + "..." : t.text) + "'";
+  }
+}
+
+}  // namespace qlasim::qasm::detail

@@ -1,0 +1,169 @@
+#include "circuit/qasm/library.hpp"
+
+#include <array>
+#include <numbers>
+
+namespace qlasim::qasm::detail {
+namespace {
+
+using std::numbers::pi;
+using P = const std::vector<double>&;
+using Q = const std::vector<Qubit>&;
+
+void add(Sequence& s, Gate g) { s.gates.push_back(std::move(g)); }
+Gate with_controls(Gate g, std::vector<Qubit> cs) {
+  std::vector<Control> controls;
+  for (Qubit c : cs) controls.push_back({c, true});
+  return gates::controlled(std::move(g), std::move(controls));
+}
+
+// rzz(t) a,b = exp(-i t/2 Z(x)Z), exactly.
+void rzz(double t, Qubit a, Qubit b, Sequence& s) {
+  add(s, gates::cx(a, b));
+  add(s, gates::rz(t, b));
+  add(s, gates::cx(a, b));
+}
+
+// Gates both libraries share with the same meaning.
+#define QLASIM_SIMPLE(NAME, FACTORY) \
+  {NAME, 0, 1, [](P, Q q, Sequence& s) { add(s, gates::FACTORY(q[0])); }}
+#define QLASIM_ROT(NAME, FACTORY) \
+  {NAME, 1, 1, [](P p, Q q, Sequence& s) { add(s, gates::FACTORY(p[0], q[0])); }}
+
+// U is the exact matrix [[c, -e^{il} s], [e^{ip} s, e^{i(p+l)} c]] in both versions (in 2.0 only
+// up to global phase, which 2.0 does not observe).
+constexpr LibraryGate kU{"U", 3, 1, [](P p, Q q, Sequence& s) { add(s, gates::u(p[0], p[1], p[2], q[0])); }};
+
+constexpr std::array<LibraryGate, 2> kBuiltin2All{{
+    kU,
+    {"CX", 0, 2, [](P, Q q, Sequence& s) { add(s, gates::cx(q[0], q[1])); }},
+}};
+constexpr std::array<LibraryGate, 1> kBuiltin3{{kU}};
+
+constexpr std::array<LibraryGate, 42> kQelib1{{
+    {"u3", 3, 1, [](P p, Q q, Sequence& s) { add(s, gates::u(p[0], p[1], p[2], q[0])); }},
+    {"u2", 2, 1, [](P p, Q q, Sequence& s) { add(s, gates::u2(p[0], p[1], q[0])); }},
+    QLASIM_ROT("u1", p),
+    {"u0", 1, 1, [](P, Q q, Sequence& s) { add(s, gates::id(q[0])); }},
+    {"u", 3, 1, [](P p, Q q, Sequence& s) { add(s, gates::u(p[0], p[1], p[2], q[0])); }},
+    QLASIM_ROT("p", p),
+    {"cx", 0, 2, [](P, Q q, Sequence& s) { add(s, gates::cx(q[0], q[1])); }},
+    QLASIM_SIMPLE("id", id),
+    QLASIM_SIMPLE("x", x),
+    QLASIM_SIMPLE("y", y),
+    QLASIM_SIMPLE("z", z),
+    QLASIM_SIMPLE("h", h),
+    QLASIM_SIMPLE("s", s),
+    QLASIM_SIMPLE("sdg", sdg),
+    QLASIM_SIMPLE("t", t),
+    QLASIM_SIMPLE("tdg", tdg),
+    QLASIM_SIMPLE("sx", sx),
+    QLASIM_SIMPLE("sxdg", sxdg),
+    QLASIM_ROT("rx", rx),
+    QLASIM_ROT("ry", ry),
+    QLASIM_ROT("rz", rz),
+    {"cz", 0, 2, [](P, Q q, Sequence& s) { add(s, gates::cz(q[0], q[1])); }},
+    {"cy", 0, 2, [](P, Q q, Sequence& s) { add(s, gates::cy(q[0], q[1])); }},
+    {"ch", 0, 2, [](P, Q q, Sequence& s) { add(s, gates::ch(q[0], q[1])); }},
+    {"csx", 0, 2, [](P, Q q, Sequence& s) { add(s, with_controls(gates::sx(q[1]), {q[0]})); }},
+    {"swap", 0, 2, [](P, Q q, Sequence& s) { add(s, gates::swap(q[0], q[1])); }},
+    {"ccx", 0, 3, [](P, Q q, Sequence& s) { add(s, gates::ccx(q[0], q[1], q[2])); }},
+    {"cswap", 0, 3, [](P, Q q, Sequence& s) { add(s, gates::cswap(q[0], q[1], q[2])); }},
+    {"crx", 1, 2, [](P p, Q q, Sequence& s) { add(s, gates::crx(p[0], q[0], q[1])); }},
+    {"cry", 1, 2, [](P p, Q q, Sequence& s) { add(s, gates::cry(p[0], q[0], q[1])); }},
+    {"crz", 1, 2, [](P p, Q q, Sequence& s) { add(s, gates::crz(p[0], q[0], q[1])); }},
+    {"cu1", 1, 2, [](P p, Q q, Sequence& s) { add(s, gates::cp(p[0], q[0], q[1])); }},
+    {"cp", 1, 2, [](P p, Q q, Sequence& s) { add(s, gates::cp(p[0], q[0], q[1])); }},
+    // cu3 is read as the controlled u3 matrix (Qiskit's meaning; see docs/openqasm.md).
+    {"cu3", 3, 2, [](P p, Q q, Sequence& s) { add(s, gates::cu3(p[0], p[1], p[2], q[0], q[1])); }},
+    {"cu", 4, 2, [](P p, Q q, Sequence& s) {
+       add(s, gates::p(p[3], q[0]));
+       add(s, gates::cu3(p[0], p[1], p[2], q[0], q[1]));
+     }},
+    {"rzz", 1, 2, [](P p, Q q, Sequence& s) { rzz(p[0], q[0], q[1], s); }},
+    {"rxx", 1, 2, [](P p, Q q, Sequence& s) {
+       add(s, gates::h(q[0]));
+       add(s, gates::h(q[1]));
+       rzz(p[0], q[0], q[1], s);
+       add(s, gates::h(q[0]));
+       add(s, gates::h(q[1]));
+     }},
+    // Toffoli up to a relative phase, the standard 3-cx circuit.
+    {"rccx", 0, 3, [](P, Q q, Sequence& s) {
+       add(s, gates::u2(0, pi, q[2]));
+       add(s, gates::p(pi / 4, q[2]));
+       add(s, gates::cx(q[1], q[2]));
+       add(s, gates::p(-pi / 4, q[2]));
+       add(s, gates::cx(q[0], q[2]));
+       add(s, gates::p(pi / 4, q[2]));
+       add(s, gates::cx(q[1], q[2]));
+       add(s, gates::p(-pi / 4, q[2]));
+       add(s, gates::u2(0, pi, q[2]));
+     }},
+    {"c3x", 0, 4, [](P, Q q, Sequence& s) { add(s, gates::mcx({q[0], q[1], q[2]}, q[3])); }},
+    {"c3sqrtx", 0, 4, [](P, Q q, Sequence& s) { add(s, with_controls(gates::sx(q[3]), {q[0], q[1], q[2]})); }},
+    {"c4x", 0, 5, [](P, Q q, Sequence& s) { add(s, gates::mcx({q[0], q[1], q[2], q[3]}, q[4])); }},
+    {"ccz", 0, 3, [](P, Q q, Sequence& s) { add(s, gates::ccz(q[0], q[1], q[2])); }},
+}};
+
+constexpr std::array<LibraryGate, 32> kStdgates{{
+    QLASIM_ROT("p", p),
+    QLASIM_SIMPLE("x", x),
+    QLASIM_SIMPLE("y", y),
+    QLASIM_SIMPLE("z", z),
+    QLASIM_SIMPLE("h", h),
+    QLASIM_SIMPLE("s", s),
+    QLASIM_SIMPLE("sdg", sdg),
+    QLASIM_SIMPLE("t", t),
+    QLASIM_SIMPLE("tdg", tdg),
+    QLASIM_SIMPLE("sx", sx),
+    QLASIM_ROT("rx", rx),
+    QLASIM_ROT("ry", ry),
+    QLASIM_ROT("rz", rz),
+    {"cx", 0, 2, [](P, Q q, Sequence& s) { add(s, gates::cx(q[0], q[1])); }},
+    {"cy", 0, 2, [](P, Q q, Sequence& s) { add(s, gates::cy(q[0], q[1])); }},
+    {"cz", 0, 2, [](P, Q q, Sequence& s) { add(s, gates::cz(q[0], q[1])); }},
+    {"cp", 1, 2, [](P p, Q q, Sequence& s) { add(s, gates::cp(p[0], q[0], q[1])); }},
+    {"crx", 1, 2, [](P p, Q q, Sequence& s) { add(s, gates::crx(p[0], q[0], q[1])); }},
+    {"cry", 1, 2, [](P p, Q q, Sequence& s) { add(s, gates::cry(p[0], q[0], q[1])); }},
+    {"crz", 1, 2, [](P p, Q q, Sequence& s) { add(s, gates::crz(p[0], q[0], q[1])); }},
+    {"ch", 0, 2, [](P, Q q, Sequence& s) { add(s, gates::ch(q[0], q[1])); }},
+    {"swap", 0, 2, [](P, Q q, Sequence& s) { add(s, gates::swap(q[0], q[1])); }},
+    {"ccx", 0, 3, [](P, Q q, Sequence& s) { add(s, gates::ccx(q[0], q[1], q[2])); }},
+    {"cswap", 0, 3, [](P, Q q, Sequence& s) { add(s, gates::cswap(q[0], q[1], q[2])); }},
+    {"cu", 4, 2, [](P p, Q q, Sequence& s) {
+       add(s, gates::p(p[3], q[0]));
+       add(s, gates::cu3(p[0], p[1], p[2], q[0], q[1]));
+     }},
+    {"CX", 0, 2, [](P, Q q, Sequence& s) { add(s, gates::cx(q[0], q[1])); }},
+    QLASIM_ROT("phase", p),
+    {"cphase", 1, 2, [](P p, Q q, Sequence& s) { add(s, gates::cp(p[0], q[0], q[1])); }},
+    QLASIM_SIMPLE("id", id),
+    QLASIM_ROT("u1", p),
+    // In 3.0, u2 and u3 carry a global phase -(phi+lambda)/2 relative to U.
+    {"u2", 2, 1, [](P p, Q q, Sequence& s) {
+       add(s, gates::u2(p[0], p[1], q[0]));
+       s.phase -= (p[0] + p[1]) / 2;
+     }},
+    {"u3", 3, 1, [](P p, Q q, Sequence& s) {
+       add(s, gates::u(p[0], p[1], p[2], q[0]));
+       s.phase -= (p[1] + p[2]) / 2;
+     }},
+}};
+
+#undef QLASIM_SIMPLE
+#undef QLASIM_ROT
+
+}  // namespace
+
+std::span<const LibraryGate> builtin_gates(int version) {
+  if (version == 2) return kBuiltin2All;
+  return kBuiltin3;
+}
+
+std::span<const LibraryGate> standard_library(int version) {
+  if (version == 2) return kQelib1;
+  return kStdgates;
+}
+
+}  // namespace qlasim::qasm::detail

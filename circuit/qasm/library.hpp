@@ -1,0 +1,34 @@
+#pragma once
+// The built-in gate libraries: qelib1.inc for OpenQASM 2.0 and stdgates.inc for OpenQASM 3.0
+// (internal to circuit/qasm). Each gate is a small builder that emits qlasim's own gates, so a
+// ccx or c4x stays one controlled operation instead of its textbook decomposition.
+#include <span>
+#include <string_view>
+#include <vector>
+
+#include "circuit/gate.hpp"
+
+namespace qlasim::qasm::detail {
+
+// Gates plus a global phase: what one gate call expands to.
+struct Sequence {
+  std::vector<Gate> gates;
+  double phase = 0.0;
+};
+
+using Builder = void (*)(const std::vector<double>& params, const std::vector<Qubit>& qubits, Sequence& out);
+
+struct LibraryGate {
+  std::string_view name;
+  int num_params;
+  int num_qubits;
+  Builder build;
+};
+
+// Gates that exist without any include: U and CX in 2.0; U and gphase-free U in 3.0 (gphase is
+// a statement of its own).
+std::span<const LibraryGate> builtin_gates(int version);
+// qelib1.inc (version 2) or stdgates.inc (version 3).
+std::span<const LibraryGate> standard_library(int version);
+
+}  // namespace qlasim::qasm::detail

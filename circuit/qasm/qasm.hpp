@@ -1,0 +1,59 @@
+#pragma once
+// OpenQASM in and out.
+//
+//  - to_qasm2: OpenQASM 2.0 that a consumer knowing only qelib1.inc can run. The global phase is
+//    dropped (2.0 cannot say it); gates qelib1.inc lacks are written in place as qelib1 gates.
+//  - to_qasm3: OpenQASM 3.0 with stdgates.inc, ctrl @ / negctrl @ / ctrl(k) @ modifiers and gphase.
+//  - parse / parse_file: OpenQASM 2.0 (the whole language) or the OpenQASM 3.0 subset the exporter
+//    writes, chosen from the OPENQASM header.
+//
+// Errors: parse throws ParseErrors (a ParseError whose what() lists every collected error, one per
+// line, each "file:line:col: message"); the first error's position is the ParseError's position.
+// Bounds (file size, nesting, operation count, ...) are in Limits; see docs/openqasm.md.
+#include <cstddef>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "circuit/circuit.hpp"
+#include "circuit/error.hpp"
+
+namespace qlasim::qasm {
+
+struct Limits {
+  std::size_t max_file_bytes = std::size_t{64} << 20;   // per file (main file and each include)
+  int max_include_depth = 16;                           // nested include files
+  int max_expression_depth = 500;                       // nesting of parentheses / unary operators
+  int max_gate_call_depth = 100;                        // gate definitions calling gate definitions
+  std::size_t max_operations = 2'000'000;               // operations in the resulting circuit
+  std::size_t max_errors = 20;                          // errors collected before stopping
+};
+
+// Every error of one parse; what() is the errors' messages joined by newlines.
+class ParseErrors : public ParseError {
+ public:
+  explicit ParseErrors(std::vector<ParseError> errors);
+  const std::vector<ParseError>& errors() const noexcept { return errors_; }
+
+ private:
+  std::vector<ParseError> errors_;
+};
+
+std::string to_qasm2(const Circuit& circuit);
+std::string to_qasm3(const Circuit& circuit);
+
+// `filename` names the text in messages; include files other than qelib1.inc / stdgates.inc are
+// resolved relative to its directory.
+Circuit parse(std::string_view text, const std::string& filename = "<input>", const Limits& limits = {});
+// Reads the file (ParseError "cannot open" / ResourceLimit past max_file_bytes) and parses it.
+Circuit parse_file(const std::string& path, const Limits& limits = {});
+
+// Text of a file or of standard input ("-"), refusing more than max_bytes (ResourceLimit) and
+// reporting a file that cannot be read as InvalidArgument. Used by parse_file and the CLI.
+std::string read_source(const std::string& path, std::size_t max_bytes);
+
+// Shortest text that reads back as exactly `value`: a pi fraction ("pi/4", "-3*pi/2") when the
+// value is one, else the shortest round-trip decimal.
+std::string format_angle(double value);
+
+}  // namespace qlasim::qasm
