@@ -31,10 +31,11 @@ Amp* allocate(int n, const Parallel& parallel) {
   if (n < 0) throw InvalidArgument("StateVector: num_qubits is " + std::to_string(n) + ", allowed 0.." +
                                    std::to_string(StateVector::kMaxQubits));
   const std::uint64_t need = StateVector::bytes_needed(n);
-  if (n > StateVector::kMaxQubits)
-    throw ResourceLimit("StateVector: " + std::to_string(n) + " qubits need " + human_bytes(need) +
-                        "; allowed at most " + std::to_string(StateVector::kMaxQubits) + " qubits");
   const std::uint64_t avail = StateVector::bytes_available();
+  if (n > StateVector::kMaxQubits)
+    throw ResourceLimit("StateVector: " + std::to_string(n) + " qubits need " + human_bytes(need) + ", " +
+                        (avail != 0 ? human_bytes(avail) : std::string("an unknown amount")) +
+                        " available; allowed at most " + std::to_string(StateVector::kMaxQubits) + " qubits");
   if (avail != 0 && need > avail)
     throw ResourceLimit("StateVector: " + std::to_string(n) + " qubits need " + human_bytes(need) + ", only " +
                         human_bytes(avail) + " available");
