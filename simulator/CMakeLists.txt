@@ -3,6 +3,8 @@ add_library(qlasim_simulator
   state_vector.cpp
   kernels.cpp
   measure.cpp
-  executor.cpp)
+  executor.cpp
+  plan.cpp
+  compiled.cpp)
 add_library(qlasim::simulator ALIAS qlasim_simulator)
 target_link_libraries(qlasim_simulator PUBLIC qlasim::circuit qlasim::options OpenMP::OpenMP_CXX)

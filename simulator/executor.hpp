@@ -7,6 +7,7 @@
 
 #include "circuit/circuit.hpp"
 #include "simulator/parallel.hpp"
+#include "simulator/plan.hpp"
 #include "simulator/random.hpp"
 #include "simulator/state_vector.hpp"
 
@@ -26,6 +27,9 @@ class Executor {
   void run(const Circuit& circuit, StateVector& state, Rng& rng, std::vector<std::uint8_t>& clbits) const;
   // Runs a unitary circuit (throws InvalidArgument if it measures, resets or is conditioned).
   void run(const Circuit& circuit, StateVector& state) const;
+  // Runs a prepared plan (fused, cache-blocked; see simulator/plan.hpp) with this executor's
+  // parallel policy. Throws InvalidArgument if the plan is for another qubit count.
+  void run(const Plan& plan, StateVector& state) const { plan.run(state, parallel_); }
 
  private:
   Parallel parallel_;

@@ -1,14 +1,328 @@
 #include "simulator/kernels.hpp"
 
+#include <algorithm>
 #include <bit>
 #include <utility>
+
+#if defined(__AVX512F__)
+// GCC 12 reports the intrinsics' own _mm512_undefined_pd() placeholders as "may be used
+// uninitialized" (a known false positive inside immintrin.h, not about this file).
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include <immintrin.h>
+#define QLASIM_AVX512 1
+#endif
 
 namespace qlasim::kernels {
 namespace {
 
 constexpr std::uint64_t bit(int q) noexcept { return std::uint64_t{1} << q; }
 
+// Complex product without the NaN/Inf recovery call of std::complex's operator* (the kernels
+// never see infinities: amplitudes and matrix entries are bounded).
+inline Amp mul(Amp x, Amp y) noexcept {
+  return {x.real() * y.real() - x.imag() * y.imag(), x.real() * y.imag() + x.imag() * y.real()};
+}
+
+// ---- scalar kernels (the portable path, also used for small or awkward cases) ----
+
+void scalar_1q(Amp* a, int n, int t, const Amp m[4], ControlSet cs, const Parallel& par) {
+  const std::uint64_t tb = bit(t);
+  const Amp m00 = m[0], m01 = m[1], m10 = m[2], m11 = m[3];
+  for_runs(n, cs.mask | tb, cs.values, par, [=](std::uint64_t s, std::uint64_t len) {
+    for (std::uint64_t j = s; j < s + len; ++j) {
+      const Amp x0 = a[j], x1 = a[j | tb];
+      a[j] = mul(m00, x0) + mul(m01, x1);
+      a[j | tb] = mul(m10, x0) + mul(m11, x1);
+    }
+  });
+}
+
+void scalar_diagonal(Amp* a, int n, int t, Amp d0, Amp d1, ControlSet cs, const Parallel& par) {
+  const std::uint64_t tb = bit(t);
+  for_runs(n, cs.mask | tb, cs.values, par, [=](std::uint64_t s, std::uint64_t len) {
+    for (std::uint64_t j = s; j < s + len; ++j) {
+      a[j] = mul(a[j], d0);
+      a[j | tb] = mul(a[j | tb], d1);
+    }
+  });
+}
+
+void scalar_phase(Amp* a, int n, std::uint64_t mask, std::uint64_t values, Amp phase, const Parallel& par) {
+  for_runs(n, mask, values, par, [=](std::uint64_t s, std::uint64_t len) {
+    for (std::uint64_t j = s; j < s + len; ++j) a[j] = mul(a[j], phase);
+  });
+}
+
+void scalar_x(Amp* a, int n, int t, ControlSet cs, const Parallel& par) {
+  const std::uint64_t tb = bit(t);
+  for_runs(n, cs.mask | tb, cs.values, par, [=](std::uint64_t s, std::uint64_t len) {
+    for (std::uint64_t j = s; j < s + len; ++j) std::swap(a[j], a[j | tb]);
+  });
+}
+
+void scalar_swap(Amp* a, int n, int q0, int q1, ControlSet cs, const Parallel& par) {
+  const std::uint64_t b0 = bit(q0), b1 = bit(q1);
+  for_runs(n, cs.mask | b0 | b1, cs.values, par, [=](std::uint64_t s, std::uint64_t len) {
+    for (std::uint64_t j = s; j < s + len; ++j) std::swap(a[j | b0], a[j | b1]);
+  });
+}
+
+#if defined(QLASIM_AVX512)
+// ---- AVX-512 kernels: one __m512d holds 4 interleaved complex amplitudes (re, im, re, im, ...).
+//
+// Targets >= 2: the two members of a pair are in different vectors, a plain vertical update.
+// Targets 0 and 1: both members sit in the same vector; the partner comes from an in-register
+// permute and each lane gets its own matrix entries. Controls on qubits 0 and 1 become a lane
+// mask (lanes that fail keep their old value); controls on qubits >= 2 shape the runs.
+
+using V = __m512d;
+
+inline V load(const Amp* p) noexcept { return _mm512_loadu_pd(reinterpret_cast<const double*>(p)); }
+inline void store(Amp* p, V v) noexcept { _mm512_storeu_pd(reinterpret_cast<double*>(p), v); }
+inline V swap_ri(V v) noexcept { return _mm512_permute_pd(v, 0x55); }
+// Partner of each lane for a target on qubit 0 (lanes 0<->1, 2<->3) or qubit 1 (0<->2, 1<->3).
+inline V partner(V v, int t) noexcept {
+  return t == 0 ? _mm512_permutex_pd(v, 0x4E) : _mm512_permutexvar_pd(_mm512_set_epi64(3, 2, 1, 0, 7, 6, 5, 4), v);
+}
+// Lanes 1 and 2 trade places (SWAP of qubits 0 and 1).
+inline V swap_lanes12(V v) noexcept { return _mm512_permutexvar_pd(_mm512_set_epi64(7, 6, 3, 2, 5, 4, 1, 0), v); }
+
+// Complex coefficients per lane, as separate real and imaginary broadcasts.
+struct CV {
+  V re, im;
+};
+inline CV splat(Amp c) noexcept { return {_mm512_set1_pd(c.real()), _mm512_set1_pd(c.imag())}; }
+// c[l] for lane l = 0..3.
+inline CV lanes(const Amp c[4]) noexcept {
+  return {_mm512_set_pd(c[3].real(), c[3].real(), c[2].real(), c[2].real(), c[1].real(), c[1].real(), c[0].real(),
+                        c[0].real()),
+          _mm512_set_pd(c[3].imag(), c[3].imag(), c[2].imag(), c[2].imag(), c[1].imag(), c[1].imag(), c[0].imag(),
+                        c[0].imag())};
+}
+// c * x + d * y
+inline V cmul2(CV c, V x, CV d, V y) noexcept {
+  const V re = _mm512_fmadd_pd(c.re, x, _mm512_mul_pd(d.re, y));
+  const V im = _mm512_fmadd_pd(c.im, swap_ri(x), _mm512_mul_pd(d.im, swap_ri(y)));
+  return _mm512_fmaddsub_pd(_mm512_set1_pd(1.0), re, im);
+}
+inline V cmul(CV c, V x) noexcept { return _mm512_fmaddsub_pd(c.re, x, _mm512_mul_pd(c.im, swap_ri(x))); }
+inline V rmul2(V c, V x, V d, V y) noexcept { return _mm512_fmadd_pd(c, x, _mm512_mul_pd(d, y)); }
+
+// Double-lane mask (8 bits) of the complex lanes l = 0..3 with (l & mask) == values.
+inline __mmask8 lane_mask(std::uint64_t mask, std::uint64_t values) noexcept {
+  unsigned m = 0;
+  for (unsigned l = 0; l < 4; ++l)
+    if ((l & mask) == values) m |= 3U << (2 * l);
+  return static_cast<__mmask8>(m);
+}
+
+bool is_real(const Amp m[4]) noexcept {
+  return m[0].imag() == 0.0 && m[1].imag() == 0.0 && m[2].imag() == 0.0 && m[3].imag() == 0.0;
+}
+
+void avx_1q(Amp* a, int n, int t, const Amp m[4], ControlSet cs, const Parallel& par) {
+  const std::uint64_t hmask = cs.mask & ~std::uint64_t{3}, hvals = cs.values & ~std::uint64_t{3};
+  const __mmask8 k = lane_mask(cs.mask & 3, cs.values & 3);
+  const bool real = is_real(m);
+  if (t >= 2) {
+    const std::uint64_t tb = bit(t);
+    const CV c00 = splat(m[0]), c01 = splat(m[1]), c10 = splat(m[2]), c11 = splat(m[3]);
+    for_runs(n, hmask | tb, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
+      Amp* p0 = a + s;
+      Amp* p1 = a + (s | tb);
+      if (real) {
+        for (std::uint64_t j = 0; j < len; j += 4) {
+          const V x0 = load(p0 + j), x1 = load(p1 + j);
+          store(p0 + j, _mm512_mask_blend_pd(k, x0, rmul2(c00.re, x0, c01.re, x1)));
+          store(p1 + j, _mm512_mask_blend_pd(k, x1, rmul2(c10.re, x0, c11.re, x1)));
+        }
+      } else {
+        for (std::uint64_t j = 0; j < len; j += 4) {
+          const V x0 = load(p0 + j), x1 = load(p1 + j);
+          store(p0 + j, _mm512_mask_blend_pd(k, x0, cmul2(c00, x0, c01, x1)));
+          store(p1 + j, _mm512_mask_blend_pd(k, x1, cmul2(c10, x0, c11, x1)));
+        }
+      }
+    });
+    return;
+  }
+  // Lane l is the |0> member when its bit t is clear: self entry m00 / m11, partner entry m01 / m10.
+  Amp self[4], other[4];
+  for (unsigned l = 0; l < 4; ++l) {
+    const bool one = (l >> t) & 1U;
+    self[l] = one ? m[3] : m[0];
+    other[l] = one ? m[2] : m[1];
+  }
+  const CV cs_ = lanes(self), co = lanes(other);
+  for_runs(n, hmask, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
+    Amp* p = a + s;
+    if (real) {
+      for (std::uint64_t j = 0; j < len; j += 4) {
+        const V x = load(p + j);
+        store(p + j, _mm512_mask_blend_pd(k, x, rmul2(cs_.re, x, co.re, partner(x, t))));
+      }
+    } else {
+      for (std::uint64_t j = 0; j < len; j += 4) {
+        const V x = load(p + j);
+        store(p + j, _mm512_mask_blend_pd(k, x, cmul2(cs_, x, co, partner(x, t))));
+      }
+    }
+  });
+}
+
+void avx_diagonal(Amp* a, int n, int t, Amp d0, Amp d1, ControlSet cs, const Parallel& par) {
+  const std::uint64_t hmask = cs.mask & ~std::uint64_t{3}, hvals = cs.values & ~std::uint64_t{3};
+  const __mmask8 k = lane_mask(cs.mask & 3, cs.values & 3);
+  if (t >= 2) {
+    const std::uint64_t tb = bit(t);
+    const CV c0 = splat(d0), c1 = splat(d1);
+    for_runs(n, hmask | tb, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
+      Amp* p0 = a + s;
+      Amp* p1 = a + (s | tb);
+      for (std::uint64_t j = 0; j < len; j += 4) {
+        const V x0 = load(p0 + j), x1 = load(p1 + j);
+        store(p0 + j, _mm512_mask_blend_pd(k, x0, cmul(c0, x0)));
+        store(p1 + j, _mm512_mask_blend_pd(k, x1, cmul(c1, x1)));
+      }
+    });
+    return;
+  }
+  Amp d[4];
+  for (unsigned l = 0; l < 4; ++l) d[l] = ((l >> t) & 1U) ? d1 : d0;
+  const CV c = lanes(d);
+  for_runs(n, hmask, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
+    Amp* p = a + s;
+    for (std::uint64_t j = 0; j < len; j += 4) {
+      const V x = load(p + j);
+      store(p + j, _mm512_mask_blend_pd(k, x, cmul(c, x)));
+    }
+  });
+}
+
+void avx_phase(Amp* a, int n, std::uint64_t mask, std::uint64_t values, Amp phase, const Parallel& par) {
+  const __mmask8 k = lane_mask(mask & 3, values & 3);
+  const CV c = splat(phase);
+  for_runs(n, mask & ~std::uint64_t{3}, values & ~std::uint64_t{3}, par, [=](std::uint64_t s, std::uint64_t len) {
+    Amp* p = a + s;
+    for (std::uint64_t j = 0; j < len; j += 4) {
+      const V x = load(p + j);
+      store(p + j, _mm512_mask_blend_pd(k, x, cmul(c, x)));
+    }
+  });
+}
+
+void avx_x(Amp* a, int n, int t, ControlSet cs, const Parallel& par) {
+  const std::uint64_t hmask = cs.mask & ~std::uint64_t{3}, hvals = cs.values & ~std::uint64_t{3};
+  const __mmask8 k = lane_mask(cs.mask & 3, cs.values & 3);
+  if (t >= 2) {
+    const std::uint64_t tb = bit(t);
+    for_runs(n, hmask | tb, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
+      Amp* p0 = a + s;
+      Amp* p1 = a + (s | tb);
+      for (std::uint64_t j = 0; j < len; j += 4) {
+        const V x0 = load(p0 + j), x1 = load(p1 + j);
+        store(p0 + j, _mm512_mask_blend_pd(k, x0, x1));
+        store(p1 + j, _mm512_mask_blend_pd(k, x1, x0));
+      }
+    });
+    return;
+  }
+  for_runs(n, hmask, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
+    Amp* p = a + s;
+    for (std::uint64_t j = 0; j < len; j += 4) {
+      const V x = load(p + j);
+      store(p + j, _mm512_mask_blend_pd(k, x, partner(x, t)));
+    }
+  });
+}
+
+// SWAP with q0 < q1 (q1 >= 2 or both low).
+void avx_swap(Amp* a, int n, int q0, int q1, ControlSet cs, const Parallel& par) {
+  const std::uint64_t hmask = cs.mask & ~std::uint64_t{3}, hvals = cs.values & ~std::uint64_t{3};
+  const std::uint64_t lmask = cs.mask & 3, lvals = cs.values & 3;
+  const std::uint64_t b0 = bit(q0), b1 = bit(q1);
+  if (q0 >= 2) {
+    const __mmask8 k = lane_mask(lmask, lvals);
+    for_runs(n, hmask | b0 | b1, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
+      Amp* p0 = a + (s | b0);
+      Amp* p1 = a + (s | b1);
+      for (std::uint64_t j = 0; j < len; j += 4) {
+        const V x0 = load(p0 + j), x1 = load(p1 + j);
+        store(p0 + j, _mm512_mask_blend_pd(k, x0, x1));
+        store(p1 + j, _mm512_mask_blend_pd(k, x1, x0));
+      }
+    });
+  } else if (q1 >= 2) {
+    // Lanes with bit q0 set in the q1 = 0 vector trade with lanes with bit q0 clear in the q1 = 1 vector.
+    const __mmask8 k0 = lane_mask(lmask | b0, lvals | b0), k1 = lane_mask(lmask | b0, lvals);
+    for_runs(n, hmask | b1, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
+      Amp* p0 = a + s;
+      Amp* p1 = a + (s | b1);
+      for (std::uint64_t j = 0; j < len; j += 4) {
+        const V x0 = load(p0 + j), x1 = load(p1 + j);
+        store(p0 + j, _mm512_mask_blend_pd(k0, x0, partner(x1, q0)));
+        store(p1 + j, _mm512_mask_blend_pd(k1, x1, partner(x0, q0)));
+      }
+    });
+  } else {
+    // Qubits 0 and 1: lanes 1 and 2 trade places.
+    for_runs(n, hmask, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
+      Amp* p = a + s;
+      for (std::uint64_t j = 0; j < len; j += 4) store(p + j, swap_lanes12(load(p + j)));
+    });
+  }
+}
+
+// Dense k-qubit matrix with every target and control >= 2: four neighbouring groups at a time.
+void avx_dense(Amp* a, int n, const std::uint64_t* off, int k, const Amp* m, ControlSet cs, std::uint64_t tmask,
+               const Parallel& par) {
+  const std::uint64_t dim = std::uint64_t{1} << k;
+  for_runs(n, cs.mask | tmask, cs.values, par, [=](std::uint64_t s, std::uint64_t len) {
+    V in[64];
+    for (std::uint64_t j = 0; j < len; j += 4) {
+      Amp* base = a + s + j;
+      for (std::uint64_t r = 0; r < dim; ++r) in[r] = load(base + off[r]);
+      for (std::uint64_t r = 0; r < dim; ++r) {
+        const Amp* row = m + r * dim;
+        V re = _mm512_setzero_pd(), im = _mm512_setzero_pd();
+        for (std::uint64_t c = 0; c < dim; ++c) {
+          re = _mm512_fmadd_pd(_mm512_set1_pd(row[c].real()), in[c], re);
+          im = _mm512_fmadd_pd(_mm512_set1_pd(row[c].imag()), swap_ri(in[c]), im);
+        }
+        store(base + off[r], _mm512_fmaddsub_pd(_mm512_set1_pd(1.0), re, im));
+      }
+    }
+  });
+}
+#endif
+
+bool use_simd(int n, const Parallel& par) noexcept {
+#if defined(QLASIM_AVX512)
+  return par.simd && n >= 2;
+#else
+  (void)n;
+  (void)par;
+  return false;
+#endif
+}
+
 }  // namespace
+
+const char* simd_name() noexcept {
+#if defined(QLASIM_AVX512)
+  return "avx512";
+#else
+  return "scalar";
+#endif
+}
+
+bool simd_compiled() noexcept {
+#if defined(QLASIM_AVX512)
+  return true;
+#else
+  return false;
+#endif
+}
 
 ControlSet ControlSet::from(const std::vector<Control>& controls) noexcept {
   ControlSet cs;
@@ -29,22 +343,21 @@ BitPositions BitPositions::from_mask(std::uint64_t mask) noexcept {
 }
 
 void apply_1q(Amp* a, int n, int t, const Amp m[4], ControlSet cs, const Parallel& par) {
-  const BitPositions fixed = BitPositions::from_mask(cs.mask | bit(t));
-  const std::uint64_t count = std::uint64_t{1} << (n - fixed.count);
-  const std::uint64_t tb = bit(t), base = cs.values;
-  const Amp m00 = m[0], m01 = m[1], m10 = m[2], m11 = m[3];
-  for_each_index(count, par, [=](std::uint64_t i) {
-    const std::uint64_t i0 = fixed.insert_zeros(i) | base, i1 = i0 | tb;
-    const Amp x0 = a[i0], x1 = a[i1];
-    a[i0] = m00 * x0 + m01 * x1;
-    a[i1] = m10 * x0 + m11 * x1;
-  });
+#if defined(QLASIM_AVX512)
+  if (use_simd(n, par)) return avx_1q(a, n, t, m, cs, par);
+#endif
+  scalar_1q(a, n, t, m, cs, par);
 }
 
 void apply_basis_phase(Amp* a, int n, std::uint64_t mask, std::uint64_t values, Amp phase, const Parallel& par) {
-  const BitPositions fixed = BitPositions::from_mask(mask);
-  const std::uint64_t count = std::uint64_t{1} << (n - fixed.count);
-  for_each_index(count, par, [=](std::uint64_t i) { a[fixed.insert_zeros(i) | values] *= phase; });
+  if (std::popcount(mask) == n) {  // one amplitude: constant time
+    a[values] = mul(a[values], phase);
+    return;
+  }
+#if defined(QLASIM_AVX512)
+  if (use_simd(n, par)) return avx_phase(a, n, mask, values, phase, par);
+#endif
+  scalar_phase(a, n, mask, values, phase, par);
 }
 
 void apply_diagonal(Amp* a, int n, int t, Amp d0, Amp d1, ControlSet cs, const Parallel& par) {
@@ -52,34 +365,25 @@ void apply_diagonal(Amp* a, int n, int t, Amp d0, Amp d1, ControlSet cs, const P
     apply_basis_phase(a, n, cs.mask | bit(t), cs.values | bit(t), d1, par);
     return;
   }
-  const BitPositions fixed = BitPositions::from_mask(cs.mask | bit(t));
-  const std::uint64_t count = std::uint64_t{1} << (n - fixed.count);
-  const std::uint64_t tb = bit(t), base = cs.values;
-  for_each_index(count, par, [=](std::uint64_t i) {
-    const std::uint64_t i0 = fixed.insert_zeros(i) | base;
-    a[i0] *= d0;
-    a[i0 | tb] *= d1;
-  });
+#if defined(QLASIM_AVX512)
+  if (use_simd(n, par)) return avx_diagonal(a, n, t, d0, d1, cs, par);
+#endif
+  scalar_diagonal(a, n, t, d0, d1, cs, par);
 }
 
 void apply_x(Amp* a, int n, int t, ControlSet cs, const Parallel& par) {
-  const BitPositions fixed = BitPositions::from_mask(cs.mask | bit(t));
-  const std::uint64_t count = std::uint64_t{1} << (n - fixed.count);
-  const std::uint64_t tb = bit(t), base = cs.values;
-  for_each_index(count, par, [=](std::uint64_t i) {
-    const std::uint64_t i0 = fixed.insert_zeros(i) | base;
-    std::swap(a[i0], a[i0 | tb]);
-  });
+#if defined(QLASIM_AVX512)
+  if (use_simd(n, par)) return avx_x(a, n, t, cs, par);
+#endif
+  scalar_x(a, n, t, cs, par);
 }
 
 void apply_swap(Amp* a, int n, int q0, int q1, ControlSet cs, const Parallel& par) {
-  const BitPositions fixed = BitPositions::from_mask(cs.mask | bit(q0) | bit(q1));
-  const std::uint64_t count = std::uint64_t{1} << (n - fixed.count);
-  const std::uint64_t b0 = bit(q0), b1 = bit(q1), base = cs.values;
-  for_each_index(count, par, [=](std::uint64_t i) {
-    const std::uint64_t i00 = fixed.insert_zeros(i) | base;
-    std::swap(a[i00 | b0], a[i00 | b1]);
-  });
+  if (q0 > q1) std::swap(q0, q1);
+#if defined(QLASIM_AVX512)
+  if (use_simd(n, par)) return avx_swap(a, n, q0, q1, cs, par);
+#endif
+  scalar_swap(a, n, q0, q1, cs, par);
 }
 
 void apply_dense(Amp* a, int n, std::span<const int> targets, const Amp* m, ControlSet cs, const Parallel& par) {
@@ -91,27 +395,30 @@ void apply_dense(Amp* a, int n, std::span<const int> targets, const Amp* m, Cont
   for (std::uint64_t r = 0; r < dim; ++r)
     for (int j = 0; j < k; ++j)
       if ((r >> j) & 1U) offsets[r] |= bit(targets[static_cast<std::size_t>(j)]);
-  const BitPositions fixed = BitPositions::from_mask(cs.mask | tmask);
-  const std::uint64_t count = std::uint64_t{1} << (n - fixed.count);
-  const std::uint64_t base = cs.values;
   const std::uint64_t* off = offsets.data();
-  for_each_chunk(count, par, [=](std::uint64_t begin, std::uint64_t end) {
-    std::vector<Amp> in(dim);
-    for (std::uint64_t i = begin; i < end; ++i) {
-      const std::uint64_t b = fixed.insert_zeros(i) | base;
-      for (std::uint64_t r = 0; r < dim; ++r) in[r] = a[b | off[r]];
-      for (std::uint64_t r = 0; r < dim; ++r) {
-        Amp acc = 0.0;
-        const Amp* row = m + r * dim;
-        for (std::uint64_t c = 0; c < dim; ++c) acc += row[c] * in[c];
-        a[b | off[r]] = acc;
-      }
-    }
-  });
+#if defined(QLASIM_AVX512)
+  if (use_simd(n, par) && k <= 6 && ((cs.mask | tmask) & 3) == 0)
+    return avx_dense(a, n, off, k, m, cs, tmask, par);
+#endif
+  for_each_chunk(std::uint64_t{1} << (n - std::popcount(cs.mask | tmask)), par,
+                 [=](std::uint64_t begin, std::uint64_t end) {
+                   const BitPositions fixed = BitPositions::from_mask(cs.mask | tmask);
+                   std::vector<Amp> in(dim);
+                   for (std::uint64_t i = begin; i < end; ++i) {
+                     const std::uint64_t b = fixed.insert_zeros(i) | cs.values;
+                     for (std::uint64_t r = 0; r < dim; ++r) in[r] = a[b | off[r]];
+                     for (std::uint64_t r = 0; r < dim; ++r) {
+                       Amp acc = 0.0;
+                       const Amp* row = m + r * dim;
+                       for (std::uint64_t c = 0; c < dim; ++c) acc += mul(row[c], in[c]);
+                       a[b | off[r]] = acc;
+                     }
+                   }
+                 });
 }
 
 void scale(Amp* a, int n, Amp factor, const Parallel& par) {
-  for_each_index(std::uint64_t{1} << n, par, [=](std::uint64_t i) { a[i] *= factor; });
+  apply_basis_phase(a, n, 0, 0, factor, par);
 }
 
 }  // namespace qlasim::kernels

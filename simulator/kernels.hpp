@@ -60,4 +60,29 @@ void apply_dense(Amp* a, int n, std::span<const int> targets, const Amp* matrix,
 // Multiplies every amplitude by `factor` (global phase).
 void scale(Amp* a, int n, Amp factor, const Parallel& par);
 
+// The vector instruction set the kernels were built with: "avx512" or "scalar". Parallel::simd =
+// false selects the scalar path at run time even when vector kernels are built in.
+const char* simd_name() noexcept;
+bool simd_compiled() noexcept;
+
+// Calls body(start, length) for the indices insert_zeros(i) | values, i in [0, 2^(n - popcount
+// mask)), grouped into runs of consecutive indices; chunks handed to different threads start on
+// multiples of 8 indices.
+template <class Body>
+inline void for_runs(int n, std::uint64_t mask, std::uint64_t values, const Parallel& par, Body&& body) {
+  const BitPositions fixed = BitPositions::from_mask(mask);
+  const std::uint64_t count = std::uint64_t{1} << (n - fixed.count);
+  const int low = fixed.count ? fixed.pos[0] : 63;
+  const std::uint64_t run = low >= n - fixed.count ? count : (std::uint64_t{1} << low);
+  for_each_chunk_aligned(count, 8, par, [&](std::uint64_t begin, std::uint64_t end) {
+    std::uint64_t i = begin;
+    while (i < end) {
+      std::uint64_t len = run - (i & (run - 1));
+      if (len > end - i) len = end - i;
+      body(fixed.insert_zeros(i) | values, len);
+      i += len;
+    }
+  });
+}
+
 }  // namespace qlasim::kernels

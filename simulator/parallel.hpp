@@ -15,6 +15,9 @@ struct Parallel {
   std::uint64_t threshold = kDefaultThreshold;
   // Thread count for parallel loops; 0 = the OpenMP default (OMP_NUM_THREADS or all cores).
   int threads = 0;
+  // Use the vector kernels (AVX-512) when the build has them; false forces the portable scalar
+  // path (tests compare the two).
+  bool simd = true;
 
   static Parallel serial() { return {UINT64_MAX, 1}; }
   // Always parallel (tests use this to exercise the threaded path on small states).
@@ -62,6 +65,29 @@ inline void for_each_chunk(std::uint64_t count, const Parallel& p, Body&& body) 
 #endif
     const std::uint64_t begin = count * t / nt, end = count * (t + 1) / nt;
     body(begin, end);
+  }
+}
+
+// Like for_each_chunk, but every chunk boundary is a multiple of `align` (a power of two), so
+// vector kernels never split a vector between threads.
+template <class Body>
+inline void for_each_chunk_aligned(std::uint64_t count, std::uint64_t align, const Parallel& p, Body&& body) {
+  if (!p.runs_parallel(count) || count < 2 * align) {
+    body(std::uint64_t{0}, count);
+    return;
+  }
+  const int threads = detail::team_size(p);
+#pragma omp parallel num_threads(threads)
+  {
+#ifdef _OPENMP
+    const auto t = static_cast<std::uint64_t>(omp_get_thread_num());
+    const auto nt = static_cast<std::uint64_t>(omp_get_num_threads());
+#else
+    const std::uint64_t t = 0, nt = 1;
+#endif
+    const std::uint64_t begin = t == 0 ? 0 : (count * t / nt) & ~(align - 1);
+    const std::uint64_t end = t + 1 == nt ? count : (count * (t + 1) / nt) & ~(align - 1);
+    if (begin < end) body(begin, end);
   }
 }
 

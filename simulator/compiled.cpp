@@ -1,0 +1,266 @@
+#include "simulator/compiled.hpp"
+
+#include <bit>
+#include <cstring>
+#include <string>
+
+#include "circuit/error.hpp"
+#include "simulator/plan.hpp"
+#include "simulator/state_vector.hpp"
+
+namespace qlasim {
+namespace {
+
+using Op = CompiledCircuit::Op;
+using PKind = plan_detail::Op::Kind;
+
+enum : std::uint8_t { kMatrix, kReal, kDiagonal, kPhase, kPhaseOne, kX, kSwap, kDense };
+
+// Insert a zero bit at position t of j.
+constexpr std::uint32_t insert_zero(std::uint32_t j, std::uint32_t tb) noexcept {
+  return ((j & ~(tb - 1)) << 1) | (j & (tb - 1));
+}
+
+template <int N>
+void run_program(const Op* ops, std::size_t count, const std::complex<double>* dense, std::complex<double>* amps) {
+  constexpr std::uint32_t D = 1U << N;
+  double* a = reinterpret_cast<double*>(amps);
+  for (std::size_t k = 0; k < count; ++k) {
+    const Op& op = ops[k];
+    const std::uint32_t cm = op.cmask, cv = op.cvals;
+    switch (op.kind) {
+      case kReal: {
+        const std::uint32_t tb = 1U << op.t0;
+        const double m0 = op.m[0], m1 = op.m[1], m2 = op.m[2], m3 = op.m[3];
+        for (std::uint32_t j = 0; j < D / 2; ++j) {
+          const std::uint32_t i0 = insert_zero(j, tb), i1 = i0 | tb;
+          if ((i0 & cm) != cv) continue;
+          const double xr = a[2 * i0], xi = a[2 * i0 + 1], yr = a[2 * i1], yi = a[2 * i1 + 1];
+          a[2 * i0] = m0 * xr + m1 * yr;
+          a[2 * i0 + 1] = m0 * xi + m1 * yi;
+          a[2 * i1] = m2 * xr + m3 * yr;
+          a[2 * i1 + 1] = m2 * xi + m3 * yi;
+        }
+        break;
+      }
+      case kMatrix: {
+        const std::uint32_t tb = 1U << op.t0;
+        const double* m = op.m;
+        for (std::uint32_t j = 0; j < D / 2; ++j) {
+          const std::uint32_t i0 = insert_zero(j, tb), i1 = i0 | tb;
+          if ((i0 & cm) != cv) continue;
+          const double xr = a[2 * i0], xi = a[2 * i0 + 1], yr = a[2 * i1], yi = a[2 * i1 + 1];
+          a[2 * i0] = m[0] * xr - m[1] * xi + m[2] * yr - m[3] * yi;
+          a[2 * i0 + 1] = m[0] * xi + m[1] * xr + m[2] * yi + m[3] * yr;
+          a[2 * i1] = m[4] * xr - m[5] * xi + m[6] * yr - m[7] * yi;
+          a[2 * i1 + 1] = m[4] * xi + m[5] * xr + m[6] * yi + m[7] * yr;
+        }
+        break;
+      }
+      case kDiagonal: {
+        const std::uint32_t tb = 1U << op.t0;
+        for (std::uint32_t i = 0; i < D; ++i) {
+          if ((i & cm) != cv) continue;
+          const double* d = (i & tb) ? op.m + 2 : op.m;
+          const double xr = a[2 * i], xi = a[2 * i + 1];
+          a[2 * i] = d[0] * xr - d[1] * xi;
+          a[2 * i + 1] = d[0] * xi + d[1] * xr;
+        }
+        break;
+      }
+      case kPhase: {
+        for (std::uint32_t i = 0; i < D; ++i) {
+          if ((i & cm) != cv) continue;
+          const double xr = a[2 * i], xi = a[2 * i + 1];
+          a[2 * i] = op.m[0] * xr - op.m[1] * xi;
+          a[2 * i + 1] = op.m[0] * xi + op.m[1] * xr;
+        }
+        break;
+      }
+      case kPhaseOne: {
+        const double xr = a[2 * cv], xi = a[2 * cv + 1];
+        a[2 * cv] = op.m[0] * xr - op.m[1] * xi;
+        a[2 * cv + 1] = op.m[0] * xi + op.m[1] * xr;
+        break;
+      }
+      case kX: {
+        const std::uint32_t tb = 1U << op.t0;
+        for (std::uint32_t j = 0; j < D / 2; ++j) {
+          const std::uint32_t i0 = insert_zero(j, tb), i1 = i0 | tb;
+          if ((i0 & cm) != cv) continue;
+          const double xr = a[2 * i0], xi = a[2 * i0 + 1];
+          a[2 * i0] = a[2 * i1];
+          a[2 * i0 + 1] = a[2 * i1 + 1];
+          a[2 * i1] = xr;
+          a[2 * i1 + 1] = xi;
+        }
+        break;
+      }
+      case kSwap: {
+        const std::uint32_t b0 = 1U << op.t0, b1 = 1U << op.t1;
+        for (std::uint32_t i = 0; i < D; ++i) {
+          if ((i & (cm | b0 | b1)) != (cv | b0)) continue;
+          const std::uint32_t p = i ^ b0 ^ b1;
+          const double xr = a[2 * i], xi = a[2 * i + 1];
+          a[2 * i] = a[2 * p];
+          a[2 * i + 1] = a[2 * p + 1];
+          a[2 * p] = xr;
+          a[2 * p + 1] = xi;
+        }
+        break;
+      }
+      case kDense: {
+        const int kq = op.dense_k;
+        const std::uint32_t dim = 1U << kq;
+        const std::complex<double>* mat = dense + op.dense_offset;
+        // The row offsets (row r's bit j set -> qubit targets[j] set) are stored right after the matrix.
+        const auto* offs = reinterpret_cast<const std::uint32_t*>(mat + dim * dim);
+        std::uint32_t tmask = 0;
+        for (std::uint32_t r = 0; r < dim; ++r) tmask |= offs[r];
+        std::complex<double> in[1U << CompiledCircuit::kMaxQubits];
+        for (std::uint32_t base = 0; base < D; ++base) {
+          if ((base & (tmask | cm)) != cv) continue;
+          for (std::uint32_t r = 0; r < dim; ++r) in[r] = amps[base | offs[r]];
+          for (std::uint32_t r = 0; r < dim; ++r) {
+            double sr = 0.0, si = 0.0;
+            for (std::uint32_t c = 0; c < dim; ++c) {
+              const std::complex<double> e = mat[r * dim + c];
+              sr += e.real() * in[c].real() - e.imag() * in[c].imag();
+              si += e.real() * in[c].imag() + e.imag() * in[c].real();
+            }
+            amps[base | offs[r]] = {sr, si};
+          }
+        }
+        break;
+      }
+      default:
+        break;
+    }
+  }
+}
+
+template <int N>
+constexpr auto runner_for() {
+  return &run_program<N>;
+}
+
+void set_complex(double* m, std::complex<double> c) {
+  m[0] = c.real();
+  m[1] = c.imag();
+}
+
+}  // namespace
+
+CompiledCircuit::CompiledCircuit(const Circuit& circuit, bool fuse) : num_qubits_(circuit.num_qubits()) {
+  if (num_qubits_ > kMaxQubits)
+    throw InvalidArgument("CompiledCircuit: the circuit has " + std::to_string(num_qubits_) +
+                          " qubits, allowed at most " + std::to_string(kMaxQubits) + " (use Plan or Executor)");
+  const auto decoded = plan_detail::decode_circuit(circuit, num_qubits_, fuse);
+  ops_.reserve(decoded.size());
+  for (const auto& d : decoded) {
+    Op op;
+    op.t0 = static_cast<std::uint8_t>(d.t0);
+    op.t1 = static_cast<std::uint8_t>(d.t1);
+    op.cmask = static_cast<std::uint32_t>(d.cmask);
+    op.cvals = static_cast<std::uint32_t>(d.cvals);
+    switch (d.kind) {
+      case PKind::Matrix1: {
+        const bool real = d.m[0].imag() == 0.0 && d.m[1].imag() == 0.0 && d.m[2].imag() == 0.0 && d.m[3].imag() == 0.0;
+        if (real) {
+          op.kind = kReal;
+          for (int j = 0; j < 4; ++j) op.m[j] = d.m[j].real();
+        } else {
+          op.kind = kMatrix;
+          for (int j = 0; j < 4; ++j) set_complex(op.m + 2 * j, d.m[j]);
+        }
+        break;
+      }
+      case PKind::Diagonal1:
+        op.kind = kDiagonal;
+        set_complex(op.m, d.m[0]);
+        set_complex(op.m + 2, d.m[1]);
+        break;
+      case PKind::Phase:
+        op.kind = std::popcount(d.cmask) == num_qubits_ ? kPhaseOne : kPhase;
+        set_complex(op.m, d.m[0]);
+        break;
+      case PKind::X:
+        op.kind = kX;
+        break;
+      case PKind::Swap:
+        op.kind = kSwap;
+        break;
+      case PKind::Dense: {
+        op.kind = kDense;
+        op.dense_k = static_cast<std::uint8_t>(d.targets.size());
+        op.dense_offset = static_cast<std::uint32_t>(dense_.size());
+        std::uint32_t tmask = 0;
+        for (int t : d.targets) tmask |= 1U << t;
+        op.cmask &= ~tmask;
+        dense_.insert(dense_.end(), d.matrix.begin(), d.matrix.end());
+        // Row offsets, packed into complex slots after the matrix (two 32-bit offsets per slot).
+        const std::size_t dim = std::size_t{1} << d.targets.size();
+        std::vector<std::uint32_t> offs(dim + (dim & 1U), 0);
+        for (std::size_t r = 0; r < dim; ++r)
+          for (std::size_t j = 0; j < d.targets.size(); ++j)
+            if ((r >> j) & 1U) offs[r] |= 1U << d.targets[j];
+        const std::size_t slots = (offs.size() + 3) / 4;
+        const std::size_t at = dense_.size();
+        dense_.resize(at + slots);
+        std::memcpy(static_cast<void*>(dense_.data() + at), offs.data(), offs.size() * sizeof(std::uint32_t));
+        break;
+      }
+    }
+    ops_.push_back(op);
+  }
+  static constexpr Runner runners[] = {runner_for<0>(), runner_for<1>(), runner_for<2>(), runner_for<3>(),
+                                       runner_for<4>(), runner_for<5>(), runner_for<6>()};
+  runner_ = runners[num_qubits_];
+}
+
+void CompiledCircuit::run(std::span<std::complex<double>> amps) const {
+  if (amps.size() != dimension())
+    throw InvalidArgument("CompiledCircuit::run: got " + std::to_string(amps.size()) + " amplitudes, the circuit needs " +
+                          std::to_string(dimension()));
+  run(amps.data());
+}
+
+void CompiledCircuit::run_many(std::complex<double>* amps, std::size_t count) const noexcept {
+  const std::size_t d = dimension();
+  for (std::size_t r = 0; r < count; ++r) runner_(ops_.data(), ops_.size(), dense_.data(), amps + r * d);
+}
+
+RegisterBank::RegisterBank(int num_qubits, std::size_t count) : num_qubits_(num_qubits), count_(count) {
+  if (num_qubits < 1 || num_qubits > CompiledCircuit::kMaxQubits)
+    throw InvalidArgument("RegisterBank: num_qubits is " + std::to_string(num_qubits) + ", allowed 1.." +
+                          std::to_string(CompiledCircuit::kMaxQubits));
+  const std::uint64_t need = static_cast<std::uint64_t>(count) * (std::uint64_t{16} << num_qubits);
+  const std::uint64_t avail = StateVector::bytes_available();
+  if (avail != 0 && need > avail)
+    throw ResourceLimit("RegisterBank: " + std::to_string(count) + " registers of " + std::to_string(num_qubits) +
+                        " qubits need " + std::to_string(need) + " bytes, only " + std::to_string(avail) +
+                        " available");
+  amps_.assign(count * dimension(), 0.0);
+  for (std::size_t r = 0; r < count; ++r) amps_[r * dimension()] = 1.0;
+}
+
+void RegisterBank::check(const CompiledCircuit& c) const {
+  if (c.num_qubits() != num_qubits_)
+    throw InvalidArgument("RegisterBank: the circuit has " + std::to_string(c.num_qubits()) +
+                          " qubits, the bank's registers " + std::to_string(num_qubits_));
+}
+
+void RegisterBank::apply(const CompiledCircuit& c, std::size_t r) {
+  check(c);
+  if (r >= count_)
+    throw InvalidArgument("RegisterBank::apply: register " + std::to_string(r) + " is out of range, allowed 0.." +
+                          std::to_string(count_ - 1));
+  c.run(data(r));
+}
+
+void RegisterBank::apply_all(const CompiledCircuit& c) {
+  check(c);
+  c.run_many(amps_.data(), count_);
+}
+
+}  // namespace qlasim

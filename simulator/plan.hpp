@@ -1,0 +1,90 @@
+#pragma once
+// Plan: a unitary circuit prepared once for fast execution on big registers.
+//
+// Building a plan
+//  1. decodes every gate into a kernel operation (matrix, diagonal, X, basis phase, swap, dense);
+//  2. fuses (PlanOptions::fuse) each run of uncontrolled one-qubit gates on one qubit into a single
+//     2x2 operation, the circuit's global phase included;
+//  3. groups (PlanOptions::block) operations into cache-blocked stages. A stage has a set S of at
+//     most b qubits; the state splits into tiles of 2^|S| amplitudes (the bits outside S fixed);
+//     each tile is copied into a buffer (or used in place when S is the low qubits 0..b-1), all the
+//     stage's operations are applied to it while it sits in cache, and it is written back. An
+//     operation joins a stage when its non-diagonal targets lie in S; its controls and diagonal
+//     qubits may lie anywhere (outside S they become a per-tile condition). Operations may move
+//     past others they commute with (disjoint qubits, or both diagonal), never otherwise. Inside a
+//     tile the same grouping repeats with smaller tiles (PlanOptions::inner_block_qubits, L1).
+// The result is the same unitary as gate-by-gate execution up to rounding (tests check 1e-12).
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "circuit/circuit.hpp"
+#include "simulator/parallel.hpp"
+#include "simulator/state_vector.hpp"
+
+namespace qlasim {
+
+struct PlanOptions {
+  bool fuse = true;
+  bool block = true;
+  // Qubits per tile: 2^15 amplitudes = 512 KiB, half the 1 MiB L2 of this machine.
+  int block_qubits = 15;
+  // Qubits per inner tile: 2^11 amplitudes = 32 KiB of the 48 KiB L1 (0 = one level only).
+  int inner_block_qubits = 11;
+};
+
+namespace plan_detail {
+
+// One kernel call. Qubits are positions in the array the op runs on; gmask/gvals is a condition on
+// the global basis index bits that lie outside that array (the op is skipped where it fails).
+struct Op {
+  enum class Kind : std::uint8_t { Matrix1, Diagonal1, X, Phase, Swap, Dense };
+  Kind kind = Kind::Matrix1;
+  int t0 = 0, t1 = 0;
+  std::uint64_t cmask = 0, cvals = 0;  // controls (Phase: the basis-state mask and values)
+  std::uint64_t gmask = 0, gvals = 0;
+  Amp m[4] = {};                       // Matrix1: row-major 2x2; Diagonal1: m[0], m[1]; Phase: m[0]
+  std::vector<int> targets;            // Dense
+  std::vector<Amp> matrix;             // Dense, row-major
+};
+
+struct Step {
+  Op op;                                    // when qubits is empty
+  std::vector<int> qubits;                  // a tiled stage: the sorted positions of S in the parent array
+  std::vector<Step> inner;                  // the stage's steps, on tile-local positions 0..|S|-1
+  int low = 0;                              // S starts with positions 0..low-1 (copied as runs of 2^low)
+  std::vector<std::uint64_t> run_offsets;   // parent offset of each run of a tile
+  std::vector<std::uint64_t> outer_bits;    // parent bit of each position outside S
+  std::vector<std::uint64_t> outer_global;  // the global basis bit of each position outside S
+};
+
+// The circuit's gates as kernel ops on n qubits (global phase included as ops), with runs of
+// one-qubit gates fused when `fuse`. Throws InvalidArgument for non-unitary circuits.
+std::vector<Op> decode_circuit(const Circuit& circuit, int num_qubits, bool fuse);
+
+}  // namespace plan_detail
+
+class Plan {
+ public:
+  // Throws InvalidArgument if the circuit measures, resets or is conditioned, or if num_qubits is
+  // below the circuit's qubit count.
+  Plan(const Circuit& circuit, int num_qubits, PlanOptions options = {});
+
+  int num_qubits() const noexcept { return num_qubits_; }
+  // Top-level steps: each is one pass over the state (a tiled stage or a single kernel).
+  std::size_t num_passes() const noexcept { return steps_.size(); }
+  // Kernel operations after fusion.
+  std::size_t num_ops() const noexcept { return num_ops_; }
+  // One line per top-level step, for diagnostics.
+  std::string describe() const;
+
+  // Applies the circuit. Throws InvalidArgument if the state has a different qubit count.
+  void run(StateVector& state, const Parallel& parallel = {}) const;
+
+ private:
+  int num_qubits_;
+  std::size_t num_ops_ = 0;
+  std::vector<plan_detail::Step> steps_;
+};
+
+}  // namespace qlasim

@@ -1,0 +1,333 @@
+// Every fast path gives the plain results: the AVX-512 kernels and the portable scalar kernels
+// (Parallel::simd on and off) against the dense Kronecker reference; fused and cache-blocked plans
+// and compiled tiny-register programs against gate-by-gate execution of the same circuit on the
+// same random state; serial and forced 2-thread paths. Tolerance: 1e-12 per amplitude (states
+// have norm 1, so this is rounding, never a wrong entry). Fixed seeds throughout.
+#include <gtest/gtest.h>
+
+#include <complex>
+#include <sstream>
+#include <vector>
+
+#include "circuit/circuit.hpp"
+#include "circuit/error.hpp"
+#include "reference/dense_reference.hpp"
+#include "simulator/compiled.hpp"
+#include "simulator/executor.hpp"
+#include "simulator/kernels.hpp"
+#include "simulator/plan.hpp"
+
+using namespace qlasim;
+
+namespace {
+
+constexpr double kTol = 1e-12;
+
+struct NamedPath {
+  const char* name;
+  Parallel parallel;
+};
+
+Parallel with_simd(Parallel p, bool simd) {
+  p.simd = simd;
+  return p;
+}
+
+// Serial and forced 2-thread, each with the vector kernels and with the scalar path.
+std::vector<NamedPath> all_paths() {
+  return {{"serial/simd", with_simd(Parallel::serial(), true)},
+          {"serial/scalar", with_simd(Parallel::serial(), false)},
+          {"forced2/simd", with_simd(Parallel::forced(2), true)},
+          {"forced2/scalar", with_simd(Parallel::forced(2), false)}};
+}
+
+StateVector to_state(const ref::Vec& v, int n) {
+  StateVector s(n, Parallel::serial());
+  for (std::uint64_t i = 0; i < s.size(); ++i) s[i] = v(static_cast<Eigen::Index>(i));
+  return s;
+}
+
+double max_diff(const StateVector& s, const ref::Vec& v) {
+  double d = 0.0;
+  for (std::uint64_t i = 0; i < s.size(); ++i) d = std::max(d, std::abs(s[i] - v(static_cast<Eigen::Index>(i))));
+  return d;
+}
+
+double max_diff(const StateVector& a, const StateVector& b) {
+  double d = 0.0;
+  for (std::uint64_t i = 0; i < a.size(); ++i) d = std::max(d, std::abs(a[i] - b[i]));
+  return d;
+}
+
+// The gate-by-gate result with the scalar kernels, serial: the plain path everything is compared to.
+StateVector plain_run(const Circuit& c, const ref::Vec& v, int n) {
+  StateVector s = to_state(v, n);
+  Executor(with_simd(Parallel::serial(), false)).run(c, s);
+  return s;
+}
+
+// Applies every placement of `kind` (targets in every order, up to two controls with either value)
+// on n qubits under every path and compares with the reference. Returns failure descriptions.
+std::string check_kind(GateKind kind, int k, int n, ref::RefRng& rng, int& checked) {
+  std::ostringstream failures;
+  int failed = 0;
+  for (const auto& targets : ref::ordered_choices(n, k)) {
+    for (const auto& controls : ref::control_choices(n, targets, 2)) {
+      const Gate g = ref::make_gate(kind, targets, controls, rng);
+      Circuit c(n);
+      c.append(g);
+      const ref::Vec v = ref::random_state(n, rng);
+      const ref::Vec expected = ref::apply_gate(g, n, v);
+      for (const auto& path : all_paths()) {
+        StateVector s = to_state(v, n);
+        Executor(path.parallel).apply(s, g);
+        const double d = max_diff(s, expected);
+        ++checked;
+        if (!(d <= kTol) && failed++ < 5)
+          failures << "n=" << n << " " << ref::describe(g) << " " << path.name << ": " << d << "\n";
+      }
+    }
+  }
+  return failures.str();
+}
+
+}  // namespace
+
+TEST(FastKernels, EveryKindAndPlacementMatchesReferenceOnBothInstructionPaths) {
+  ref::RefRng rng(20261212);
+  int checked = 0;
+  for (int n : {1, 2, 3, 5}) {
+    for (GateKind kind : ref::unitary_kinds()) {
+      const int k = kind == GateKind::Swap ? 2 : 1;
+      if (k > n) continue;
+      const std::string failures = check_kind(kind, k, n, rng, checked);
+      EXPECT_TRUE(failures.empty()) << failures;
+    }
+    if (n >= 3) {
+      for (int k = 2; k <= 3; ++k) {
+        const std::string failures = check_kind(GateKind::Unitary, k, n, rng, checked);
+        EXPECT_TRUE(failures.empty()) << failures;
+      }
+    }
+  }
+  EXPECT_GT(checked, 10000);
+}
+
+TEST(FastKernels, RandomGatesOnSevenQubitsMatchReference) {
+  // Targets >= 2 with controls on qubits 0 and 1 (lane masks), long runs, dense gates on high qubits.
+  ref::RefRng rng(7);
+  const int n = 7;
+  for (int i = 0; i < 400; ++i) {
+    const Gate g = ref::random_gate(n, rng, 3, 4);
+    const ref::Vec v = ref::random_state(n, rng);
+    const ref::Vec expected = ref::apply_gate(g, n, v);
+    for (const auto& path : all_paths()) {
+      StateVector s = to_state(v, n);
+      Executor(path.parallel).apply(s, g);
+      ASSERT_LE(max_diff(s, expected), kTol) << ref::describe(g) << " " << path.name;
+    }
+  }
+}
+
+TEST(FastKernels, MultiControlledPhaseOnAllQubitsTouchesOneAmplitude) {
+  const int n = 9;
+  ref::RefRng rng(3);
+  const ref::Vec v = ref::random_state(n, rng);
+  std::vector<Qubit> controls;
+  for (int q = 0; q < n - 1; ++q) controls.push_back(q);
+  const Gate g = gates::mcz(controls, n - 1);
+  for (const auto& path : all_paths()) {
+    StateVector s = to_state(v, n);
+    Executor(path.parallel).apply(s, g);
+    for (std::uint64_t i = 0; i < s.size(); ++i) {
+      const Amp want = i == s.size() - 1 ? -v(static_cast<Eigen::Index>(i)) : v(static_cast<Eigen::Index>(i));
+      ASSERT_EQ(s[i], want) << "index " << i << " " << path.name;
+    }
+  }
+}
+
+namespace {
+
+// Grover iteration as the QLA compiler describes it: oracle X's, MCZ, X's, then H X MCZ X H.
+Circuit grover(int n, std::uint64_t marked) {
+  Circuit c(n);
+  std::vector<Qubit> controls;
+  for (int q = 0; q < n - 1; ++q) controls.push_back(q);
+  for (int q = 0; q < n; ++q) c.append(gates::h(q));
+  for (int q = 0; q < n; ++q)
+    if (!((marked >> q) & 1U)) c.append(gates::x(q));
+  c.append(gates::mcz(controls, n - 1));
+  for (int q = 0; q < n; ++q)
+    if (!((marked >> q) & 1U)) c.append(gates::x(q));
+  for (int q = 0; q < n; ++q) c.append(gates::h(q));
+  for (int q = 0; q < n; ++q) c.append(gates::x(q));
+  c.append(gates::mcz(controls, n - 1));
+  for (int q = 0; q < n; ++q) c.append(gates::x(q));
+  for (int q = 0; q < n; ++q) c.append(gates::h(q));
+  return c;
+}
+
+void expect_plan_matches(const Circuit& c, int n, PlanOptions opts, ref::RefRng& rng, const std::string& what) {
+  const ref::Vec v = ref::random_state(n, rng);
+  const StateVector want = plain_run(c, v, n);
+  const Plan plan(c, n, opts);
+  for (const auto& path : all_paths()) {
+    StateVector s = to_state(v, n);
+    plan.run(s, path.parallel);
+    ASSERT_LE(max_diff(s, want), kTol) << what << " " << path.name << " fuse=" << opts.fuse
+                                      << " block=" << opts.block << " b=" << opts.block_qubits << "/"
+                                      << opts.inner_block_qubits << "\n"
+                                      << plan.describe();
+  }
+}
+
+}  // namespace
+
+TEST(Plan, RandomCircuitsMatchGateByGate) {
+  ref::RefRng rng(11);
+  const PlanOptions variants[] = {
+      {false, false, 15, 11},  // decode only
+      {true, false, 15, 11},   // fusion only
+      {false, true, 5, 0},     // blocking only, one level, tiny tiles so most gates tile
+      {true, true, 6, 5},      // both, two levels
+      {true, true, 7, 5},
+  };
+  for (int n : {5, 7, 9, 11}) {
+    for (int rep = 0; rep < 4; ++rep) {
+      Circuit c = ref::random_circuit(n, 60, rng, 2);
+      c.add_global_phase(0.37 * rep);
+      for (const auto& opts : variants) expect_plan_matches(c, n, opts, rng, "random n=" + std::to_string(n));
+    }
+  }
+}
+
+TEST(Plan, OneQubitHeavyCircuitsMatchGateByGate) {
+  // Long runs of one-qubit gates (what fusion merges) mixed with controlled gates and swaps.
+  ref::RefRng rng(12);
+  const int n = 10;
+  for (int rep = 0; rep < 6; ++rep) {
+    Circuit c(n);
+    for (int i = 0; i < 120; ++i) {
+      const int r = ref::random_int(rng, 0, 9);
+      const int a = ref::random_int(rng, 0, n - 1), b = (a + ref::random_int(rng, 1, n - 1)) % n;
+      if (r < 6)
+        c.append(ref::make_gate(ref::unitary_kinds()[static_cast<std::size_t>(ref::random_int(rng, 0, 16))], {a}, {},
+                                rng));
+      else if (r == 6)
+        c.append(gates::cx(a, b));
+      else if (r == 7)
+        c.append(gates::swap(a, b));
+      else if (r == 8)
+        c.append(gates::crz(ref::random_angle(rng), a, b));
+      else
+        c.append(gates::cp(ref::random_angle(rng), a, b));
+    }
+    expect_plan_matches(c, n, {true, true, 6, 5}, rng, "1q-heavy");
+    expect_plan_matches(c, n, {true, false, 15, 11}, rng, "1q-heavy");
+  }
+}
+
+TEST(Plan, GroverIterationMatchesAndIsBlocked) {
+  ref::RefRng rng(13);
+  for (int n : {8, 12}) {
+    const Circuit c = grover(n, 0b10110101 & ((1U << n) - 1));
+    expect_plan_matches(c, n, {true, true, 6, 5}, rng, "grover n=" + std::to_string(n));
+    expect_plan_matches(c, n, {false, true, 6, 0}, rng, "grover n=" + std::to_string(n));
+    // 5n + 2 gates; blocking must need far fewer passes over the state than gates.
+    const Plan plan(c, n, {true, true, 6, 5});
+    EXPECT_LT(plan.num_passes(), c.size() / 4) << plan.describe();
+  }
+}
+
+TEST(Plan, RejectsNonUnitaryAndWrongSizes) {
+  Circuit c(2, 1);
+  c.append(gates::h(0)).append(gates::measure(0, 0));
+  EXPECT_THROW(Plan(c, 2), InvalidArgument);
+  Circuit u(3);
+  u.append(gates::h(2));
+  EXPECT_THROW(Plan(u, 2), InvalidArgument);
+  const Plan p(u, 4);
+  StateVector s(3);
+  EXPECT_THROW(p.run(s), InvalidArgument);
+}
+
+TEST(CompiledCircuit, RandomCircuitsMatchGateByGate) {
+  ref::RefRng rng(21);
+  for (int n = 1; n <= CompiledCircuit::kMaxQubits; ++n) {
+    for (int rep = 0; rep < 20; ++rep) {
+      Circuit c = ref::random_circuit(n, 40, rng, 3);
+      c.add_global_phase(0.1 * rep);
+      const ref::Vec v = ref::random_state(n, rng);
+      const StateVector want = plain_run(c, v, n);
+      for (bool fuse : {false, true}) {
+        const CompiledCircuit cc(c, fuse);
+        std::vector<Amp> a(v.data(), v.data() + v.size());
+        cc.run(std::span<Amp>(a));
+        double d = 0.0;
+        for (std::size_t i = 0; i < a.size(); ++i) d = std::max(d, std::abs(a[i] - want[i]));
+        ASSERT_LE(d, kTol) << "n=" << n << " rep=" << rep << " fuse=" << fuse;
+      }
+    }
+  }
+}
+
+TEST(CompiledCircuit, GroverOnTinyRegistersAndProbabilities) {
+  for (int n = 2; n <= 5; ++n) {
+    const std::uint64_t marked = (std::uint64_t{1} << n) - 2;
+    const Circuit c = grover(n, marked);  // preparation included
+    const CompiledCircuit cc(c);
+    std::vector<Amp> a(std::size_t{1} << n);
+    set_zero_state(a.data(), n);
+    cc.run(a.data());
+    std::vector<double> p(a.size());
+    probabilities(a.data(), n, p.data());
+    // One Grover iteration from the uniform state gives the marked action sin^2(3 theta) with
+    // sin theta = 2^(-n/2) (textbook amplitude amplification).
+    const double theta = std::asin(std::pow(2.0, -n / 2.0));
+    EXPECT_NEAR(p[marked], std::pow(std::sin(3 * theta), 2), 1e-12) << "n=" << n;
+    double total = 0.0;
+    for (double x : p) total += x;
+    EXPECT_NEAR(total, 1.0, 1e-12);
+  }
+}
+
+TEST(CompiledCircuit, RegisterBankMatchesSingleRegisters) {
+  ref::RefRng rng(31);
+  const int n = 3;
+  const Circuit c = ref::random_circuit(n, 30, rng, 2);
+  const CompiledCircuit cc(c);
+  RegisterBank bank(n, 17);
+  for (std::size_t r = 0; r < bank.size(); ++r) {
+    const ref::Vec v = ref::random_state(n, rng);
+    for (std::size_t i = 0; i < bank.dimension(); ++i) bank.data(r)[i] = v(static_cast<Eigen::Index>(i));
+  }
+  std::vector<std::vector<Amp>> before;
+  for (std::size_t r = 0; r < bank.size(); ++r)
+    before.emplace_back(bank.amplitudes(r).begin(), bank.amplitudes(r).end());
+  bank.apply_all(cc);
+  bank.apply(cc, 5);  // register 5 twice
+  for (std::size_t r = 0; r < bank.size(); ++r) {
+    std::vector<Amp> a = before[r];
+    cc.run(a.data());
+    if (r == 5) cc.run(a.data());
+    for (std::size_t i = 0; i < a.size(); ++i) ASSERT_EQ(bank.data(r)[i], a[i]) << "register " << r;
+  }
+  bank.reset(2);
+  EXPECT_EQ(bank.data(2)[0], Amp(1.0));
+  EXPECT_EQ(bank.data(2)[1], Amp(0.0));
+}
+
+TEST(CompiledCircuit, RejectsWhatItCannotRun) {
+  EXPECT_THROW(CompiledCircuit(Circuit(CompiledCircuit::kMaxQubits + 1)), InvalidArgument);
+  Circuit m(1, 1);
+  m.append(gates::measure(0, 0));
+  EXPECT_THROW(CompiledCircuit{m}, InvalidArgument);
+  const CompiledCircuit cc(Circuit(2));
+  std::vector<Amp> wrong(3);
+  EXPECT_THROW(cc.run(std::span<Amp>(wrong)), InvalidArgument);
+  EXPECT_THROW(RegisterBank(0, 4), InvalidArgument);
+  RegisterBank bank(3, 2);
+  EXPECT_THROW(bank.apply_all(cc), InvalidArgument);
+  const CompiledCircuit c3(Circuit(3));
+  EXPECT_THROW(bank.apply(c3, 2), InvalidArgument);
+}
