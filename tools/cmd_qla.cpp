@@ -1,8 +1,132 @@
-// qlasim learn: the QLA learner on gridworlds. Registered here by issue 4.
+// qlasim learn: the QLA learner on gridworlds (issue 4). Option parsing and printing only; the work
+// is in qla/experiment.hpp.
+#include <unistd.h>
+
+#include <cstdio>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "qla/experiment.hpp"
 #include "tools/commands.hpp"
 
 namespace qlasim::cli {
+namespace {
 
-void add_qla_commands(CLI::App& /*app*/) {}
+struct LearnOptions {
+  qla::ExperimentConfig cfg;
+  double k = 0, alpha = 0, epsilon = 0, max_phase = 0;
+  std::string measure = "probabilities";
+  std::string out = "out/learn";
+  std::string dump;
+  bool json = false;
+  bool quiet = false;
+};
+
+// A bar on a terminal; on a pipe or file, a line at every 10% for runs of 20000 episodes or more.
+class ProgressPrinter {
+ public:
+  explicit ProgressPrinter(bool quiet) : tty_(isatty(STDERR_FILENO) == 1), quiet_(quiet) {}
+  void operator()(std::uint64_t done, std::uint64_t total) {
+    if (quiet_ || total == 0) return;
+    const int percent = static_cast<int>(100 * done / total);
+    if (tty_) {
+      const int width = 40, filled = width * percent / 100;
+      std::fprintf(stderr, "\r[%s%s] %3d%% (%llu/%llu episodes)", std::string(static_cast<std::size_t>(filled), '#').c_str(),
+                   std::string(static_cast<std::size_t>(width - filled), '.').c_str(), percent,
+                   static_cast<unsigned long long>(done), static_cast<unsigned long long>(total));
+      if (done == total) std::fprintf(stderr, "\n");
+    } else if (total >= 20000 && percent / 10 > last_decile_) {
+      last_decile_ = percent / 10;
+      std::fprintf(stderr, "learn: %d%% (%llu/%llu episodes)\n", percent, static_cast<unsigned long long>(done),
+                   static_cast<unsigned long long>(total));
+    }
+  }
+
+ private:
+  bool tty_, quiet_;
+  int last_decile_ = 0;
+};
+
+void run_learn(const LearnOptions& o, const CLI::App& cmd) {
+  qla::ExperimentConfig cfg = o.cfg;
+  if (cmd.count("--k")) cfg.k = o.k;
+  if (cmd.count("--alpha")) cfg.alpha = o.alpha;
+  if (cmd.count("--epsilon")) cfg.epsilon = o.epsilon;
+  if (cmd.count("--max-phase")) cfg.max_phase = o.max_phase;
+  cfg.measure = o.measure == "shots" ? qla::MeasureMode::Shots : qla::MeasureMode::Probabilities;
+  ProgressPrinter printer(o.quiet);
+  const qla::ExperimentResult res =
+      qla::run_experiment(cfg, [&](std::uint64_t d, std::uint64_t t) { printer(d, t); }, o.dump);
+  const std::string csv = o.out + "/learn.csv";
+  const std::string json = qla::to_json(res);
+  const std::string table = qla::to_table(res);
+  qla::write_file_atomic(csv, qla::to_csv(res));
+  qla::write_file_atomic(o.out + "/summary.json", json);
+  qla::write_file_atomic(o.out + "/summary.txt", table);
+  if (o.json) {
+    std::cout << json;
+  } else {
+    std::cout << table << "\nwrote " << csv << ", " << o.out << "/summary.json, " << o.out << "/summary.txt";
+    if (!o.dump.empty()) std::cout << "; circuits in " << o.dump;
+    std::cout << "\n";
+  }
+}
+
+}  // namespace
+
+void add_qla_commands(CLI::App& app) {
+  auto opts = std::make_shared<LearnOptions>();
+  opts->cfg.agents.clear();
+  CLI::App* cmd = app.add_subcommand(
+      "learn",
+      "Run learning agents on a gridworld: qla (the paper), qla-phase, qla-parallel, td (Q-learning), sarsa.\n"
+      "Every register update is compiled to gates and executed on the simulator. Writes OUT/learn.csv\n"
+      "(agent,seed,episode,steps,return,grover_iterations,gates_executed), OUT/summary.json and\n"
+      "OUT/summary.txt, and prints the summary table (or the JSON with --json). See docs/qla.md.");
+  cmd->add_option("--map", opts->cfg.map, "Built-in map (paper13, paper20, open13) or a map file")
+      ->capture_default_str();
+  cmd->add_option("--agent", opts->cfg.agents, "Agent to run (repeatable): qla, qla-phase, qla-parallel, td, sarsa")
+      ->check(CLI::IsMember({"qla", "qla-phase", "qla-parallel", "td", "sarsa"}))
+      ->required();
+  cmd->add_option("--episodes", opts->cfg.episodes, "Episodes per run")->capture_default_str()->check(CLI::Range(1, 10'000'000));
+  cmd->add_option("--seeds", opts->cfg.seeds, "Independent runs (seeds) per agent")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100'000));
+  cmd->add_option("--seed", opts->cfg.seed, "First seed; runs use SEED, SEED+1, ...")->capture_default_str();
+  cmd->add_option("--k", opts->k,
+                  "qla: L = int(k (r + V(s'))) (default 0.05); qla-phase/qla-parallel: phase = k |TD error| "
+                  "radians (default 0.05)");
+  cmd->add_option("--alpha", opts->alpha, "Learning rate (defaults: qla 0.06, qla-phase 0.1, td/sarsa 0.1)")
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--max-phase", opts->max_phase, "qla-phase/qla-parallel: largest phase of one update (default 1.0)")
+      ->check(CLI::Range(0.0, 3.141592653589793));
+  cmd->add_option("--gamma", opts->cfg.gamma, "Discount factor")->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--epsilon", opts->epsilon, "td/sarsa: epsilon-greedy exploration (default 0.01)")
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--actions", opts->cfg.actions, "4 (up/down/left/right: 2-qubit registers) or 8 (with diagonals: 3 qubits)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({4, 8}));
+  cmd->add_option("--measure", opts->measure,
+                  "Action selection: probabilities (sample |C_a|^2) or shots (re-run the accumulated circuit from "
+                  "|0..0> and measure once; slower, same distribution)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"probabilities", "shots"}));
+  cmd->add_option("--max-steps", opts->cfg.max_steps, "Step cap per episode")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100'000'000));
+  cmd->add_option("--threads", opts->cfg.threads, "Worker threads over the (agent, seed) runs; 0 = all cores. "
+                                                 "Results do not depend on it")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1024));
+  cmd->add_option("--out", opts->out, "Output folder for learn.csv, summary.json, summary.txt")->capture_default_str();
+  cmd->add_flag("--json", opts->json, "Print the summary as JSON instead of the table");
+  cmd->add_option("--dump-circuits", opts->dump,
+                  "Write every state's accumulated register circuit as OpenQASM 2 to "
+                  "DIR/<agent>/seed-<seed>/r<row>-c<col>.qasm at the end of each run");
+  cmd->add_flag("--quiet", opts->quiet, "No progress output on stderr");
+  cmd->callback([opts, cmd] { run_learn(*opts, *cmd); });
+}
 
 }  // namespace qlasim::cli

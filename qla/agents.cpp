@@ -1,0 +1,226 @@
+#include "qla/agents.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+
+#include "circuit/error.hpp"
+
+namespace qlasim::qla {
+
+int grover_lmax(std::uint64_t actions) {
+  if (actions < 2) throw InvalidArgument("grover_lmax: actions is " + std::to_string(actions) + ", allowed at least 2");
+  const double theta = std::asin(1.0 / std::sqrt(static_cast<double>(actions)));
+  return static_cast<int>(robust_floor(std::numbers::pi / (4.0 * theta) - 0.5));
+}
+
+long long robust_floor(double x) noexcept {
+  return static_cast<long long>(std::floor(x + 1e-9 * std::max(1.0, std::abs(x))));
+}
+
+namespace {
+
+std::string show(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+void check_settings(std::string_view name, const AgentSettings& st) {
+  auto bad = [&](const char* what, double v, const char* allowed) {
+    throw InvalidArgument("agent " + std::string(name) + ": " + what + " is " + show(v) + ", allowed " + allowed);
+  };
+  if (!(st.alpha > 0.0 && st.alpha <= 1.0)) bad("alpha", st.alpha, "(0, 1]");
+  if (!(st.gamma >= 0.0 && st.gamma <= 1.0)) bad("gamma", st.gamma, "[0, 1]");
+  if (!(st.epsilon >= 0.0 && st.epsilon <= 1.0)) bad("epsilon", st.epsilon, "[0, 1]");
+  if (!(st.k >= 0.0 && std::isfinite(st.k))) bad("k", st.k, "a finite value >= 0");
+  if (!(st.max_phase > 0.0 && st.max_phase <= std::numbers::pi)) bad("max_phase", st.max_phase, "(0, pi]");
+}
+
+// Register-based agents: a V table and one action register per state.
+class RegisterAgent : public Agent {
+ public:
+  RegisterAgent(const Gridworld& w, const AgentSettings& st)
+      : world_(w), st_(st), v_(static_cast<std::size_t>(w.num_states()), 0.0),
+        bank_(w.num_states(), w.num_actions(), st.keep_history || st.measure == MeasureMode::Shots) {}
+
+  int begin_episode(int s, Rng& rng) override { return select(s, rng); }
+  int greedy(int s) const override { return bank_.most_probable(s); }
+  const RegisterBank* registers() const noexcept override { return &bank_; }
+
+ protected:
+  int select(int s, Rng& rng) {
+    if (st_.measure == MeasureMode::Probabilities) return bank_.sample(s, rng);
+    std::uint64_t gates = 0;
+    const int a = bank_.sample_shot(s, rng, gates);
+    counters_.gates += gates;
+    return a;
+  }
+  void apply(int s, const UpdateKey& key) {
+    const std::uint32_t id = bank_.update_id(key);
+    const CompiledUpdate& u = bank_.update(id);
+    counters_.gates += bank_.apply(s, id);
+    ++counters_.updates;
+    counters_.iterations += key.count;
+    counters_.update_gates += u.gates;
+    counters_.update_depth += u.depth;
+  }
+  double value(const Transition& t) const { return t.done ? 0.0 : v_[static_cast<std::size_t>(t.next)]; }
+
+  const Gridworld& world_;
+  AgentSettings st_;
+  std::vector<double> v_;
+  RegisterBank bank_;
+};
+
+// The paper's QLA: TD(0) on V, then L = int(k (r + V(s'))) plain Grover iterations, capped at L_max.
+class QlaAgent final : public RegisterAgent {
+ public:
+  QlaAgent(const Gridworld& w, const AgentSettings& st)
+      : RegisterAgent(w, st), lmax_(grover_lmax(static_cast<std::uint64_t>(w.num_actions()))) {}
+  std::string_view name() const noexcept override { return "qla"; }
+  int step(int s, int a, const Transition& t, Rng& rng) override {
+    double& vs = v_[static_cast<std::size_t>(s)];
+    vs += st_.alpha * (t.reward + st_.gamma * value(t) - vs);
+    const long long L = std::min<long long>(robust_floor(st_.k * (t.reward + value(t))), lmax_);
+    if (L >= 1) apply(s, UpdateKey{static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(L), false, 0, 0});
+    return t.done ? 0 : select(t.next, rng);
+  }
+
+ private:
+  int lmax_;
+};
+
+// qla-phase: one phase-generalised iteration per step whose phases come from the TD error
+// delta = r + gamma V(s') - V(s) (docs/qla.md):
+//   x = min(max_phase, k |delta|) * (1 - p_a if delta > 0 else p_a), quantised to pi/64;
+//   delta > 0: phi = varphi = x   (amplifies a: Long's phase matching)
+//   delta < 0: phi = x, varphi = -x (attenuates a)
+class QlaPhaseAgent : public RegisterAgent {
+ public:
+  using RegisterAgent::RegisterAgent;
+  std::string_view name() const noexcept override { return "qla-phase"; }
+  int step(int s, int a, const Transition& t, Rng& rng) override {
+    learn(s, a, t);
+    return t.done ? 0 : select(t.next, rng);
+  }
+
+ protected:
+  void learn(int s, int a, const Transition& t) {
+    double& vs = v_[static_cast<std::size_t>(s)];
+    const double delta = t.reward + st_.gamma * value(t) - vs;
+    vs += st_.alpha * delta;
+    const double p = bank_.probability(s, a);
+    const double x = std::min(st_.max_phase, st_.k * std::abs(delta)) * (delta > 0.0 ? 1.0 - p : p);
+    const auto level = static_cast<int>(std::lround(x / std::numbers::pi * kPhaseLevels));
+    if (level <= 0) return;
+    apply(s, UpdateKey{static_cast<std::uint32_t>(a), 1, true, level, delta > 0.0 ? level : -level});
+  }
+};
+
+// qla-parallel: the quantum computer's state register is in superposition, so every state's
+// register is observed and updated at every step. Simulated here as a sweep: after the robot's own
+// transition, every other free non-goal state samples an action from its register, takes the
+// model's transition and gets the qla-phase update. Episodes and steps are the robot's own.
+class QlaParallelAgent final : public QlaPhaseAgent {
+ public:
+  QlaParallelAgent(const Gridworld& w, const AgentSettings& st) : QlaPhaseAgent(w, st) {
+    for (int s = 0; s < w.num_states(); ++s)
+      if (!w.is_wall(s) && s != w.goal()) sweep_.push_back(s);
+  }
+  std::string_view name() const noexcept override { return "qla-parallel"; }
+  int step(int s, int a, const Transition& t, Rng& rng) override {
+    learn(s, a, t);
+    for (int u : sweep_) {
+      if (u == s) continue;
+      const int b = bank_.sample(u, rng);
+      learn(u, b, world_.step(u, b));
+    }
+    return t.done ? 0 : select(t.next, rng);
+  }
+
+ private:
+  std::vector<int> sweep_;
+};
+
+// Tabular TD control with epsilon-greedy exploration (random tie-breaking): Q-learning or Sarsa.
+class TdAgent final : public Agent {
+ public:
+  TdAgent(const Gridworld& w, const AgentSettings& st, bool sarsa)
+      : st_(st), sarsa_(sarsa), actions_(w.num_actions()),
+        q_(static_cast<std::size_t>(w.num_states() * w.num_actions()), 0.0) {}
+  std::string_view name() const noexcept override { return sarsa_ ? "sarsa" : "td"; }
+  int begin_episode(int s, Rng& rng) override { return choose(s, rng); }
+  int step(int s, int a, const Transition& t, Rng& rng) override {
+    double& q = q_[index(s, a)];
+    if (t.done) {
+      q += st_.alpha * (t.reward - q);
+      return 0;
+    }
+    const int next = choose(t.next, rng);
+    const double bootstrap = sarsa_ ? q_[index(t.next, next)] : q_[index(t.next, greedy(t.next))];
+    q += st_.alpha * (t.reward + st_.gamma * bootstrap - q);
+    return next;
+  }
+  int greedy(int s) const override {
+    int best = 0;
+    for (int a = 1; a < actions_; ++a)
+      if (q_[index(s, a)] > q_[index(s, best)]) best = a;
+    return best;
+  }
+
+ private:
+  std::size_t index(int s, int a) const { return static_cast<std::size_t>(s * actions_ + a); }
+  int choose(int s, Rng& rng) const {
+    if (st_.epsilon > 0.0 && uniform01(rng) < st_.epsilon)
+      return static_cast<int>(uniform01(rng) * actions_);
+    const double best = q_[index(s, greedy(s))];
+    int ties = 0;
+    for (int a = 0; a < actions_; ++a) ties += q_[index(s, a)] == best ? 1 : 0;
+    int pick = ties > 1 ? static_cast<int>(uniform01(rng) * ties) : 0;
+    for (int a = 0; a < actions_; ++a)
+      if (q_[index(s, a)] == best && pick-- == 0) return a;
+    return greedy(s);
+  }
+
+  AgentSettings st_;
+  bool sarsa_;
+  int actions_;
+  std::vector<double> q_;
+};
+
+}  // namespace
+
+std::vector<std::string> agent_names() { return {"qla", "qla-phase", "qla-parallel", "td", "sarsa"}; }
+
+bool is_register_agent(std::string_view name) { return name.starts_with("qla"); }
+
+AgentSettings default_settings(std::string_view name) {
+  AgentSettings st;
+  if (name == "qla") {
+    st.alpha = 0.06;  // the 2008 paper's QRL alpha
+    st.k = 0.05;
+  } else if (name == "qla-phase" || name == "qla-parallel") {
+    st.alpha = 0.1;
+    st.k = 0.05;
+    st.max_phase = 1.0;
+  } else {
+    st.alpha = 0.1;
+  }
+  return st;
+}
+
+std::unique_ptr<Agent> make_agent(std::string_view name, const Gridworld& world, const AgentSettings& st) {
+  check_settings(name, st);
+  if (name == "qla") return std::make_unique<QlaAgent>(world, st);
+  if (name == "qla-phase") return std::make_unique<QlaPhaseAgent>(world, st);
+  if (name == "qla-parallel") return std::make_unique<QlaParallelAgent>(world, st);
+  if (name == "td") return std::make_unique<TdAgent>(world, st, false);
+  if (name == "sarsa") return std::make_unique<TdAgent>(world, st, true);
+  std::string names;
+  for (const auto& n : agent_names()) names += (names.empty() ? "" : ", ") + n;
+  throw InvalidArgument("unknown agent '" + std::string(name) + "', allowed " + names);
+}
+
+}  // namespace qlasim::qla

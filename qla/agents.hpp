@@ -1,0 +1,72 @@
+#pragma once
+// The learners: qla (the paper), qla-phase (phase-generalised reinforcement), qla-parallel (the
+// paper's "theoretical quantum computer" estimate), td (Q-learning) and sarsa. docs/qla.md
+// explains each one and the choice of its defaults.
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "qla/gridworld.hpp"
+#include "qla/register.hpp"
+#include "simulator/random.hpp"
+
+namespace qlasim::qla {
+
+enum class MeasureMode { Probabilities, Shots };
+
+// L_max = floor(pi / (4 theta) - 1/2) with sin(theta) = 1/sqrt(actions), computed with a
+// tolerance: in double precision the bracket is 0.9999999999999998 for 4 actions, and a plain
+// floor would give 0 (nothing would ever be learned).
+int grover_lmax(std::uint64_t actions);
+// floor(x) that treats values within 1e-9 (relative) below an integer as that integer.
+long long robust_floor(double x) noexcept;
+
+struct AgentSettings {
+  double alpha = 0.1;
+  double gamma = 0.99;
+  double epsilon = 0.01;   // td, sarsa
+  double k = 0.05;         // qla: L = int(k (r + V(s'))); qla-phase: phase = k |delta| (radians)
+  double max_phase = 1.0;  // qla-phase: largest phase of one update (radians)
+  MeasureMode measure = MeasureMode::Probabilities;
+  bool keep_history = false;  // keep every register's update sequence (for --dump-circuits)
+};
+
+// Per-run counters, reset by the experiment at each episode through episode_*.
+struct AgentCounters {
+  std::uint64_t updates = 0;          // register updates (each is L >= 1 iterations)
+  std::uint64_t iterations = 0;       // Grover iterations applied
+  std::uint64_t gates = 0;            // gates executed on the simulator (updates and shot re-runs)
+  std::uint64_t update_gates = 0;     // gates of the updates only
+  std::uint64_t update_depth = 0;     // sum of the depths of the updates
+};
+
+class Agent {
+ public:
+  virtual ~Agent() = default;
+  virtual std::string_view name() const noexcept = 0;
+  // The first action of an episode starting in s.
+  virtual int begin_episode(int s, Rng& rng) = 0;
+  // Learns from (s, a, t) and returns the action to take in t.next (ignored when t.done).
+  virtual int step(int s, int a, const Transition& t, Rng& rng) = 0;
+  // The greedy policy used for convergence: most probable action (registers) or argmax Q.
+  virtual int greedy(int s) const = 0;
+  // The registers of a register-based agent, nullptr otherwise.
+  virtual const RegisterBank* registers() const noexcept { return nullptr; }
+  const AgentCounters& counters() const noexcept { return counters_; }
+
+ protected:
+  AgentCounters counters_;
+};
+
+// The agents `learn --agent` accepts.
+std::vector<std::string> agent_names();
+bool is_register_agent(std::string_view name);
+// The defaults of an agent (alpha, k, max_phase differ per agent; see docs/qla.md).
+AgentSettings default_settings(std::string_view name);
+// Throws InvalidArgument for an unknown name or settings out of range.
+std::unique_ptr<Agent> make_agent(std::string_view name, const Gridworld& world, const AgentSettings& settings);
+
+}  // namespace qlasim::qla

@@ -1,0 +1,363 @@
+#include "qla/experiment.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "circuit/error.hpp"
+#include "circuit/qasm/qasm.hpp"
+
+namespace qlasim::qla {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::uint64_t splitmix64(std::uint64_t x) noexcept {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+std::uint64_t fnv1a(std::string_view s) noexcept {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (unsigned char c : s) h = (h ^ c) * 0x100000001b3ULL;
+  return h;
+}
+
+AgentSettings settings_for(const std::string& name, const ExperimentConfig& cfg) {
+  AgentSettings st = default_settings(name);
+  if (cfg.alpha) st.alpha = *cfg.alpha;
+  if (cfg.k) st.k = *cfg.k;
+  if (cfg.epsilon) st.epsilon = *cfg.epsilon;
+  if (cfg.max_phase) st.max_phase = *cfg.max_phase;
+  st.gamma = cfg.gamma;
+  st.measure = cfg.measure;
+  st.keep_history = cfg.keep_history;
+  return st;
+}
+
+void dump_registers(const RegisterBank& bank, const Gridworld& world, const std::filesystem::path& dir) {
+  std::filesystem::create_directories(dir);
+  for (int s = 0; s < world.num_states(); ++s) {
+    if (world.is_wall(s) || s == world.goal()) continue;
+    std::ostringstream name;
+    name << 'r' << world.row(s) << "-c" << world.col(s) << ".qasm";
+    std::string text = "// qlasim learn: accumulated circuit of the action register of cell (" +
+                       std::to_string(world.row(s)) + "," + std::to_string(world.col(s)) + ") of map " +
+                       world.name() + "\n";
+    text += qasm::to_qasm2(bank.accumulated_circuit(s));
+    write_file_atomic((dir / name.str()).string(), text);
+  }
+}
+
+RunResult run_one(const std::string& agent_name, const AgentSettings& st, const Gridworld& world,
+                  const ExperimentConfig& cfg, std::uint64_t seed, std::atomic<std::uint64_t>& done,
+                  const std::string& dump_dir) {
+  const auto t0 = Clock::now();
+  RunResult r;
+  r.agent = agent_name;
+  r.seed = seed;
+  Rng rng(splitmix64(seed) ^ fnv1a(agent_name));
+  auto agent = make_agent(agent_name, world, st);
+  r.episodes.reserve(static_cast<std::size_t>(cfg.episodes));
+  int last_failure = 0;  // the last episode (1-based) after which the greedy path was not optimal
+  for (int e = 1; e <= cfg.episodes; ++e) {
+    const AgentCounters before = agent->counters();
+    EpisodeRecord rec;
+    int s = world.start();
+    int a = agent->begin_episode(s, rng);
+    for (;;) {
+      const Transition t = world.step(s, a);
+      ++rec.steps;
+      rec.ret += t.reward;
+      const int next = agent->step(s, a, t, rng);
+      if (t.done || rec.steps >= cfg.max_steps) break;
+      s = t.next;
+      a = next;
+    }
+    rec.iterations = agent->counters().iterations - before.iterations;
+    rec.gates = agent->counters().gates - before.gates;
+    r.episodes.push_back(rec);
+    if (!greedy_is_optimal(*agent, world)) last_failure = e;
+    done.fetch_add(1, std::memory_order_relaxed);
+  }
+  if (last_failure < cfg.episodes) r.converged = last_failure + 1;
+  r.totals = agent->counters();
+  if (const RegisterBank* bank = agent->registers()) {
+    for (int s = 0; s < world.num_states(); ++s)
+      if (!world.is_wall(s) && (r.largest.state < 0 || bank->info(s).gates > r.largest.info.gates)) {
+        r.largest.state = s;
+        r.largest.info = bank->info(s);
+      }
+    if (!dump_dir.empty())
+      dump_registers(*bank, world, std::filesystem::path(dump_dir) / agent_name / ("seed-" + std::to_string(seed)));
+  }
+  r.wall_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  return r;
+}
+
+// Quantile q of values with nullopt sorted last (never converged = infinitely late); nullopt if
+// the quantile falls on a run that never converged. Linear interpolation between order statistics.
+std::optional<double> quantile(std::vector<std::optional<int>> v, double q) {
+  if (v.empty()) return std::nullopt;
+  std::sort(v.begin(), v.end(), [](const auto& a, const auto& b) {
+    if (!a) return false;
+    if (!b) return true;
+    return *a < *b;
+  });
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(pos)), hi = static_cast<std::size_t>(std::ceil(pos));
+  if (!v[lo] || !v[hi]) return std::nullopt;
+  return *v[lo] + (pos - static_cast<double>(lo)) * (*v[hi] - *v[lo]);
+}
+
+AgentSummary summarise(const std::string& name, const AgentSettings& st, const std::vector<const RunResult*>& runs,
+                       int episodes) {
+  AgentSummary a;
+  a.agent = name;
+  a.settings = st;
+  const int window = final_window(episodes);
+  std::uint64_t update_gates = 0, update_depth = 0;
+  for (const RunResult* r : runs) {
+    a.per_seed.push_back(r->converged);
+    if (r->converged) {
+      ++a.converged_seeds;
+      a.min = a.min ? std::min(*a.min, *r->converged) : *r->converged;
+      a.max = a.max ? std::max(*a.max, *r->converged) : *r->converged;
+    }
+    double tail = 0.0;
+    for (int e = episodes - window; e < episodes; ++e) tail += r->episodes[static_cast<std::size_t>(e)].steps;
+    a.final_steps_mean += tail / window;
+    a.grover_iterations += static_cast<double>(r->totals.iterations);
+    a.gates_executed += static_cast<double>(r->totals.gates);
+    a.wall_seconds += r->wall_seconds;
+    a.updates += r->totals.updates;
+    update_gates += r->totals.update_gates;
+    update_depth += r->totals.update_depth;
+    for (const auto& e : r->episodes) a.env_steps += static_cast<std::uint64_t>(e.steps);
+    if (r->largest.state >= 0 && (a.largest.state < 0 || r->largest.info.gates > a.largest.info.gates))
+      a.largest = r->largest;
+  }
+  const auto n = static_cast<double>(runs.size());
+  a.final_steps_mean /= n;
+  a.grover_iterations /= n;
+  a.gates_executed /= n;
+  if (a.updates > 0) {
+    a.gates_per_update = static_cast<double>(update_gates) / static_cast<double>(a.updates);
+    a.depth_per_update = static_cast<double>(update_depth) / static_cast<double>(a.updates);
+  }
+  a.median = quantile(a.per_seed, 0.5);
+  a.q1 = quantile(a.per_seed, 0.25);
+  a.q3 = quantile(a.per_seed, 0.75);
+  return a;
+}
+
+std::string fixed(double v, int digits) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(digits) << v;
+  return s.str();
+}
+
+std::string opt(const std::optional<double>& v, int digits = 0) { return v ? fixed(*v, digits) : "never"; }
+
+}  // namespace
+
+int final_window(int episodes) noexcept { return std::max(1, std::min(100, episodes / 10)); }
+
+bool greedy_is_optimal(const Agent& agent, const Gridworld& world) {
+  int s = world.start();
+  for (int i = 1; i <= world.shortest_path(); ++i) {
+    const Transition t = world.step(s, agent.greedy(s));
+    if (t.done) return i == world.shortest_path();
+    s = t.next;
+  }
+  return false;
+}
+
+ExperimentResult run_experiment(const ExperimentConfig& cfg, const Progress& progress, const std::string& dump_dir) {
+  if (cfg.agents.empty()) throw InvalidArgument("learn: no agent given; allowed agents: qla, qla-phase, qla-parallel, td, sarsa");
+  if (cfg.episodes < 1 || cfg.episodes > 10'000'000)
+    throw InvalidArgument("learn: episodes is " + std::to_string(cfg.episodes) + ", allowed 1..10000000");
+  if (cfg.seeds < 1 || cfg.seeds > 100'000)
+    throw InvalidArgument("learn: seeds is " + std::to_string(cfg.seeds) + ", allowed 1..100000");
+  if (cfg.max_steps < 1 || cfg.max_steps > 100'000'000)
+    throw InvalidArgument("learn: max-steps is " + std::to_string(cfg.max_steps) + ", allowed 1..100000000");
+  if (cfg.threads < 0 || cfg.threads > 1024)
+    throw InvalidArgument("learn: threads is " + std::to_string(cfg.threads) + ", allowed 0..1024 (0 = all cores)");
+  const Gridworld world = Gridworld::load(cfg.map, cfg.actions);
+  std::vector<AgentSettings> settings;
+  for (const auto& name : cfg.agents) {
+    AgentSettings st = settings_for(name, cfg);
+    if (!dump_dir.empty() && is_register_agent(name)) st.keep_history = true;
+    make_agent(name, world, st);  // validates the name and the settings before any run starts
+    settings.push_back(st);
+  }
+
+  const auto t0 = Clock::now();
+  const std::size_t tasks = cfg.agents.size() * static_cast<std::size_t>(cfg.seeds);
+  ExperimentResult res;
+  res.map = world.name();
+  res.rows = world.rows();
+  res.cols = world.cols();
+  res.actions = world.num_actions();
+  res.optimal_steps = world.shortest_path();
+  res.episodes = cfg.episodes;
+  res.max_steps = cfg.max_steps;
+  res.runs.resize(tasks);
+
+  std::atomic<std::size_t> next_task{0}, finished_workers{0};
+  std::atomic<std::uint64_t> done{0};
+  std::mutex error_mutex;
+  std::exception_ptr error;
+  auto worker = [&] {
+    for (;;) {
+      const std::size_t i = next_task.fetch_add(1);
+      if (i >= tasks) break;
+      const std::size_t ag = i / static_cast<std::size_t>(cfg.seeds), sd = i % static_cast<std::size_t>(cfg.seeds);
+      try {
+        res.runs[i] = run_one(cfg.agents[ag], settings[ag], world, cfg, cfg.seed + sd, done, dump_dir);
+      } catch (...) {
+        std::lock_guard lock(error_mutex);
+        if (!error) error = std::current_exception();
+        next_task.store(tasks);
+      }
+    }
+    finished_workers.fetch_add(1);
+  };
+  unsigned hw = std::max(1u, std::thread::hardware_concurrency());
+  const std::size_t nthreads =
+      std::min<std::size_t>(tasks, cfg.threads > 0 ? static_cast<std::size_t>(cfg.threads) : hw);
+  std::vector<std::thread> pool;
+  for (std::size_t t = 1; t < nthreads; ++t) pool.emplace_back(worker);
+  if (progress) {
+    // With a progress callback the calling thread reports while the pool works.
+    std::thread last(worker);
+    const std::uint64_t total = static_cast<std::uint64_t>(tasks) * static_cast<std::uint64_t>(cfg.episodes);
+    while (finished_workers.load() < nthreads) {
+      progress(done.load(), total);
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    progress(done.load(), total);
+    last.join();
+  } else {
+    worker();
+  }
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+
+  for (std::size_t ag = 0; ag < cfg.agents.size(); ++ag) {
+    std::vector<const RunResult*> runs;
+    for (int sd = 0; sd < cfg.seeds; ++sd)
+      runs.push_back(&res.runs[ag * static_cast<std::size_t>(cfg.seeds) + static_cast<std::size_t>(sd)]);
+    res.agents.push_back(summarise(cfg.agents[ag], settings[ag], runs, cfg.episodes));
+  }
+  res.wall_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  return res;
+}
+
+std::string to_csv(const ExperimentResult& res) {
+  std::string out = "agent,seed,episode,steps,return,grover_iterations,gates_executed\n";
+  char line[256];
+  for (const auto& r : res.runs)
+    for (std::size_t e = 0; e < r.episodes.size(); ++e) {
+      const auto& x = r.episodes[e];
+      std::snprintf(line, sizeof line, "%s,%llu,%zu,%d,%.17g,%llu,%llu\n", r.agent.c_str(),
+                    static_cast<unsigned long long>(r.seed), e + 1, x.steps, x.ret,
+                    static_cast<unsigned long long>(x.iterations), static_cast<unsigned long long>(x.gates));
+      out += line;
+    }
+  return out;
+}
+
+std::string to_json(const ExperimentResult& res) {
+  nlohmann::ordered_json j;
+  j["map"] = res.map;
+  j["optimal_steps"] = res.optimal_steps;
+  j["agents"] = nlohmann::ordered_json::object();
+  for (const auto& a : res.agents) {
+    nlohmann::ordered_json per_seed = nlohmann::ordered_json::array();
+    for (const auto& c : a.per_seed) per_seed.push_back(c ? nlohmann::ordered_json(*c) : nlohmann::ordered_json());
+    nlohmann::ordered_json x;
+    x["episodes_to_converge"]["median"] = a.median ? nlohmann::ordered_json(*a.median) : nlohmann::ordered_json();
+    x["episodes_to_converge"]["per_seed"] = per_seed;
+    x["final_steps_mean"] = a.final_steps_mean;
+    x["grover_iterations"] = a.grover_iterations;
+    x["gates_executed"] = a.gates_executed;
+    x["wall_seconds"] = a.wall_seconds;
+    j["agents"][a.agent] = x;
+  }
+  return j.dump(2) + "\n";
+}
+
+std::string to_table(const ExperimentResult& res) {
+  std::ostringstream o;
+  const std::size_t seeds = res.agents.empty() ? 0 : res.agents.front().per_seed.size();
+  o << "map " << res.map << " (" << res.rows << "x" << res.cols << ", " << res.actions
+    << " actions): shortest path " << res.optimal_steps << " steps; " << res.episodes << " episodes x " << seeds
+    << " seeds, step cap " << res.max_steps << "\n";
+  o << "episodes to converge = first episode after which the greedy policy is optimal for good\n\n";
+  o << std::left << std::setw(13) << "agent" << std::right << std::setw(10) << "converged" << std::setw(9) << "median"
+    << std::setw(17) << "IQR" << std::setw(15) << "min..max" << std::setw(12) << "final steps" << std::setw(12)
+    << "iterations" << std::setw(14) << "gates" << std::setw(9) << "g/upd" << std::setw(9) << "d/upd" << std::setw(10)
+    << "wall s" << "\n";
+  for (const auto& a : res.agents) {
+    std::ostringstream conv, iqr, range;
+    conv << a.converged_seeds << '/' << a.per_seed.size();
+    iqr << '[' << opt(a.q1) << ", " << opt(a.q3) << ']';
+    if (a.min) range << *a.min << ".." << *a.max;
+    else range << '-';
+    o << std::left << std::setw(13) << a.agent << std::right << std::setw(10) << conv.str() << std::setw(9) << opt(a.median)
+      << std::setw(17) << iqr.str() << std::setw(15) << range.str() << std::setw(12) << fixed(a.final_steps_mean, 1)
+      << std::setw(12) << fixed(a.grover_iterations, 0) << std::setw(14) << fixed(a.gates_executed, 0)
+      << std::setw(9) << (a.updates ? fixed(a.gates_per_update, 1) : "-") << std::setw(9)
+      << (a.updates ? fixed(a.depth_per_update, 1) : "-") << std::setw(10) << fixed(a.wall_seconds, 2) << "\n";
+  }
+  o << "\n(iterations and gates: mean per seed over the whole run; g/upd, d/upd: gates and depth per register"
+       " update, native gates)\n";
+  for (const auto& a : res.agents) {
+    o << a.agent << ": alpha " << a.settings.alpha << ", gamma " << a.settings.gamma;
+    if (is_register_agent(a.agent)) {
+      o << ", k " << a.settings.k;
+      if (a.agent != "qla") o << ", max phase " << a.settings.max_phase;
+      o << "; " << a.updates << " updates";
+      if (a.largest.state >= 0)
+        o << "; largest register circuit: cell (" << a.largest.state / res.cols << "," << a.largest.state % res.cols
+          << "), " << a.largest.info.gates << " gates, depth " << a.largest.info.depth << ", "
+          << a.largest.info.iterations << " iterations";
+    } else {
+      o << ", epsilon " << a.settings.epsilon;
+    }
+    const double sps = a.wall_seconds > 0 ? static_cast<double>(a.env_steps) / a.wall_seconds : 0.0;
+    o << "; " << a.env_steps << " env steps, " << fixed(sps / 1e6, 2) << " M steps/s per thread\n";
+  }
+  return o.str();
+}
+
+void write_file_atomic(const std::string& path, const std::string& content) {
+  const std::filesystem::path p(path);
+  if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw InvalidArgument("cannot write '" + tmp + "'");
+    out << content;
+    out.flush();
+    if (!out) throw InvalidArgument("writing '" + tmp + "' failed");
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, p, ec);
+  if (ec) throw InvalidArgument("cannot rename '" + tmp + "' to '" + path + "': " + ec.message());
+}
+
+}  // namespace qlasim::qla

@@ -1,0 +1,103 @@
+#pragma once
+// Experiments: agents x seeds on one gridworld, episodes, convergence, CSV / JSON / table output.
+//
+// Every (agent, seed) run owns its agent and its Rng (seeded from the seed and the agent's name),
+// so results are bit-for-bit the same whatever the number of threads the runs are spread over.
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "qla/agents.hpp"
+#include "qla/gridworld.hpp"
+
+namespace qlasim::qla {
+
+struct ExperimentConfig {
+  std::string map = "paper13";              // built-in name or file
+  std::vector<std::string> agents = {"qla", "td"};
+  int episodes = 3000;
+  int seeds = 20;
+  std::uint64_t seed = 1;                   // seeds used: seed, seed + 1, ..., seed + seeds - 1
+  std::optional<double> k, alpha, epsilon, max_phase;  // unset: each agent's default
+  double gamma = 0.99;
+  int actions = 4;
+  MeasureMode measure = MeasureMode::Probabilities;
+  int max_steps = 10000;                    // step cap per episode
+  int threads = 0;                          // 0: hardware concurrency
+  bool keep_history = false;                // keep register histories (for dump_circuits)
+};
+
+struct EpisodeRecord {
+  int steps = 0;
+  double ret = 0.0;                 // undiscounted sum of rewards
+  std::uint64_t iterations = 0;     // Grover iterations applied during the episode
+  std::uint64_t gates = 0;          // gates executed during the episode
+};
+
+struct RegisterExtreme {           // the largest accumulated register circuit of a run
+  int state = -1;
+  RegisterInfo info;
+};
+
+struct RunResult {
+  std::string agent;
+  std::uint64_t seed = 0;
+  std::vector<EpisodeRecord> episodes;
+  std::optional<int> converged;     // episodes to converge (1-based), nullopt if never
+  double wall_seconds = 0.0;
+  AgentCounters totals;
+  RegisterExtreme largest;
+  std::string dump_error;           // set if writing the circuits failed
+};
+
+struct AgentSummary {
+  std::string agent;
+  AgentSettings settings;
+  std::vector<std::optional<int>> per_seed;
+  int converged_seeds = 0;
+  std::optional<double> median, q1, q3;   // nullopt when that quantile never converged
+  std::optional<int> min, max;            // over the converged seeds
+  double final_steps_mean = 0.0;          // mean over seeds of the mean of the last final_window() episodes
+  double grover_iterations = 0.0;         // mean per seed (whole run)
+  double gates_executed = 0.0;            // mean per seed (whole run)
+  double wall_seconds = 0.0;              // sum over seeds (thread-count independent up to load)
+  std::uint64_t updates = 0;              // total register updates over all seeds
+  double gates_per_update = 0.0, depth_per_update = 0.0;
+  RegisterExtreme largest;                // over all seeds
+  std::uint64_t env_steps = 0;            // total environment steps over all seeds
+};
+
+struct ExperimentResult {
+  std::string map;
+  int rows = 0, cols = 0, actions = 4, optimal_steps = 0, episodes = 0, max_steps = 0;
+  std::vector<RunResult> runs;            // agent-major, then seed
+  std::vector<AgentSummary> agents;
+  double wall_seconds = 0.0;
+};
+
+// Episodes averaged for final_steps_mean: the last max(1, min(100, episodes / 10)).
+int final_window(int episodes) noexcept;
+
+// progress(done, total) is called from the calling thread about ten times a second with the
+// number of finished episodes. `dump_dir`, if not empty, receives every register agent's
+// accumulated circuits as OpenQASM 2 (dump_dir/<agent>/seed-<seed>/r<row>-c<col>.qasm).
+using Progress = std::function<void(std::uint64_t done, std::uint64_t total)>;
+ExperimentResult run_experiment(const ExperimentConfig& config, const Progress& progress = {},
+                                const std::string& dump_dir = {});
+
+// Does the greedy policy lead from start to goal in exactly the shortest-path length?
+bool greedy_is_optimal(const Agent& agent, const Gridworld& world);
+
+// Output. The CSV has one row per episode: agent,seed,episode,steps,return,grover_iterations,gates_executed.
+std::string to_csv(const ExperimentResult& result);
+// {"map":..., "optimal_steps":..., "agents": {name: {"episodes_to_converge": {"median":..., "per_seed": [...]},
+//  "final_steps_mean":..., "grover_iterations":..., "gates_executed":..., "wall_seconds":...}, ...}}
+std::string to_json(const ExperimentResult& result);
+// The human summary table (and the run's circuit counts).
+std::string to_table(const ExperimentResult& result);
+// Writes `content` to `path` through a temporary file in the same folder and a rename.
+void write_file_atomic(const std::string& path, const std::string& content);
+
+}  // namespace qlasim::qla

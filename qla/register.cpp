@@ -1,0 +1,144 @@
+#include "qla/register.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "circuit/error.hpp"
+#include "circuit/stats.hpp"
+#include "qla/compiler.hpp"
+#include "simulator/measure.hpp"
+
+namespace qlasim::qla {
+
+double phase_of_level(int level) noexcept { return std::numbers::pi * level / kPhaseLevels; }
+
+std::uint64_t UpdateKey::code() const noexcept {
+  // action (16 bits) | count (16) | phase (1) | phi level + 2^10 (12) | varphi level + 2^10 (12)
+  return std::uint64_t{action} | (std::uint64_t{count} << 16) | (std::uint64_t{phase ? 1u : 0u} << 32) |
+         (static_cast<std::uint64_t>(phi_level + 1024) << 33) | (static_cast<std::uint64_t>(varphi_level + 1024) << 45);
+}
+
+RegisterBank::RegisterBank(int num_states, int num_actions, bool keep_history)
+    : num_states_(num_states),
+      num_actions_(num_actions),
+      num_qubits_(register_qubits(static_cast<std::uint64_t>(num_actions))),
+      dim_(std::uint64_t{1} << num_qubits_),
+      keep_history_(keep_history),
+      exec_(Parallel::serial()),
+      prep_(preparation(num_qubits_)),
+      work_(num_qubits_, Parallel::serial()) {
+  if (num_states < 1)
+    throw InvalidArgument("RegisterBank: num_states is " + std::to_string(num_states) + ", allowed at least 1");
+  prep_gates_ = gate_count(prep_);
+  prep_depth_ = depth(prep_);
+  // Every register is prepared by running the preparation circuit; they are all equal, so it runs once.
+  work_.set_basis_state(0);
+  exec_.run(prep_, work_, unused_rng_, clbits_);
+  bank_.resize(static_cast<std::size_t>(num_states) * dim_);
+  for (int s = 0; s < num_states; ++s)
+    std::copy(work_.data(), work_.data() + dim_, bank_.data() + static_cast<std::size_t>(s) * dim_);
+  info_.assign(static_cast<std::size_t>(num_states), RegisterInfo{0, 0, prep_gates_, prep_depth_});
+  if (keep_history_) history_.resize(static_cast<std::size_t>(num_states));
+}
+
+std::uint32_t RegisterBank::update_id(const UpdateKey& key) {
+  const std::uint64_t code = key.code();
+  if (auto it = ids_.find(code); it != ids_.end()) return it->second;
+  if (key.action >= static_cast<std::uint32_t>(num_actions_))
+    throw InvalidArgument("RegisterBank: update action is " + std::to_string(key.action) + ", allowed 0.." +
+                          std::to_string(num_actions_ - 1));
+  if (key.count < 1 || key.count > 1024)
+    throw InvalidArgument("RegisterBank: update count is " + std::to_string(key.count) + ", allowed 1..1024");
+  if (std::abs(key.phi_level) > 1024 || std::abs(key.varphi_level) > 1024)
+    throw InvalidArgument("RegisterBank: phase levels must lie in -1024..1024");
+  IterationSpec spec;
+  spec.num_qubits = num_qubits_;
+  spec.action = key.action;
+  spec.phase = key.phase;
+  spec.phi = key.phase ? phase_of_level(key.phi_level) : 0.0;
+  spec.varphi = key.phase ? phase_of_level(key.varphi_level) : 0.0;
+  CompiledUpdate u;
+  u.key = key;
+  u.circuit = iterations(spec, static_cast<int>(key.count));
+  u.gates = gate_count(u.circuit);
+  u.depth = depth(u.circuit);
+  updates_.push_back(std::move(u));
+  const auto id = static_cast<std::uint32_t>(updates_.size() - 1);
+  ids_.emplace(code, id);
+  return id;
+}
+
+std::uint64_t RegisterBank::apply(int s, std::uint32_t id) {
+  const CompiledUpdate& u = updates_[id];
+  Amp* amps = bank_.data() + static_cast<std::size_t>(s) * dim_;
+  std::copy(amps, amps + dim_, work_.data());
+  exec_.run(u.circuit, work_, unused_rng_, clbits_);
+  std::copy(work_.data(), work_.data() + dim_, amps);
+  RegisterInfo& inf = info_[static_cast<std::size_t>(s)];
+  ++inf.updates;
+  inf.iterations += u.key.count;
+  inf.gates += u.gates;
+  inf.depth += u.depth;  // every update starts and ends with a full layer, so depths add
+  if (keep_history_) history_[static_cast<std::size_t>(s)].push_back(id);
+  return u.gates;
+}
+
+double RegisterBank::probability(int s, int a) const noexcept {
+  return std::norm(bank_[static_cast<std::size_t>(s) * dim_ + static_cast<std::size_t>(a)]);
+}
+
+int RegisterBank::sample(int s, Rng& rng) const noexcept {
+  const Amp* amps = bank_.data() + static_cast<std::size_t>(s) * dim_;
+  double total = 0.0;
+  for (int a = 0; a < num_actions_; ++a) total += std::norm(amps[a]);
+  const double u = uniform01(rng) * total;
+  double cumulative = 0.0;
+  int last = 0;
+  for (int a = 0; a < num_actions_; ++a) {
+    const double p = std::norm(amps[a]);
+    if (p <= 0.0) continue;
+    last = a;
+    cumulative += p;
+    if (u < cumulative) return a;
+  }
+  return last;  // rounding pushed u past the end: the last action with non-zero probability
+}
+
+int RegisterBank::sample_shot(int s, Rng& rng, std::uint64_t& gates) {
+  if (!keep_history_) throw InvalidArgument("RegisterBank: shot sampling needs the register history");
+  work_.set_basis_state(0);
+  exec_.run(prep_, work_, unused_rng_, clbits_);
+  gates = prep_gates_;
+  for (std::uint32_t id : history_[static_cast<std::size_t>(s)]) {
+    exec_.run(updates_[id].circuit, work_, unused_rng_, clbits_);
+    gates += updates_[id].gates;
+  }
+  for (;;) {
+    const auto outcome = static_cast<int>(qlasim::sample(work_, 1, rng)[0]);
+    if (outcome < num_actions_) return outcome;  // only reachable when actions is not a power of two
+  }
+}
+
+int RegisterBank::most_probable(int s) const noexcept {
+  int best = 0;
+  double best_p = -1.0;
+  for (int a = 0; a < num_actions_; ++a) {
+    const double p = probability(s, a);
+    if (p > best_p + 1e-12) {
+      best = a;
+      best_p = p;
+    }
+  }
+  return best;
+}
+
+Circuit RegisterBank::accumulated_circuit(int s) const {
+  if (!keep_history_) throw InvalidArgument("RegisterBank: the accumulated circuit needs the register history");
+  Circuit c = prep_;
+  for (std::uint32_t id : history_[static_cast<std::size_t>(s)]) c.compose(updates_[id].circuit);
+  return c;
+}
+
+}  // namespace qlasim::qla

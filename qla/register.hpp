@@ -1,0 +1,116 @@
+#pragma once
+// Action registers: every state's n-qubit register, its live state and its accumulated circuit.
+//
+// A register starts as the preparation circuit (H on every qubit) applied to |0..0>. An update is
+// L iterations on one action (plain Grover, or phase-generalised with quantised phases), compiled
+// once by qla/compiler.hpp and cached; applying it runs exactly those gates on the simulator
+// (Executor), never a closed form. The accumulated circuit of a register is the preparation
+// followed by every update applied to it; the bank always keeps its length (gates, depth,
+// iterations, updates) and, when history is kept, the sequence of updates, from which the full
+// Circuit is rebuilt (for --dump-circuits) and re-run from |0..0> (for --measure shots).
+//
+// Amplitudes of all registers live in one contiguous bank (dim() amplitudes per state). This file
+// is the only place qla/ touches the simulator, so a faster backend can be swapped in here.
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <unordered_map>
+#include <vector>
+
+#include "circuit/circuit.hpp"
+#include "simulator/executor.hpp"
+#include "simulator/random.hpp"
+#include "simulator/state_vector.hpp"
+
+namespace qlasim::qla {
+
+// Phases are quantised to multiples of pi / kPhaseLevels, so compiled updates can be cached.
+inline constexpr int kPhaseLevels = 64;
+double phase_of_level(int level) noexcept;
+
+// One register update: `count` iterations marking `action`; plain Grover unless `phase`, in which
+// case the oracle phase is phase_of_level(phi_level) and the diffusion phase phase_of_level(varphi_level).
+struct UpdateKey {
+  std::uint32_t action = 0;
+  std::uint32_t count = 1;
+  bool phase = false;
+  int phi_level = 0;
+  int varphi_level = 0;
+  std::uint64_t code() const noexcept;
+  friend bool operator==(const UpdateKey&, const UpdateKey&) = default;
+};
+
+// A compiled update and its counts.
+struct CompiledUpdate {
+  UpdateKey key;
+  Circuit circuit;
+  std::uint64_t gates = 0;  // gate_count(circuit)
+  std::uint64_t depth = 0;  // depth(circuit)
+};
+
+// Facts about one register's accumulated circuit (preparation included).
+struct RegisterInfo {
+  std::uint64_t updates = 0;
+  std::uint64_t iterations = 0;
+  std::uint64_t gates = 0;
+  std::uint64_t depth = 0;
+};
+
+class RegisterBank {
+ public:
+  // `num_states` registers of register_qubits(num_actions) qubits, each prepared by running the
+  // preparation circuit. `keep_history` stores every update (needed for shots and dumps).
+  RegisterBank(int num_states, int num_actions, bool keep_history);
+
+  int num_states() const noexcept { return num_states_; }
+  int num_actions() const noexcept { return num_actions_; }
+  int num_qubits() const noexcept { return num_qubits_; }
+  std::uint64_t dim() const noexcept { return dim_; }
+  bool keeps_history() const noexcept { return keep_history_; }
+
+  // The id of the compiled update for `key`, compiling it on first use.
+  std::uint32_t update_id(const UpdateKey& key);
+  const CompiledUpdate& update(std::uint32_t id) const { return updates_[id]; }
+  std::size_t compiled_updates() const noexcept { return updates_.size(); }
+
+  // Runs the gates of update `id` on state s's register and appends it to its circuit. Returns the
+  // number of gates executed.
+  std::uint64_t apply(int s, std::uint32_t id);
+
+  // Measurement probabilities |C_a|^2 of state s's register, for a < num_actions() (basis states
+  // past num_actions, when actions is not a power of two, are never selected).
+  double probability(int s, int a) const noexcept;
+  // Samples an action from the probabilities (one uniform draw, inverse CDF).
+  int sample(int s, Rng& rng) const noexcept;
+  // Re-runs the accumulated circuit from |0..0> and measures once, as hardware would. Needs
+  // history; returns the gates executed through `gates`.
+  int sample_shot(int s, Rng& rng, std::uint64_t& gates);
+  // The most probable action (lowest index on ties within 1e-12).
+  int most_probable(int s) const noexcept;
+  std::span<const Amp> amplitudes(int s) const noexcept {
+    return {bank_.data() + static_cast<std::size_t>(s) * dim_, dim_};
+  }
+
+  const RegisterInfo& info(int s) const noexcept { return info_[static_cast<std::size_t>(s)]; }
+  // The accumulated circuit: preparation then every update. Throws InvalidArgument without history.
+  Circuit accumulated_circuit(int s) const;
+  const Circuit& preparation_circuit() const noexcept { return prep_; }
+
+ private:
+  int num_states_, num_actions_, num_qubits_;
+  std::uint64_t dim_;
+  bool keep_history_;
+  Executor exec_;
+  Circuit prep_;
+  std::uint64_t prep_gates_ = 0, prep_depth_ = 0;
+  std::vector<Amp> bank_;
+  std::vector<RegisterInfo> info_;
+  std::vector<std::vector<std::uint32_t>> history_;
+  std::vector<CompiledUpdate> updates_;
+  std::unordered_map<std::uint64_t, std::uint32_t> ids_;
+  StateVector work_;
+  Rng unused_rng_{0};
+  std::vector<std::uint8_t> clbits_;
+};
+
+}  // namespace qlasim::qla
