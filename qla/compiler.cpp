@@ -1,5 +1,7 @@
 #include "qla/compiler.hpp"
 
+#include <cctype>
+#include <charconv>
 #include <cmath>
 #include <numbers>
 #include <sstream>
@@ -7,6 +9,7 @@
 #include <vector>
 
 #include "circuit/error.hpp"
+#include "circuit/stats.hpp"
 
 namespace qlasim::qla {
 namespace {
@@ -133,6 +136,12 @@ void append_iteration(Circuit& out, const IterationSpec& spec) {
 Circuit iterations(const IterationSpec& spec, int count) {
   check_spec("iterations", spec);
   if (count < 0) throw InvalidArgument("iterations: count is " + std::to_string(count) + ", allowed 0 or more");
+  // At most 2n X + 1 phase gate in the oracle, 4n + 1 gates in the diffusion.
+  const auto per_iteration = static_cast<std::size_t>(6 * spec.num_qubits + 2);
+  if (static_cast<std::size_t>(count) > kMaxCompiledOps / per_iteration)
+    throw ResourceLimit("iterations: count is " + std::to_string(count) + ", allowed at most " +
+                        std::to_string(kMaxCompiledOps / per_iteration) + " for " + std::to_string(spec.num_qubits) +
+                        " qubits (" + std::to_string(kMaxCompiledOps) + " gates)");
   Circuit c(spec.num_qubits);
   for (int i = 0; i < count; ++i) append_iteration(c, spec);
   return c;
@@ -145,6 +154,87 @@ Circuit register_circuit(const IterationSpec& spec, int count) {
   Circuit c = preparation(spec.num_qubits);
   c.compose(iterations(spec, count));
   return c;
+}
+
+CompiledRegister compile_register(const IterationSpec& spec, int count, Basis basis) {
+  check_spec("compile_register", spec);
+  if (count < 0)
+    throw InvalidArgument("compile_register: count is " + std::to_string(count) + ", allowed 0 or more");
+  const DecomposeResult prep = decompose(preparation(spec.num_qubits), basis);
+  const DecomposeResult update = decompose(iterations(spec, count), basis);
+  CompiledRegister r{Circuit(update.circuit.num_qubits()), prep.circuit.size(), update.ancillas, update.method};
+  r.circuit.compose(prep.circuit);
+  r.circuit.compose(update.circuit);
+  return r;
+}
+
+BasisCounts count_in_basis(const Circuit& circuit, Basis basis) {
+  const DecomposeResult d = decompose(circuit, basis);
+  BasisCounts c;
+  c.basis = basis;
+  c.gates = count_ops(d.circuit);
+  c.total = gate_count(d.circuit);
+  c.two_qubit = two_qubit_count(d.circuit);
+  c.depth = depth(d.circuit);
+  if (basis == Basis::CliffordT) {
+    std::size_t t = 0;
+    for (const char* name : {"t", "tdg"}) {
+      const auto it = c.gates.find(name);
+      if (it != c.gates.end()) t += it->second;
+    }
+    c.t_count = t;
+  }
+  c.ancillas = d.ancillas;
+  c.method = d.method;
+  return c;
+}
+
+BasisCounts update_counts(const IterationSpec& spec, int count, Basis basis) {
+  return count_in_basis(iterations(spec, count), basis);
+}
+
+double parse_angle(std::string_view text) {
+  auto fail = [&]() -> double {
+    throw InvalidArgument("angle: '" + std::string(text) +
+                          "' is not an angle, allowed a finite decimal in radians or a multiple of pi such as "
+                          "pi, -pi/2, 2pi/3, 3*pi/4");
+  };
+  auto number = [&](std::string_view s, double& out) {
+    if (s.empty()) return false;
+    const char* end = s.data() + s.size();
+    auto [ptr, ec] = std::from_chars(s.data(), end, out);
+    return ec == std::errc() && ptr == end && std::isfinite(out);
+  };
+  std::string_view s = text;
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.remove_suffix(1);
+  const auto p = s.find("pi");
+  if (p == std::string_view::npos) {
+    if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+    double v = 0;
+    if (!number(s, v)) fail();
+    return v;
+  }
+  // [sign][factor[*]]pi[/divisor]
+  std::string_view head = s.substr(0, p), tail = s.substr(p + 2);
+  double sign = 1;
+  if (!head.empty() && (head.front() == '-' || head.front() == '+')) {
+    sign = head.front() == '-' ? -1 : 1;
+    head.remove_prefix(1);
+  }
+  if (!head.empty() && head.back() == '*') {
+    head.remove_suffix(1);
+    if (head.empty()) fail();
+  }
+  double factor = 1;
+  if (!head.empty() && !number(head, factor)) fail();
+  double divisor = 1;
+  if (!tail.empty()) {
+    if (tail.front() != '/') fail();
+    tail.remove_prefix(1);
+    if (!number(tail, divisor) || divisor == 0) fail();
+  }
+  return sign * factor * std::numbers::pi / divisor;
 }
 
 }  // namespace qlasim::qla

@@ -9,9 +9,15 @@
 //   phase oracle(a,phi):   the same with a multi-controlled phase p(phi) in place of the MCZ
 //   phase diffusion(vphi): the same with p(varphi)
 // With OracleForm::NegatedControls the X conjugation of the oracle is replaced by controls on |0>.
+#include <cstddef>
 #include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
 
 #include "circuit/circuit.hpp"
+#include "circuit/passes/decompose.hpp"
 
 namespace qlasim::qla {
 
@@ -27,6 +33,8 @@ struct IterationSpec {
 };
 
 inline constexpr int kMaxRegisterQubits = 16;
+// Bound on the native ops that iterations() / register_circuit() build (ResourceLimit past it).
+inline constexpr std::size_t kMaxCompiledOps = std::size_t{1} << 22;
 
 // Qubits needed for `actions` actions: ceil(log2(actions)), at least 1. Throws InvalidArgument for
 // actions < 2 or more than 2^kMaxRegisterQubits.
@@ -39,5 +47,37 @@ void append_iteration(Circuit& out, const IterationSpec& spec);
 Circuit iterations(const IterationSpec& spec, int count);
 // Preparation followed by L iterations: the register circuit of `qlasim compile`.
 Circuit register_circuit(const IterationSpec& spec, int count);
+
+// ---- Compiling to a basis and counting (qlasim compile / stats) ----------------------------------
+
+// One register circuit in a gate basis: the preparation and the update are decomposed separately
+// (nothing is merged across the boundary), so the ops after the first `preparation_ops` are exactly
+// the update that update_counts counts. Ancillas (clifford-t) are qubits num_qubits.. and return to |0>.
+struct CompiledRegister {
+  Circuit circuit;
+  std::size_t preparation_ops = 0;
+  int ancillas = 0;
+  std::string method;
+};
+CompiledRegister compile_register(const IterationSpec& spec, int count, Basis basis);
+
+// Gate counts of a circuit after decomposition into `basis`.
+struct BasisCounts {
+  Basis basis = Basis::Native;
+  std::map<std::string, std::size_t> gates;  // by Gate::name(); barriers not counted
+  std::size_t total = 0;                     // unitary gates
+  std::size_t two_qubit = 0;                 // gates on exactly two qubits (targets plus controls)
+  std::size_t depth = 0;                     // ASAP layers (circuit/stats.hpp)
+  std::optional<std::size_t> t_count;        // t plus tdg, for clifford-t only
+  int ancillas = 0;
+  std::string method;                        // how multi-controlled gates were decomposed
+};
+BasisCounts count_in_basis(const Circuit& circuit, Basis basis);
+// The counts of one update: `count` iterations (no preparation), as `qlasim stats` reports them.
+BasisCounts update_counts(const IterationSpec& spec, int count, Basis basis);
+
+// An angle in radians from text: a decimal ("1.5708", "-0.3", "1e-3") or a multiple of pi
+// ("pi", "-pi/2", "2pi/3", "2*pi/3", "3*pi"). Throws InvalidArgument naming the text otherwise.
+double parse_angle(std::string_view text);
 
 }  // namespace qlasim::qla

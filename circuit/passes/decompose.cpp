@@ -117,7 +117,7 @@ class Emitter {
     context_ = g.name();
     if (!g.is_unitary()) {
       for (Qubit q : g.targets) flush(q);
-      ops_.push_back(g);
+      append_as_is(g);
       return;
     }
     if (g.condition) {
@@ -462,8 +462,17 @@ class Emitter {
   }
 
   void append(Gate g) {
+    if (ops_.size() >= kMaxDecomposedOps)
+      throw ResourceLimit("decompose: basis " + std::string(basis_name(basis_)) + ": the result would exceed " +
+                          std::to_string(kMaxDecomposedOps) + " operations (at gate '" + context_ + "')");
     g.condition = condition_;
     ops_.push_back(std::move(g));
+  }
+  void append_as_is(const Gate& g) {
+    const auto condition = condition_;
+    condition_ = g.condition;
+    append(g);
+    condition_ = condition;
   }
   void add_phase(double a) {
     if (!condition_) phase_ += a;

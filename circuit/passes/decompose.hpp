@@ -2,6 +2,7 @@
 // Decomposition of a circuit into a gate basis, as a pass over circuits (no simulation).
 // Every result equals the input's unitary (tests check it against to_unitary), up to the global
 // phase recorded in the output Circuit's global_phase().
+#include <cstddef>
 #include <string>
 #include <string_view>
 
@@ -24,6 +25,10 @@ struct DecomposeResult {
   int ancillas = 0;        // number of ancilla qubits added
   std::string method;      // one line saying how multi-controlled gates were decomposed
 };
+
+// Bound on the ops of a decomposed circuit (ResourceLimit past it): a multi-controlled gate over m
+// qubits costs about 2^m ops in cx-u.
+inline constexpr std::size_t kMaxDecomposedOps = std::size_t{1} << 22;
 
 DecomposeResult decompose(const Circuit& circuit, Basis basis);
 

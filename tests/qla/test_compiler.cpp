@@ -2,12 +2,14 @@
 // (docs/compiler.md, ../shared/docs/qla-algorithm.md), built independently with Eigen.
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
 #include <complex>
 #include <numbers>
 #include <random>
 
 #include "circuit/error.hpp"
+#include "circuit/stats.hpp"
 #include "circuit/unitary.hpp"
 #include "qla/compiler.hpp"
 #include "simulator/executor.hpp"
@@ -191,4 +193,60 @@ TEST(Compiler, RejectsBadSpecsNamingTheArgument) {
   EXPECT_EQ(message([] { preparation(20); }), "preparation: num_qubits is 20, allowed 1..16");
   Circuit small(1);
   EXPECT_THROW(append_iteration(small, {.num_qubits = 2}), InvalidArgument);
+}
+
+TEST(Compiler, StatsCountTheUpdateThatCompilePrints) {
+  for (Basis basis : {Basis::Native, Basis::CxU, Basis::CliffordT})
+    for (int n = 1; n <= 4; ++n)
+      for (std::uint64_t a = 0; a < (std::uint64_t{1} << n); ++a)
+        for (int L : {0, 1, 2}) {
+          const IterationSpec spec{.num_qubits = n, .action = a};
+          const CompiledRegister reg = compile_register(spec, L, basis);
+          Circuit update(reg.circuit.num_qubits());
+          for (std::size_t i = reg.preparation_ops; i < reg.circuit.size(); ++i) update.append(reg.circuit.ops()[i]);
+          const BasisCounts counts = update_counts(spec, L, basis);
+          ASSERT_EQ(counts.gates, count_ops(update)) << basis_name(basis) << " n=" << n << " a=" << a << " L=" << L;
+          ASSERT_EQ(counts.total, update.size());
+          ASSERT_EQ(counts.depth, depth(update));
+          ASSERT_EQ(counts.ancillas, reg.ancillas);
+          ASSERT_EQ(counts.t_count.has_value(), basis == Basis::CliffordT);
+          // Native, counted from the construction: 2 X per 0 bit of a, the phase gate, then
+          // 4n + 1 gates of diffusion, per iteration.
+          if (basis == Basis::Native) {
+            const auto zeros = static_cast<std::size_t>(n - std::popcount(a));
+            ASSERT_EQ(counts.total, static_cast<std::size_t>(L) * (2 * zeros + 1 + 4 * static_cast<std::size_t>(n) + 1));
+            ASSERT_EQ(reg.preparation_ops, static_cast<std::size_t>(n));
+          }
+          // The compiled register is exactly the register circuit (ancilla block on |0>).
+          if (L == 1 && n <= 3) {
+            const Eigen::MatrixXcd want = to_unitary(register_circuit(spec, L));
+            const Eigen::MatrixXcd got = to_unitary(reg.circuit).topLeftCorner(want.rows(), want.cols());
+            ASSERT_LT(max_diff(got, want), kTol) << basis_name(basis) << " n=" << n << " a=" << a;
+          }
+        }
+}
+
+TEST(Compiler, CliffordTCountsForTheRegisterSizes) {
+  // n = 2: cz = h cx h, no T. n = 3: ccz = 7 T. n = 4: one ancilla, 4 + 7 + 4 T per multi-controlled
+  // Z, less the tdg ending the oracle's uncompute and the t starting the diffusion's compute, which
+  // meet on the ancilla (with h h between them) and cancel: 2 * 15 - 2.
+  const std::size_t want_t[] = {0, 0, 0, 14, 28};
+  const int want_anc[] = {0, 0, 0, 0, 1};
+  for (int n = 2; n <= 4; ++n) {
+    const BasisCounts c = update_counts({.num_qubits = n, .action = 1}, 1, Basis::CliffordT);
+    EXPECT_EQ(c.t_count.value(), want_t[n]) << n;
+    EXPECT_EQ(c.ancillas, want_anc[n]) << n;
+  }
+}
+
+TEST(Compiler, ParseAngle) {
+  EXPECT_DOUBLE_EQ(parse_angle("pi"), pi);
+  EXPECT_DOUBLE_EQ(parse_angle("-pi/2"), -pi / 2);
+  EXPECT_DOUBLE_EQ(parse_angle("2pi/3"), 2 * pi / 3);
+  EXPECT_DOUBLE_EQ(parse_angle("3*pi/4"), 3 * pi / 4);
+  EXPECT_DOUBLE_EQ(parse_angle(" 1.5 "), 1.5);
+  EXPECT_DOUBLE_EQ(parse_angle("+0.25"), 0.25);
+  EXPECT_DOUBLE_EQ(parse_angle("-1e-3"), -1e-3);
+  for (const char* bad : {"", "foo", "pi/0", "2**pi", "pi/", "*pi", "nan", "inf", "1.5x", "pi2"})
+    EXPECT_THROW(parse_angle(bad), InvalidArgument) << bad;
 }
