@@ -1,0 +1,12 @@
+OPENQASM 2.0;
+include "qelib1.inc";
+qreg a[4];
+qreg b[4];
+creg m[4];
+h a;
+cx a, b;
+u1(pi/4) b[3];
+cu1(-pi/8) a[0], b[1];
+swap a[1], b[2];
+cswap a[0], a[2], b[3];
+measure b -> m;

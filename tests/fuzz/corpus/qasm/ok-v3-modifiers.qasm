@@ -1,0 +1,12 @@
+OPENQASM 3.0;
+include "stdgates.inc";
+qubit[3] q;
+bit[3] c;
+h q[0];
+ctrl @ x q[0], q[1];
+negctrl @ z q[1], q[2];
+ctrl(2) @ x q[0], q[1], q[2];
+inv @ s q[2];
+gphase(pi/2);
+c[0] = measure q[0];
+c = measure q;

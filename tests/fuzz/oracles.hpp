@@ -1,0 +1,99 @@
+#pragma once
+// What "correct" means for one fuzz input, shared by the libFuzzer targets (fuzz_*.cpp) and the
+// GoogleTest that replays the corpus and every saved regression (test_regressions.cpp).
+//
+// Each check returns an empty optional when the reader behaved: it rejected the input with a
+// qlasim::Error (the contract for bad input), or it accepted it and the result is consistent.
+// It returns a description of the problem otherwise. Any exception that is not a qlasim::Error
+// propagates to the caller, which treats it as a finding too.
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "circuit/error.hpp"
+
+#ifdef QLASIM_FUZZ_QASM
+#include "circuit/qasm/qasm.hpp"
+#endif
+#ifdef QLASIM_FUZZ_GRIDWORLD
+#include "qla/gridworld.hpp"
+#endif
+
+namespace qlasim::fuzz {
+
+using Problem = std::optional<std::string>;
+
+#ifdef QLASIM_FUZZ_QASM
+// The OpenQASM importer. A circuit that parses is written back with to_qasm3 (which may refuse a
+// circuit it cannot express, with a qlasim::Error), and that text must parse again with the same
+// qubit and classical bit counts: the importer reads every text the exporter writes (qasm.hpp).
+inline Problem check_qasm(std::string_view text, const std::string& name) {
+  Circuit circuit;
+  try {
+    circuit = qasm::parse(text, name);
+  } catch (const Error&) {
+    return std::nullopt;
+  }
+  std::string written;
+  try {
+    written = qasm::to_qasm3(circuit);
+  } catch (const Error&) {
+    return std::nullopt;
+  }
+  try {
+    const Circuit back = qasm::parse(written, name + ":to_qasm3");
+    if (back.num_qubits() != circuit.num_qubits() || back.num_clbits() != circuit.num_clbits())
+      return "to_qasm3 output reads back with other register sizes:\n" + written;
+  } catch (const Error& e) {
+    return std::string("to_qasm3 output does not parse again: ") + e.what() + "\n--- to_qasm3 output ---\n" + written;
+  }
+  return std::nullopt;
+}
+#endif
+
+#ifdef QLASIM_FUZZ_GRIDWORLD
+// The map reader, with 4 and with 8 actions. A map that parses must be consistent (start and goal
+// free cells inside the grid, every step stays inside the grid and out of walls, the goal
+// reachable), and to_text() must read back as the same map.
+inline Problem check_gridworld_map(const qla::Gridworld& g) {
+  const int n = g.num_states();
+  if (g.rows() < 1 || g.cols() < 1 || g.rows() > qla::Gridworld::kMaxSide || g.cols() > qla::Gridworld::kMaxSide)
+    return "grid size " + std::to_string(g.rows()) + "x" + std::to_string(g.cols()) + " out of range";
+  if (g.start() < 0 || g.start() >= n || g.goal() < 0 || g.goal() >= n) return "start or goal outside the grid";
+  if (g.is_wall(g.start()) || g.is_wall(g.goal())) return "start or goal is a wall";
+  if (g.shortest_path() < 0) return "accepted a map whose goal is unreachable";
+  for (int s = 0; s < n; ++s) {
+    if (g.is_wall(s)) continue;
+    for (int a = 0; a < g.num_actions(); ++a) {
+      const int t = g.step(s, a).next;
+      if (t < 0 || t >= n || g.is_wall(t))
+        return "step from state " + std::to_string(s) + " with action " + std::to_string(a) + " goes to " +
+               std::to_string(t);
+    }
+  }
+  return std::nullopt;
+}
+
+inline Problem check_gridworld(std::string_view text, const std::string& name) {
+  for (const int actions : {4, 8}) {
+    std::optional<qla::Gridworld> g;
+    try {
+      g = qla::Gridworld::parse(text, name, actions);
+    } catch (const Error&) {
+      continue;
+    }
+    if (Problem p = check_gridworld_map(*g)) return p;
+    try {
+      const auto again = qla::Gridworld::parse(g->to_text(), name + ":to_text", actions);
+      if (again.to_text() != g->to_text() || again.start() != g->start() || again.goal() != g->goal() ||
+          again.shortest_path() != g->shortest_path())
+        return "to_text() does not read back as the same map";
+    } catch (const Error& e) {
+      return std::string("to_text() of an accepted map is rejected: ") + e.what();
+    }
+  }
+  return std::nullopt;
+}
+#endif
+
+}  // namespace qlasim::fuzz
