@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <sstream>
 
 #include "circuit/error.hpp"
@@ -89,9 +90,11 @@ void Circuit::validate(const Gate& g) const {
 
   if (g.condition) {
     const auto& c = *g.condition;
-    if (c.size < 1 || c.size > 64 || c.first < 0 || c.first + c.size > num_clbits_)
-      fail(g, "condition", "classical bits " + std::to_string(c.first) + ".." + std::to_string(c.first + c.size - 1) +
-                               " are out of range, allowed " + range(num_clbits_) + " and at most 64 bits");
+    if (c.size < 1 || c.size > 64)
+      fail(g, "condition", "width " + std::to_string(c.size) + " is not allowed, needs 1..64 classical bits");
+    if (c.first < 0 || std::int64_t{c.first} + c.size > num_clbits_)
+      fail(g, "condition", "classical bits " + std::to_string(c.first) + ".." + std::to_string(std::int64_t{c.first} + c.size - 1) +
+                               " are out of range, allowed " + range(num_clbits_));
     if (c.size < 64 && (c.value >> c.size) != 0)
       fail(g, "condition", "value " + std::to_string(c.value) + " does not fit in " + std::to_string(c.size) + " bits");
   }
@@ -116,6 +119,15 @@ Circuit& Circuit::compose(const Circuit& other, const std::vector<Qubit>& map) {
   if (map.size() != static_cast<std::size_t>(other.num_qubits()))
     throw InvalidArgument("compose: qubit map has " + std::to_string(map.size()) + " entries, the circuit has " +
                           std::to_string(other.num_qubits()) + " qubits");
+  for (std::size_t i = 0; i < map.size(); ++i) {
+    if (map[i] < 0 || map[i] >= num_qubits_)
+      throw InvalidArgument("compose: qubit map entry " + std::to_string(i) + " is " + std::to_string(map[i]) +
+                            ", allowed " + range(num_qubits_));
+    for (std::size_t j = 0; j < i; ++j)
+      if (map[j] == map[i])
+        throw InvalidArgument("compose: qubit map sends qubits " + std::to_string(j) + " and " + std::to_string(i) +
+                              " both to qubit " + std::to_string(map[i]));
+  }
   if (other.num_clbits() > num_clbits_)
     throw InvalidArgument("compose: the appended circuit has " + std::to_string(other.num_clbits()) +
                           " classical bits, allowed at most " + std::to_string(num_clbits_));
