@@ -71,7 +71,7 @@ qla::IterationSpec spec_from(const CompileOptions& o) {
 
 // A readable angle: a small pi fraction when it is one, else 12 significant digits.
 std::string angle_text(double v) {
-  for (int den = 1; den <= 64; den *= 2) {
+  for (int den = 1; den <= 16; ++den) {
     const double num = v * den / std::numbers::pi;
     const double r = std::round(num);
     if (r != 0 && std::abs(num - r) < 1e-12 && std::abs(r) < 1000) {
