@@ -117,7 +117,7 @@ void run_program(const Op* ops, std::size_t count, const std::complex<double>* d
         const auto* offs = reinterpret_cast<const std::uint32_t*>(mat + dim * dim);
         std::uint32_t tmask = 0;
         for (std::uint32_t r = 0; r < dim; ++r) tmask |= offs[r];
-        std::complex<double> in[1U << CompiledCircuit::kMaxQubits];
+        std::complex<double> in[1U << Circuit::kMaxUnitaryQubits];
         for (std::uint32_t base = 0; base < D; ++base) {
           if ((base & (tmask | cm)) != cv) continue;
           for (std::uint32_t r = 0; r < dim; ++r) in[r] = amps[base | offs[r]];
@@ -213,8 +213,12 @@ CompiledCircuit::CompiledCircuit(const Circuit& circuit, bool fuse) : num_qubits
     }
     ops_.push_back(op);
   }
-  static constexpr Runner runners[] = {runner_for<0>(), runner_for<1>(), runner_for<2>(), runner_for<3>(),
-                                       runner_for<4>(), runner_for<5>(), runner_for<6>()};
+  static constexpr Runner runners[] = {runner_for<0>(),  runner_for<1>(),  runner_for<2>(),  runner_for<3>(),
+                                       runner_for<4>(),  runner_for<5>(),  runner_for<6>(),  runner_for<7>(),
+                                       runner_for<8>(),  runner_for<9>(),  runner_for<10>(), runner_for<11>(),
+                                       runner_for<12>(), runner_for<13>(), runner_for<14>(), runner_for<15>(),
+                                       runner_for<16>()};
+  static_assert(sizeof(runners) / sizeof(runners[0]) == kMaxQubits + 1);
   runner_ = runners[num_qubits_];
 }
 
@@ -230,35 +234,35 @@ void CompiledCircuit::run_many(std::complex<double>* amps, std::size_t count) co
   for (std::size_t r = 0; r < count; ++r) runner_(ops_.data(), ops_.size(), dense_.data(), amps + r * d);
 }
 
-RegisterBank::RegisterBank(int num_qubits, std::size_t count) : num_qubits_(num_qubits), count_(count) {
+AmplitudeBank::AmplitudeBank(int num_qubits, std::size_t count) : num_qubits_(num_qubits), count_(count) {
   if (num_qubits < 1 || num_qubits > CompiledCircuit::kMaxQubits)
-    throw InvalidArgument("RegisterBank: num_qubits is " + std::to_string(num_qubits) + ", allowed 1.." +
+    throw InvalidArgument("AmplitudeBank: num_qubits is " + std::to_string(num_qubits) + ", allowed 1.." +
                           std::to_string(CompiledCircuit::kMaxQubits));
   const std::uint64_t need = static_cast<std::uint64_t>(count) * (std::uint64_t{16} << num_qubits);
   const std::uint64_t avail = StateVector::bytes_available();
   if (avail != 0 && need > avail)
-    throw ResourceLimit("RegisterBank: " + std::to_string(count) + " registers of " + std::to_string(num_qubits) +
+    throw ResourceLimit("AmplitudeBank: " + std::to_string(count) + " registers of " + std::to_string(num_qubits) +
                         " qubits need " + std::to_string(need) + " bytes, only " + std::to_string(avail) +
                         " available");
   amps_.assign(count * dimension(), 0.0);
   for (std::size_t r = 0; r < count; ++r) amps_[r * dimension()] = 1.0;
 }
 
-void RegisterBank::check(const CompiledCircuit& c) const {
+void AmplitudeBank::check(const CompiledCircuit& c) const {
   if (c.num_qubits() != num_qubits_)
-    throw InvalidArgument("RegisterBank: the circuit has " + std::to_string(c.num_qubits()) +
+    throw InvalidArgument("AmplitudeBank: the circuit has " + std::to_string(c.num_qubits()) +
                           " qubits, the bank's registers " + std::to_string(num_qubits_));
 }
 
-void RegisterBank::apply(const CompiledCircuit& c, std::size_t r) {
+void AmplitudeBank::apply(const CompiledCircuit& c, std::size_t r) {
   check(c);
   if (r >= count_)
-    throw InvalidArgument("RegisterBank::apply: register " + std::to_string(r) + " is out of range, allowed 0.." +
+    throw InvalidArgument("AmplitudeBank::apply: register " + std::to_string(r) + " is out of range, allowed 0.." +
                           std::to_string(count_ - 1));
   c.run(data(r));
 }
 
-void RegisterBank::apply_all(const CompiledCircuit& c) {
+void AmplitudeBank::apply_all(const CompiledCircuit& c) {
   check(c);
   c.run_many(amps_.data(), count_);
 }

@@ -1,5 +1,5 @@
 #pragma once
-// Fast paths for tiny registers (1 to 6 qubits, 2 to 64 amplitudes), where the cost of a gate is
+// Fast paths for small registers (up to 16 qubits; built for 2 to 5), where the cost of a gate is
 // its dispatch, not its arithmetic.
 //
 // CompiledCircuit decodes a unitary circuit once into a flat program (kernel id, qubit masks,
@@ -8,7 +8,7 @@
 // still applied one by one (fusion is optional), so the result is the circuit's unitary applied
 // to the array, the global phase included, exactly as Executor::run computes it up to rounding.
 //
-// RegisterBank keeps many registers of the same size in one contiguous buffer (register r at
+// AmplitudeBank keeps many registers of the same size in one contiguous buffer (register r at
 // amplitudes [r * 2^n, (r + 1) * 2^n)), so the many action registers of a learner are updated
 // without per-register allocation.
 #include <complex>
@@ -22,7 +22,7 @@ namespace qlasim {
 
 class CompiledCircuit {
  public:
-  static constexpr int kMaxQubits = 6;
+  static constexpr int kMaxQubits = 16;
 
   // Throws InvalidArgument if the circuit is not unitary or has more than kMaxQubits qubits.
   // `fuse` merges runs of uncontrolled one-qubit gates on the same qubit into one 2x2 gate.
@@ -68,11 +68,11 @@ inline void set_zero_state(std::complex<double>* amps, int num_qubits) noexcept 
   for (std::size_t i = 1; i < d; ++i) amps[i] = 0.0;
 }
 
-class RegisterBank {
+class AmplitudeBank {
  public:
   // `count` registers of `num_qubits` qubits (1..CompiledCircuit::kMaxQubits), each |0...0>.
   // Throws InvalidArgument for a bad qubit count, ResourceLimit if the bank would not fit in memory.
-  RegisterBank(int num_qubits, std::size_t count);
+  AmplitudeBank(int num_qubits, std::size_t count);
 
   int num_qubits() const noexcept { return num_qubits_; }
   std::size_t size() const noexcept { return count_; }

@@ -120,29 +120,62 @@ bool is_real(const Amp m[4]) noexcept {
   return m[0].imag() == 0.0 && m[1].imag() == 0.0 && m[2].imag() == 0.0 && m[3].imag() == 0.0;
 }
 
-void avx_1q(Amp* a, int n, int t, const Amp m[4], ControlSet cs, const Parallel& par) {
+// The loops take their coefficients as by-value arguments: locals the compiler keeps in
+// registers (read through the closure they would be reloaded after every store).
+template <bool Real>
+inline void pairs_1q(Amp* p0, Amp* p1, std::uint64_t len, __mmask8 k, CV c00, CV c01, CV c10, CV c11) noexcept {
+  for (std::uint64_t j = 0; j < len; j += 4) {
+    const V x0 = load(p0 + j), x1 = load(p1 + j);
+    if constexpr (Real) {
+      store(p0 + j, _mm512_mask_blend_pd(k, x0, rmul2(c00.re, x0, c01.re, x1)));
+      store(p1 + j, _mm512_mask_blend_pd(k, x1, rmul2(c10.re, x0, c11.re, x1)));
+    } else {
+      store(p0 + j, _mm512_mask_blend_pd(k, x0, cmul2(c00, x0, c01, x1)));
+      store(p1 + j, _mm512_mask_blend_pd(k, x1, cmul2(c10, x0, c11, x1)));
+    }
+  }
+}
+
+// Targets 2 and 3 without other fixed qubits below 5: runs of at least 32 amplitudes hold whole
+// pair blocks ([2^T with the bit clear][2^T with it set]); walking them directly avoids one short
+// run (and its index computation) per 2^T pairs.
+template <bool Real, int T>
+inline void blocks_1q(Amp* p, std::uint64_t len, __mmask8 k, CV c00, CV c01, CV c10, CV c11) noexcept {
+  constexpr std::uint64_t h = std::uint64_t{1} << T;
+  for (std::uint64_t j = 0; j < len; j += 2 * h) pairs_1q<Real>(p + j, p + j + h, h, k, c00, c01, c10, c11);
+}
+
+template <bool Real, int T>
+inline void lanes_1q(Amp* p, std::uint64_t len, __mmask8 k, CV self, CV other) noexcept {
+  for (std::uint64_t j = 0; j < len; j += 4) {
+    const V x = load(p + j);
+    if constexpr (Real)
+      store(p + j, _mm512_mask_blend_pd(k, x, rmul2(self.re, x, other.re, partner(x, T))));
+    else
+      store(p + j, _mm512_mask_blend_pd(k, x, cmul2(self, x, other, partner(x, T))));
+  }
+}
+
+template <bool Real>
+void avx_1q_impl(Amp* a, int n, int t, const Amp m[4], ControlSet cs, const Parallel& par) {
   const std::uint64_t hmask = cs.mask & ~std::uint64_t{3}, hvals = cs.values & ~std::uint64_t{3};
   const __mmask8 k = lane_mask(cs.mask & 3, cs.values & 3);
-  const bool real = is_real(m);
   if (t >= 2) {
     const std::uint64_t tb = bit(t);
     const CV c00 = splat(m[0]), c01 = splat(m[1]), c10 = splat(m[2]), c11 = splat(m[3]);
+    if ((t == 2 || t == 3) && n >= 5 && (hmask & 31) == 0) {
+      if (t == 2)
+        for_runs(n, hmask, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
+          blocks_1q<Real, 2>(a + s, len, k, c00, c01, c10, c11);
+        });
+      else
+        for_runs(n, hmask, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
+          blocks_1q<Real, 3>(a + s, len, k, c00, c01, c10, c11);
+        });
+      return;
+    }
     for_runs(n, hmask | tb, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
-      Amp* p0 = a + s;
-      Amp* p1 = a + (s | tb);
-      if (real) {
-        for (std::uint64_t j = 0; j < len; j += 4) {
-          const V x0 = load(p0 + j), x1 = load(p1 + j);
-          store(p0 + j, _mm512_mask_blend_pd(k, x0, rmul2(c00.re, x0, c01.re, x1)));
-          store(p1 + j, _mm512_mask_blend_pd(k, x1, rmul2(c10.re, x0, c11.re, x1)));
-        }
-      } else {
-        for (std::uint64_t j = 0; j < len; j += 4) {
-          const V x0 = load(p0 + j), x1 = load(p1 + j);
-          store(p0 + j, _mm512_mask_blend_pd(k, x0, cmul2(c00, x0, c01, x1)));
-          store(p1 + j, _mm512_mask_blend_pd(k, x1, cmul2(c10, x0, c11, x1)));
-        }
-      }
+      pairs_1q<Real>(a + s, a + (s | tb), len, k, c00, c01, c10, c11);
     });
     return;
   }
@@ -153,21 +186,20 @@ void avx_1q(Amp* a, int n, int t, const Amp m[4], ControlSet cs, const Parallel&
     self[l] = one ? m[3] : m[0];
     other[l] = one ? m[2] : m[1];
   }
-  const CV cs_ = lanes(self), co = lanes(other);
-  for_runs(n, hmask, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
-    Amp* p = a + s;
-    if (real) {
-      for (std::uint64_t j = 0; j < len; j += 4) {
-        const V x = load(p + j);
-        store(p + j, _mm512_mask_blend_pd(k, x, rmul2(cs_.re, x, co.re, partner(x, t))));
-      }
-    } else {
-      for (std::uint64_t j = 0; j < len; j += 4) {
-        const V x = load(p + j);
-        store(p + j, _mm512_mask_blend_pd(k, x, cmul2(cs_, x, co, partner(x, t))));
-      }
-    }
-  });
+  const CV cself = lanes(self), cother = lanes(other);
+  if (t == 0)
+    for_runs(n, hmask, hvals, par,
+             [=](std::uint64_t s, std::uint64_t len) { lanes_1q<Real, 0>(a + s, len, k, cself, cother); });
+  else
+    for_runs(n, hmask, hvals, par,
+             [=](std::uint64_t s, std::uint64_t len) { lanes_1q<Real, 1>(a + s, len, k, cself, cother); });
+}
+
+void avx_1q(Amp* a, int n, int t, const Amp m[4], ControlSet cs, const Parallel& par) {
+  if (is_real(m))
+    avx_1q_impl<true>(a, n, t, m, cs, par);
+  else
+    avx_1q_impl<false>(a, n, t, m, cs, par);
 }
 
 void avx_diagonal(Amp* a, int n, int t, Amp d0, Amp d1, ControlSet cs, const Parallel& par) {
@@ -335,6 +367,7 @@ ControlSet ControlSet::from(const std::vector<Control>& controls) noexcept {
 
 BitPositions BitPositions::from_mask(std::uint64_t mask) noexcept {
   BitPositions b;
+  b.mask = mask;
   while (mask) {
     b.pos[b.count++] = std::countr_zero(mask);
     mask &= mask - 1;

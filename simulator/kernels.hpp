@@ -13,6 +13,10 @@
 #include <span>
 #include <vector>
 
+#if defined(__BMI2__)
+#include <immintrin.h>
+#endif
+
 #include "circuit/gate.hpp"
 #include "simulator/parallel.hpp"
 
@@ -30,9 +34,13 @@ struct ControlSet {
 // Sorted bit positions with a fast "insert a zero bit at each position" map.
 struct BitPositions {
   int count = 0;
+  std::uint64_t mask = 0;
   int pos[64] = {};
   static BitPositions from_mask(std::uint64_t mask) noexcept;
   std::uint64_t insert_zeros(std::uint64_t i) const noexcept {
+#if defined(__BMI2__)
+    if (count) return _pdep_u64(i, ~mask);
+#endif
     for (int j = 0; j < count; ++j) {
       const std::uint64_t low = (std::uint64_t{1} << pos[j]) - 1;
       i = (i & low) | ((i & ~low) << 1);

@@ -163,17 +163,27 @@ Op one_qubit_op(int q, const M2& m) {
   return op;
 }
 
+bool is_diagonal_matrix(const M2& m) noexcept { return m[1] == 0.0 && m[2] == 0.0; }
+
+// Per qubit, the pending one-qubit gates are kept as X^flip * m (m applied first). A trailing X
+// commutes with a basis phase once the phase's value on that qubit is flipped
+// (P(mask, v) X_q = X_q P(mask, v ^ q)), and a diagonal m commutes with it as it is, so Grover's
+// X conjugations around its multi-controlled Z fold into the phase instead of costing passes.
 std::vector<Op> fuse_one_qubit_runs(const std::vector<Op>& ops, int n, double global_phase) {
   std::vector<Op> out;
   out.reserve(ops.size());
-  std::vector<M2> pending(static_cast<std::size_t>(std::max(n, 1)));
-  std::vector<bool> has(pending.size(), false);
+  const std::size_t nq = static_cast<std::size_t>(std::max(n, 1));
+  const M2 identity{1.0, 0.0, 0.0, 1.0}, pauli_x{0.0, 1.0, 1.0, 0.0};
+  std::vector<M2> pending(nq, identity);
+  std::vector<bool> flip(nq, false);
+  auto emit = [&](int q, const M2& m) {
+    if (!(m[0] == 1.0 && m[1] == 0.0 && m[2] == 0.0 && m[3] == 1.0)) out.push_back(one_qubit_op(q, m));
+  };
   auto flush = [&](int q) {
     const auto i = static_cast<std::size_t>(q);
-    if (!has[i]) return;
-    const M2& m = pending[i];
-    if (!(m[0] == 1.0 && m[1] == 0.0 && m[2] == 0.0 && m[3] == 1.0)) out.push_back(one_qubit_op(q, m));
-    has[i] = false;
+    emit(q, flip[i] ? mat_mul(pauli_x, pending[i]) : pending[i]);
+    pending[i] = identity;
+    flip[i] = false;
   };
   if (global_phase != 0.0) {
     const Amp ph = std::polar(1.0, global_phase);
@@ -184,20 +194,37 @@ std::vector<Op> fuse_one_qubit_runs(const std::vector<Op>& ops, int n, double gl
       out.push_back(op);
     } else {
       pending[0] = {ph, 0.0, 0.0, ph};
-      has[0] = true;
     }
   }
-  for (const Op& op : ops) {
+  for (const Op& in : ops) {
     int q = 0;
     M2 m;
-    if (as_one_qubit(op, q, m)) {
+    if (as_one_qubit(in, q, m)) {
       const auto i = static_cast<std::size_t>(q);
-      pending[i] = has[i] ? mat_mul(m, pending[i]) : m;
-      has[i] = true;
+      if (in.kind == Kind::X) {
+        flip[i] = !flip[i];
+      } else {
+        pending[i] = mat_mul(m, flip[i] ? mat_mul(pauli_x, pending[i]) : pending[i]);
+        flip[i] = false;
+      }
       continue;
     }
-    for (std::uint64_t qm = qubit_mask(op); qm; qm &= qm - 1) flush(std::countr_zero(qm));
-    out.push_back(op);
+    if (in.kind == Kind::Phase) {
+      Op op = in;
+      for (std::uint64_t qm = in.cmask; qm; qm &= qm - 1) {
+        const int p = std::countr_zero(qm);
+        const auto i = static_cast<std::size_t>(p);
+        if (!is_diagonal_matrix(pending[i])) {
+          emit(p, pending[i]);
+          pending[i] = identity;
+        }
+        if (flip[i]) op.cvals ^= bit(p);
+      }
+      out.push_back(op);
+      continue;
+    }
+    for (std::uint64_t qm = qubit_mask(in); qm; qm &= qm - 1) flush(std::countr_zero(qm));
+    out.push_back(in);
   }
   for (int q = 0; q < n; ++q) flush(q);
   return out;
@@ -397,15 +424,27 @@ struct FreeBuffer {
 };
 using Buffer = std::unique_ptr<Amp[], FreeBuffer>;
 
-Buffer make_buffer(std::size_t amps) {
-  void* p = std::aligned_alloc(64, std::max<std::size_t>(64, amps * sizeof(Amp)));
-  if (!p) throw ResourceLimit("Plan: could not allocate a tile buffer of " + std::to_string(amps) + " amplitudes");
-  return Buffer(static_cast<Amp*>(p));
+// Tile buffers are kept per thread and per nesting level and reused across runs (allocating them
+// per stage would fault fresh pages in on every pass).
+Amp* tile_buffer(int depth, std::size_t amps) {
+  struct Slot {
+    Buffer buf;
+    std::size_t size = 0;
+  };
+  thread_local Slot slots[4];
+  Slot& s = slots[depth & 3];
+  if (s.size < amps) {
+    void* p = std::aligned_alloc(64, std::max<std::size_t>(64, amps * sizeof(Amp)));
+    if (!p) throw ResourceLimit("Plan: could not allocate a tile buffer of " + std::to_string(amps) + " amplitudes");
+    s.buf.reset(static_cast<Amp*>(p));
+    s.size = amps;
+  }
+  return s.buf.get();
 }
 
-void exec_steps(const std::vector<Step>& steps, Amp* a, int n, std::uint64_t gbase, const Parallel& par);
+void exec_steps(const std::vector<Step>& steps, Amp* a, int n, std::uint64_t gbase, const Parallel& par, int depth);
 
-void exec_stage(const Step& st, Amp* a, int n, std::uint64_t gbase, const Parallel& par) {
+void exec_stage(const Step& st, Amp* a, int n, std::uint64_t gbase, const Parallel& par, int depth) {
   const int b = static_cast<int>(st.qubits.size());
   const std::uint64_t tiles = std::uint64_t{1} << (n - b);
   const bool in_place = st.low == b;
@@ -416,32 +455,30 @@ void exec_stage(const Step& st, Amp* a, int n, std::uint64_t gbase, const Parall
   Parallel inner_par = Parallel::serial();
   inner_par.simd = par.simd;
   for_each_chunk(tiles, tile_par, [&](std::uint64_t begin, std::uint64_t end) {
-    Buffer buf;
-    if (!in_place) buf = make_buffer(std::size_t{1} << b);
+    Amp* tile = in_place ? nullptr : tile_buffer(depth, std::size_t{1} << b);
     for (std::uint64_t t = begin; t < end; ++t) {
       std::uint64_t off = 0, g = gbase;
       for (std::size_t k = 0; k < st.outer_bits.size(); ++k)
         if ((t >> k) & 1U) off |= st.outer_bits[k], g |= st.outer_global[k];
       if (in_place) {
-        exec_steps(st.inner, a + off, b, g, inner_par);
+        exec_steps(st.inner, a + off, b, g, inner_par, depth + 1);
         continue;
       }
-      Amp* tile = buf.get();
       for (std::size_t r = 0; r < st.run_offsets.size(); ++r)
         std::memcpy(static_cast<void*>(tile + r * run), a + (off | st.run_offsets[r]), run * sizeof(Amp));
-      exec_steps(st.inner, tile, b, g, inner_par);
+      exec_steps(st.inner, tile, b, g, inner_par, depth + 1);
       for (std::size_t r = 0; r < st.run_offsets.size(); ++r)
         std::memcpy(static_cast<void*>(a + (off | st.run_offsets[r])), tile + r * run, run * sizeof(Amp));
     }
   });
 }
 
-void exec_steps(const std::vector<Step>& steps, Amp* a, int n, std::uint64_t gbase, const Parallel& par) {
+void exec_steps(const std::vector<Step>& steps, Amp* a, int n, std::uint64_t gbase, const Parallel& par, int depth) {
   for (const Step& s : steps) {
     if (s.qubits.empty())
       apply_op(s.op, a, n, gbase, par);
     else
-      exec_stage(s, a, n, gbase, par);
+      exec_stage(s, a, n, gbase, par, depth);
   }
 }
 
@@ -511,7 +548,7 @@ void Plan::run(StateVector& state, const Parallel& parallel) const {
   if (state.num_qubits() != num_qubits_)
     throw InvalidArgument("Plan::run: the plan is for " + std::to_string(num_qubits_) + " qubits, the state has " +
                           std::to_string(state.num_qubits()));
-  exec_steps(steps_, state.data(), num_qubits_, 0, parallel);
+  exec_steps(steps_, state.data(), num_qubits_, 0, parallel, 0);
 }
 
 }  // namespace qlasim

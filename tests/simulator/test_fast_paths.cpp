@@ -253,8 +253,8 @@ TEST(Plan, RejectsNonUnitaryAndWrongSizes) {
 
 TEST(CompiledCircuit, RandomCircuitsMatchGateByGate) {
   ref::RefRng rng(21);
-  for (int n = 1; n <= CompiledCircuit::kMaxQubits; ++n) {
-    for (int rep = 0; rep < 20; ++rep) {
+  for (int n : {1, 2, 3, 4, 5, 6, 7, 8, 11, CompiledCircuit::kMaxQubits}) {
+    for (int rep = 0; rep < (n <= 8 ? 20 : 2); ++rep) {
       Circuit c = ref::random_circuit(n, 40, rng, 3);
       c.add_global_phase(0.1 * rep);
       const ref::Vec v = ref::random_state(n, rng);
@@ -296,7 +296,7 @@ TEST(CompiledCircuit, RegisterBankMatchesSingleRegisters) {
   const int n = 3;
   const Circuit c = ref::random_circuit(n, 30, rng, 2);
   const CompiledCircuit cc(c);
-  RegisterBank bank(n, 17);
+  AmplitudeBank bank(n, 17);
   for (std::size_t r = 0; r < bank.size(); ++r) {
     const ref::Vec v = ref::random_state(n, rng);
     for (std::size_t i = 0; i < bank.dimension(); ++i) bank.data(r)[i] = v(static_cast<Eigen::Index>(i));
@@ -325,8 +325,8 @@ TEST(CompiledCircuit, RejectsWhatItCannotRun) {
   const CompiledCircuit cc(Circuit(2));
   std::vector<Amp> wrong(3);
   EXPECT_THROW(cc.run(std::span<Amp>(wrong)), InvalidArgument);
-  EXPECT_THROW(RegisterBank(0, 4), InvalidArgument);
-  RegisterBank bank(3, 2);
+  EXPECT_THROW(AmplitudeBank(0, 4), InvalidArgument);
+  AmplitudeBank bank(3, 2);
   EXPECT_THROW(bank.apply_all(cc), InvalidArgument);
   const CompiledCircuit c3(Circuit(3));
   EXPECT_THROW(bank.apply(c3, 2), InvalidArgument);
