@@ -8,3 +8,6 @@ target_link_libraries(qlasim PRIVATE qlasim::circuit qlasim::simulator CLI11::CL
 if(TARGET qlasim::qla)
   target_link_libraries(qlasim PRIVATE qlasim::qla)
 endif()
+if(QLASIM_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

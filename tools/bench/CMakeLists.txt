@@ -1,0 +1,4 @@
+# Google Benchmark binaries (QLASIM_BUILD_BENCH). tools/bench/run builds and runs them.
+add_executable(bench_simulator bench_simulator.cpp)
+target_link_libraries(bench_simulator PRIVATE qlasim::options qlasim::simulator qlasim::qla benchmark::benchmark
+                      OpenMP::OpenMP_CXX)

@@ -1,0 +1,344 @@
+// qlasim simulator benchmarks (Google Benchmark). Run through tools/bench/run, which builds this
+// binary, writes JSON and prints the table (tools/bench/table.py).
+//
+// Names: "<figure>/n:<qubits>/threads:<t>". Every big-register size and thread count has a
+// "probe" entry measured in the same run: an in-place read-modify-write sweep over 16 * 2^n bytes
+// (the traffic of a one-qubit gate). The table reports each figure as sweeps = time / probe time
+// and % of bandwidth = probe time / time (both computed from the JSON).
+//
+// Tiny registers: "tiny/..." entries time one whole register update per iteration: set |0..0>,
+// run H^n and one Grover iteration gate by gate, read the 2^n probabilities.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <complex>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "circuit/circuit.hpp"
+#include "qla/compiler.hpp"
+#include "qla/register.hpp"
+#include "simulator/compiled.hpp"
+#include "simulator/executor.hpp"
+#include "simulator/kernels.hpp"
+#include "simulator/measure.hpp"
+#include "simulator/plan.hpp"
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+using namespace qlasim;
+
+namespace {
+
+// One big state at a time (n = 28 is 4 GiB): reallocated only when n changes.
+std::unique_ptr<StateVector> g_state;
+
+StateVector& state(int n, int threads) {
+  if (!g_state || g_state->num_qubits() != n) {
+    g_state.reset();
+    g_state = std::make_unique<StateVector>(n, Parallel{Parallel::kDefaultThreshold, threads});
+    const double a = std::pow(2.0, -n / 2.0);
+    Amp* d = g_state->data();
+    for_each_index(g_state->size(), Parallel{Parallel::kDefaultThreshold, threads}, [=](std::uint64_t i) {
+      d[i] = Amp(a, 0.0);
+    });
+  }
+  return *g_state;
+}
+
+Parallel par(int threads) { return Parallel{Parallel::kDefaultThreshold, threads}; }
+
+std::string name(const std::string& figure, int n, int threads) {
+  return figure + "/n:" + std::to_string(n) + "/threads:" + std::to_string(threads);
+}
+
+// The in-place sweep: every double read, scaled, written back (one read and one write of the vector).
+void probe(benchmark::State& st, int n, int threads) {
+  StateVector& s = state(n, threads);
+  double* d = reinterpret_cast<double*>(s.data());
+  const std::int64_t len = static_cast<std::int64_t>(2 * s.size());
+  double c = 1.0;
+  benchmark::DoNotOptimize(c);
+  for (auto _ : st) {
+#pragma omp parallel for simd schedule(static) num_threads(threads)
+    for (std::int64_t i = 0; i < len; ++i) d[i] *= c;
+    benchmark::ClobberMemory();
+  }
+  st.SetBytesProcessed(static_cast<std::int64_t>(st.iterations()) * 2 * 16 * static_cast<std::int64_t>(s.size()));
+}
+
+void gate(benchmark::State& st, int n, int threads, Gate g) {
+  StateVector& s = state(n, threads);
+  const Executor ex(par(threads));
+  for (auto _ : st) {
+    ex.apply(s, g);
+    benchmark::ClobberMemory();
+  }
+}
+
+// One Grover iteration on n qubits as the QLA compiler emits it: oracle (X on the marked action's
+// 0 bits, MCZ, the same X) then diffusion H^n X^n MCZ X^n H^n. qla::iterations builds registers
+// of at most 16 qubits, so big registers get the same gate list from the factories.
+Circuit grover(int n) {
+  const std::uint64_t action = (std::uint64_t{0x5A5A5A5A5A5A5A5A} >> 3) & ((std::uint64_t{1} << n) - 1);
+  if (n <= qla::kMaxRegisterQubits) {
+    qla::IterationSpec spec;
+    spec.num_qubits = n;
+    spec.action = action;
+    return qla::iterations(spec, 1);
+  }
+  Circuit c(n);
+  std::vector<Qubit> controls;
+  for (int q = 0; q < n - 1; ++q) controls.push_back(q);
+  auto layer = [&](bool h) {
+    for (int q = 0; q < n; ++q) c.append(h ? gates::h(q) : gates::x(q));
+  };
+  for (int q = 0; q < n; ++q)
+    if (!((action >> q) & 1U)) c.append(gates::x(q));
+  c.append(gates::mcz(controls, n - 1));
+  for (int q = 0; q < n; ++q)
+    if (!((action >> q) & 1U)) c.append(gates::x(q));
+  layer(true);
+  layer(false);
+  c.append(gates::mcz(controls, n - 1));
+  layer(false);
+  layer(true);
+  return c;
+}
+
+// Random circuit: 10n gates, each a one-qubit gate (h, rx, rz, t) or a two-qubit gate (cx, cz,
+// swap) on random qubits. Fixed seed.
+Circuit random_circuit(int n) {
+  std::mt19937_64 rng(1234);
+  Circuit c(n);
+  std::uniform_int_distribution<int> q(0, n - 1), kind(0, 6);
+  std::uniform_real_distribution<double> angle(-3.0, 3.0);
+  for (int i = 0; i < 10 * n; ++i) {
+    const int a = q(rng);
+    int b = q(rng);
+    while (b == a) b = q(rng);
+    switch (kind(rng)) {
+      case 0: c.append(gates::h(a)); break;
+      case 1: c.append(gates::rx(angle(rng), a)); break;
+      case 2: c.append(gates::rz(angle(rng), a)); break;
+      case 3: c.append(gates::t(a)); break;
+      case 4: c.append(gates::cx(a, b)); break;
+      case 5: c.append(gates::cz(a, b)); break;
+      default: c.append(gates::swap(a, b)); break;
+    }
+  }
+  return c;
+}
+
+void circuit_gate_by_gate(benchmark::State& st, int n, int threads, Circuit c) {
+  StateVector& s = state(n, threads);
+  const Executor ex(par(threads));
+  for (auto _ : st) {
+    ex.run(c, s);
+    benchmark::ClobberMemory();
+  }
+  st.counters["gates"] = static_cast<double>(c.size());
+}
+
+// PlanOptions from QLASIM_BENCH_BLOCK="b,inner" (defaults otherwise), for tuning the block sizes.
+PlanOptions plan_options() {
+  PlanOptions o;
+  if (const char* v = std::getenv("QLASIM_BENCH_BLOCK"); v && *v) {
+    const std::string s(v);
+    o.block_qubits = std::stoi(s);
+    const auto comma = s.find(',');
+    o.inner_block_qubits = comma == std::string::npos ? 0 : std::stoi(s.substr(comma + 1));
+  }
+  return o;
+}
+
+void circuit_plan(benchmark::State& st, int n, int threads, Circuit c) {
+  StateVector& s = state(n, threads);
+  const Plan plan(c, n, plan_options());
+  if (std::getenv("QLASIM_BENCH_DESCRIBE")) std::fprintf(stderr, "%s", plan.describe().c_str());
+  for (auto _ : st) {
+    plan.run(s, par(threads));
+    benchmark::ClobberMemory();
+  }
+  st.counters["gates"] = static_cast<double>(c.size());
+  st.counters["passes"] = static_cast<double>(plan.num_passes());
+}
+
+void register_big(int n, int threads, bool all_targets) {
+  auto reg = [&](const std::string& fig, auto fn) {
+    benchmark::RegisterBenchmark(name(fig, n, threads).c_str(), fn)->UseRealTime()->Unit(benchmark::kMillisecond);
+  };
+  reg("probe", [=](benchmark::State& st) { probe(st, n, threads); });
+  std::vector<int> targets;
+  if (all_targets) {
+    for (int q = 0; q < n; ++q) targets.push_back(q);
+  } else {
+    targets = {0, 1, 2, 3, n / 2, n - 1};
+  }
+  for (int q : targets) reg("h q" + std::to_string(q), [=](benchmark::State& st) { gate(st, n, threads, gates::h(q)); });
+  reg("rz q0", [=](benchmark::State& st) { gate(st, n, threads, gates::rz(0.3, 0)); });
+  reg("rz q" + std::to_string(n - 1), [=](benchmark::State& st) { gate(st, n, threads, gates::rz(0.3, n - 1)); });
+  reg("t q0", [=](benchmark::State& st) { gate(st, n, threads, gates::t(0)); });
+  reg("t q" + std::to_string(n - 1), [=](benchmark::State& st) { gate(st, n, threads, gates::t(n - 1)); });
+  reg("x q0", [=](benchmark::State& st) { gate(st, n, threads, gates::x(0)); });
+  reg("x q" + std::to_string(n - 1), [=](benchmark::State& st) { gate(st, n, threads, gates::x(n - 1)); });
+  reg("cx 0,1", [=](benchmark::State& st) { gate(st, n, threads, gates::cx(0, 1)); });
+  reg("cx 1,0", [=](benchmark::State& st) { gate(st, n, threads, gates::cx(1, 0)); });
+  reg("cx " + std::to_string(n - 2) + "," + std::to_string(n - 1),
+      [=](benchmark::State& st) { gate(st, n, threads, gates::cx(n - 2, n - 1)); });
+  reg("cx 0," + std::to_string(n - 1), [=](benchmark::State& st) { gate(st, n, threads, gates::cx(0, n - 1)); });
+  reg("cz 0," + std::to_string(n - 1), [=](benchmark::State& st) { gate(st, n, threads, gates::cz(0, n - 1)); });
+  reg("swap 0,1", [=](benchmark::State& st) { gate(st, n, threads, gates::swap(0, 1)); });
+  reg("swap 0," + std::to_string(n - 1), [=](benchmark::State& st) { gate(st, n, threads, gates::swap(0, n - 1)); });
+  reg("swap " + std::to_string(n - 2) + "," + std::to_string(n - 1),
+      [=](benchmark::State& st) { gate(st, n, threads, gates::swap(n - 2, n - 1)); });
+  {
+    std::vector<Qubit> controls;
+    for (int q = 0; q < n - 1; ++q) controls.push_back(q);
+    const Gate mcz = gates::mcz(controls, n - 1);
+    benchmark::RegisterBenchmark(name("mcz all", n, threads).c_str(),
+                                 [=](benchmark::State& st) { gate(st, n, threads, mcz); })
+        ->UseRealTime()
+        ->Unit(benchmark::kMicrosecond);
+  }
+  const Circuit g = grover(n), r = random_circuit(n);
+  reg("grover gate-by-gate", [=](benchmark::State& st) { circuit_gate_by_gate(st, n, threads, g); });
+  reg("grover plan", [=](benchmark::State& st) { circuit_plan(st, n, threads, g); });
+  reg("random gate-by-gate", [=](benchmark::State& st) { circuit_gate_by_gate(st, n, threads, r); });
+  reg("random plan", [=](benchmark::State& st) { circuit_plan(st, n, threads, r); });
+}
+
+// ---- tiny registers ----
+
+Circuit tiny_update(int n) {
+  qla::IterationSpec spec;
+  spec.num_qubits = n;
+  spec.action = (std::uint64_t{1} << n) - 2;
+  return qla::register_circuit(spec, 1);  // H^n then one Grover iteration
+}
+
+// Compiled program, gate by gate (no fusion): |0..0>, H^n, one iteration, probabilities.
+void tiny_compiled(benchmark::State& st, int n, bool fuse) {
+  const CompiledCircuit cc(tiny_update(n), fuse);
+  alignas(64) Amp a[32];
+  double p[32];
+  for (auto _ : st) {
+    set_zero_state(a, n);
+    cc.run(a);
+    probabilities(a, n, p);
+    benchmark::DoNotOptimize(p);
+    benchmark::ClobberMemory();
+  }
+  st.counters["gates"] = static_cast<double>(cc.num_ops());
+}
+
+// The same through the general Executor on a StateVector (what a caller without the fast path pays).
+void tiny_executor(benchmark::State& st, int n) {
+  const Circuit c = tiny_update(n);
+  StateVector s(n, Parallel::serial());
+  const Executor ex(Parallel::serial());
+  std::vector<double> p;
+  for (auto _ : st) {
+    s.set_basis_state(0);
+    ex.run(c, s);
+    p = probabilities(s, Parallel::serial());
+    benchmark::DoNotOptimize(p.data());
+  }
+}
+
+// A bank of 1024 registers all updated by one compiled iteration: time per register.
+void tiny_bank(benchmark::State& st, int n) {
+  qla::IterationSpec spec;
+  spec.num_qubits = n;
+  spec.action = 1;
+  const CompiledCircuit cc(qla::iterations(spec, 1));
+  AmplitudeBank bank(n, 1024);
+  for (auto _ : st) {
+    bank.apply_all(cc);
+    benchmark::ClobberMemory();
+  }
+  st.SetItemsProcessed(static_cast<std::int64_t>(st.iterations()) * 1024);
+}
+
+// The QLA update path as the learner calls it today: qla::RegisterBank::apply (copies the
+// register into a StateVector, Executor::run, copies back), one Grover iteration on a 2..5 qubit
+// register of a bank of 169 states (paper13 has 13 x 13 cells).
+void qla_update_executor(benchmark::State& st, int n) {
+  qla::RegisterBank bank(169, 1 << n, false);
+  const std::uint32_t id = bank.update_id(qla::UpdateKey{1, 1, false, 0, 0});
+  int s = 0;
+  for (auto _ : st) {
+    bank.apply(s, id);
+    s = (s + 1) % 169;
+  }
+}
+
+// The same update through the fast path: the compiled update circuit run in place on the bank slot.
+void qla_update_compiled(benchmark::State& st, int n) {
+  qla::IterationSpec spec;
+  spec.num_qubits = n;
+  spec.action = 1;
+  const CompiledCircuit cc(qla::iterations(spec, 1));
+  AmplitudeBank bank(n, 169);
+  std::size_t s = 0;
+  for (auto _ : st) {
+    cc.run(bank.data(s));
+    s = s + 1 == 169 ? 0 : s + 1;
+    benchmark::ClobberMemory();
+  }
+}
+
+void register_tiny() {
+  for (int n = 2; n <= 5; ++n) {
+    const std::string sn = "/n:" + std::to_string(n) + "/threads:1";
+    auto reg = [&](const std::string& fig, auto fn) {
+      benchmark::RegisterBenchmark((fig + sn).c_str(), fn)->Unit(benchmark::kNanosecond);
+    };
+    reg("tiny compiled", [=](benchmark::State& st) { tiny_compiled(st, n, false); });
+    reg("tiny compiled+fused", [=](benchmark::State& st) { tiny_compiled(st, n, true); });
+    reg("tiny executor", [=](benchmark::State& st) { tiny_executor(st, n); });
+    reg("tiny bank per register", [=](benchmark::State& st) {
+      tiny_bank(st, n);
+    });
+    reg("qla update executor", [=](benchmark::State& st) { qla_update_executor(st, n); });
+    reg("qla update compiled", [=](benchmark::State& st) { qla_update_compiled(st, n); });
+  }
+}
+
+std::vector<int> env_list(const char* var, std::vector<int> fallback) {
+  const char* v = std::getenv(var);
+  if (!v || !*v) return fallback;
+  std::vector<int> out;
+  std::string s(v);
+  std::size_t pos = 0;
+  while (pos < s.size()) {
+    const std::size_t comma = s.find(',', pos);
+    out.push_back(std::stoi(s.substr(pos, comma - pos)));
+    if (comma == std::string::npos) break;
+    pos = comma + 1;
+  }
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  // QLASIM_BENCH_QUBITS (default 20,24,26,28) and QLASIM_BENCH_THREADS (default 1,2).
+  const auto sizes = env_list("QLASIM_BENCH_QUBITS", {20, 24, 26, 28});
+  const auto threads = env_list("QLASIM_BENCH_THREADS", {1, 2});
+  register_tiny();
+  for (int n : sizes)
+    for (int t : threads) register_big(n, t, n == 24);
+  benchmark::AddCustomContext("simd", kernels::simd_name());
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  g_state.reset();
+  return 0;
+}
