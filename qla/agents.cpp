@@ -92,11 +92,11 @@ class QlaAgent final : public RegisterAgent {
   int lmax_;
 };
 
-// qla-phase: one phase-generalised iteration per step whose phases come from the TD error
-// delta = r + gamma V(s') - V(s) (docs/qla.md):
-//   x = min(max_phase, k |delta|) * (1 - p_a if delta > 0 else p_a), quantised to pi/64;
-//   delta > 0: phi = varphi = x   (amplifies a: Long's phase matching)
-//   delta < 0: phi = x, varphi = -x (attenuates a)
+// qla-phase: at most one phase-generalised iteration per step, its phases set by the TD error
+// delta = r + gamma V(s') - V(s) (docs/qla.md explains the choice and the variants that failed):
+//   delta > 0: phi = varphi = x with x = min(max_phase, k delta) (1 - p_a), quantised to pi/64
+//              (phase matching phi = varphi amplifies a, by less the closer p_a is to 1);
+//   delta <= 0: no update.
 class QlaPhaseAgent : public RegisterAgent {
  public:
   using RegisterAgent::RegisterAgent;
@@ -111,11 +111,12 @@ class QlaPhaseAgent : public RegisterAgent {
     double& vs = v_[static_cast<std::size_t>(s)];
     const double delta = t.reward + st_.gamma * value(t) - vs;
     vs += st_.alpha * delta;
+    if (delta <= 0.0) return;  // no news, or worse than expected: leave the amplitudes alone
     const double p = bank_.probability(s, a);
-    const double x = std::min(st_.max_phase, st_.k * std::abs(delta)) * (delta > 0.0 ? 1.0 - p : p);
+    const double x = std::min(st_.max_phase, st_.k * delta) * (1.0 - p);
     const auto level = static_cast<int>(std::lround(x / std::numbers::pi * kPhaseLevels));
     if (level <= 0) return;
-    apply(s, UpdateKey{static_cast<std::uint32_t>(a), 1, true, level, delta > 0.0 ? level : -level});
+    apply(s, UpdateKey{static_cast<std::uint32_t>(a), 1, true, level, level});
   }
 };
 
@@ -197,16 +198,17 @@ std::vector<std::string> agent_names() { return {"qla", "qla-phase", "qla-parall
 bool is_register_agent(std::string_view name) { return name.starts_with("qla"); }
 
 AgentSettings default_settings(std::string_view name) {
+  // The sweep behind these numbers is in docs/qla.md (paper13, 2000 episodes, 4 seeds per point).
   AgentSettings st;
   if (name == "qla") {
-    st.alpha = 0.06;  // the 2008 paper's QRL alpha
-    st.k = 0.05;
+    st.alpha = 0.06;  // the 2008 paper's QRL alpha; the literal rule converged for no (k, alpha) tried
+    st.k = 0.01;      // the least harmful k of the sweep (the fewest capped episodes)
   } else if (name == "qla-phase" || name == "qla-parallel") {
-    st.alpha = 0.1;
-    st.k = 0.05;
-    st.max_phase = 1.0;
+    st.alpha = 0.1;   // k 0.02, alpha 0.1: median 41 episodes, every seed within 33..54
+    st.k = 0.02;
+    st.max_phase = std::numbers::pi;
   } else {
-    st.alpha = 0.1;
+    st.alpha = 0.5;   // the fastest td alpha of the sweep (median 49.5; alpha 0.01, the paper's, 1782)
   }
   return st;
 }

@@ -28,8 +28,8 @@ struct AgentSettings {
   double alpha = 0.1;
   double gamma = 0.99;
   double epsilon = 0.01;   // td, sarsa
-  double k = 0.05;         // qla: L = int(k (r + V(s'))); qla-phase: phase = k |delta| (radians)
-  double max_phase = 1.0;  // qla-phase: largest phase of one update (radians)
+  double k = 0.02;         // qla: L = int(k (r + V(s'))); qla-phase: phase = k delta (radians)
+  double max_phase = 3.141592653589793;  // qla-phase: largest phase of one update (radians)
   MeasureMode measure = MeasureMode::Probabilities;
   bool keep_history = false;  // keep every register's update sequence (for --dump-circuits)
 };

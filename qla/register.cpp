@@ -62,6 +62,7 @@ std::uint32_t RegisterBank::update_id(const UpdateKey& key) {
   CompiledUpdate u;
   u.key = key;
   u.circuit = iterations(spec, static_cast<int>(key.count));
+  u.program = std::make_shared<const CompiledCircuit>(u.circuit);
   u.gates = gate_count(u.circuit);
   u.depth = depth(u.circuit);
   updates_.push_back(std::move(u));
@@ -72,10 +73,7 @@ std::uint32_t RegisterBank::update_id(const UpdateKey& key) {
 
 std::uint64_t RegisterBank::apply(int s, std::uint32_t id) {
   const CompiledUpdate& u = updates_[id];
-  Amp* amps = bank_.data() + static_cast<std::size_t>(s) * dim_;
-  std::copy(amps, amps + dim_, work_.data());
-  exec_.run(u.circuit, work_, unused_rng_, clbits_);
-  std::copy(work_.data(), work_.data() + dim_, amps);
+  u.program->run(bank_.data() + static_cast<std::size_t>(s) * dim_);
   RegisterInfo& inf = info_[static_cast<std::size_t>(s)];
   ++inf.updates;
   inf.iterations += u.key.count;

@@ -9,8 +9,10 @@
 // iterations, updates) and, when history is kept, the sequence of updates, from which the full
 // Circuit is rebuilt (for --dump-circuits) and re-run from |0..0> (for --measure shots).
 //
-// Amplitudes of all registers live in one contiguous bank (dim() amplitudes per state). This file
-// is the only place qla/ touches the simulator, so a faster backend can be swapped in here.
+// Amplitudes of all registers live in one contiguous bank (dim() amplitudes per state). Updates
+// run through the simulator's CompiledCircuit (simulator/compiled.hpp: the circuit's gates decoded
+// once, applied one by one without per-gate dispatch); shot re-runs use the Executor. This file is
+// the only place qla/ touches the simulator, so a backend can be swapped in here.
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -18,6 +20,7 @@
 #include <vector>
 
 #include "circuit/circuit.hpp"
+#include "simulator/compiled.hpp"
 #include "simulator/executor.hpp"
 #include "simulator/random.hpp"
 #include "simulator/state_vector.hpp"
@@ -44,6 +47,7 @@ struct UpdateKey {
 struct CompiledUpdate {
   UpdateKey key;
   Circuit circuit;
+  std::shared_ptr<const CompiledCircuit> program;  // the same gates decoded for the register fast path
   std::uint64_t gates = 0;  // gate_count(circuit)
   std::uint64_t depth = 0;  // depth(circuit)
 };

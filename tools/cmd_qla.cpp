@@ -96,11 +96,11 @@ void add_qla_commands(CLI::App& app) {
       ->check(CLI::Range(1, 100'000));
   cmd->add_option("--seed", opts->cfg.seed, "First seed; runs use SEED, SEED+1, ...")->capture_default_str();
   cmd->add_option("--k", opts->k,
-                  "qla: L = int(k (r + V(s'))) (default 0.05); qla-phase/qla-parallel: phase = k |TD error| "
-                  "radians (default 0.05)");
-  cmd->add_option("--alpha", opts->alpha, "Learning rate (defaults: qla 0.06, qla-phase 0.1, td/sarsa 0.1)")
+                  "qla: L = int(k (r + V(s'))) (default 0.01); qla-phase/qla-parallel: phase = k * TD error "
+                  "radians (default 0.02)");
+  cmd->add_option("--alpha", opts->alpha, "Learning rate (defaults: qla 0.06, qla-phase/qla-parallel 0.1, td/sarsa 0.5)")
       ->check(CLI::Range(0.0, 1.0));
-  cmd->add_option("--max-phase", opts->max_phase, "qla-phase/qla-parallel: largest phase of one update (default 1.0)")
+  cmd->add_option("--max-phase", opts->max_phase, "qla-phase/qla-parallel: largest phase of one update (default pi)")
       ->check(CLI::Range(0.0, 3.141592653589793));
   cmd->add_option("--gamma", opts->cfg.gamma, "Discount factor")->capture_default_str()->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--epsilon", opts->epsilon, "td/sarsa: epsilon-greedy exploration (default 0.01)")

@@ -1,0 +1,197 @@
+// Agents and experiments: convergence on open13 for fixed seeds, the literal qla's cap, the
+// parallel sweep, reproducibility across thread counts, CSV / JSON shape, circuit dumps.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+#include "circuit/error.hpp"
+#include "circuit/qasm/qasm.hpp"
+#include "circuit/stats.hpp"
+#include "qla/experiment.hpp"
+
+using namespace qlasim;
+using namespace qlasim::qla;
+
+namespace {
+
+ExperimentConfig small(std::vector<std::string> agents, int episodes, int seeds) {
+  ExperimentConfig c;
+  c.map = "open13";
+  c.agents = std::move(agents);
+  c.episodes = episodes;
+  c.seeds = seeds;
+  c.seed = 7;
+  return c;
+}
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream s(line);
+  std::string f;
+  while (std::getline(s, f, ',')) out.push_back(f);
+  return out;
+}
+
+}  // namespace
+
+TEST(Learning, TdAndQlaPhaseConvergeOnOpen13) {
+  // Fixed seeds; the calibration in qla-algorithm.md has Q-learning converge in a few hundred
+  // episodes at alpha 0.1, and qla-phase at its defaults converges on every seed of the sweep
+  // in docs/qla.md within 1000 episodes.
+  const ExperimentResult r = run_experiment(small({"td", "qla-phase"}, 1000, 2));
+  for (const auto& a : r.agents) {
+    EXPECT_EQ(a.converged_seeds, 2) << a.agent;
+    // After convergence the greedy path is optimal, and the behaviour has to be close to it.
+    EXPECT_LT(a.final_steps_mean, 40.0) << a.agent;
+  }
+  EXPECT_EQ(r.optimal_steps, 20);
+}
+
+TEST(Learning, GreedyCheckFollowsTheAgentsPolicy) {
+  const Gridworld g = Gridworld::load("open13");
+  // A fresh td agent's greedy action is 0 (up) everywhere: it never reaches the goal.
+  auto td = make_agent("td", g, default_settings("td"));
+  EXPECT_FALSE(greedy_is_optimal(*td, g));
+}
+
+TEST(Learning, LiteralQlaAppliesAtMostLmaxIterationsPerUpdate) {
+  // k = 1 makes k (r + V(s')) large on every goal transition; L is capped at L_max = 1 for 4 actions.
+  ExperimentConfig c = small({"qla"}, 30, 1);
+  c.k = 1.0;
+  const ExperimentResult r = run_experiment(c);
+  const auto& run = r.runs.front();
+  ASSERT_GT(run.totals.updates, 0u);
+  EXPECT_EQ(run.totals.iterations, run.totals.updates);
+  // One plain iteration on 2 qubits: 9 diffusion gates plus the oracle (1 cz and 0, 2 or 4 x).
+  EXPECT_GE(r.agents.front().gates_per_update, 9.0);
+  EXPECT_LE(r.agents.front().gates_per_update, 13.0);
+}
+
+TEST(Learning, ParallelAgentUpdatesManyStatesPerStep) {
+  const ExperimentResult r = run_experiment(small({"qla-parallel"}, 5, 1));
+  EXPECT_GT(r.runs.front().totals.updates, r.agents.front().env_steps);
+}
+
+TEST(Learning, EpisodesEndAtTheStepCap) {
+  ExperimentConfig c = small({"qla"}, 3, 1);
+  c.max_steps = 7;
+  const ExperimentResult r = run_experiment(c);
+  for (const auto& e : r.runs.front().episodes) EXPECT_LE(e.steps, 7);
+}
+
+TEST(Experiment, ReproducibleWhateverTheThreadCount) {
+  ExperimentConfig c = small({"qla", "qla-phase", "td", "sarsa"}, 40, 3);
+  c.threads = 1;
+  const std::string one = to_csv(run_experiment(c));
+  c.threads = 3;
+  const std::string three = to_csv(run_experiment(c));
+  EXPECT_EQ(one, three);
+  c.seed = 8;  // and the seed matters
+  EXPECT_NE(to_csv(run_experiment(c)), one);
+}
+
+TEST(Experiment, CsvShape) {
+  const ExperimentResult r = run_experiment(small({"qla-phase", "td"}, 12, 2));
+  std::stringstream csv(to_csv(r));
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line, "agent,seed,episode,steps,return,grover_iterations,gates_executed");
+  int rows = 0;
+  while (std::getline(csv, line)) {
+    const auto f = split(line);
+    ASSERT_EQ(f.size(), 7u) << line;
+    EXPECT_TRUE(f[0] == "qla-phase" || f[0] == "td");
+    const int steps = std::stoi(f[3]);
+    EXPECT_GE(steps, 1);
+    // return = -1 per step, +100 instead on the goal step (or -steps if the cap ended the episode)
+    const double ret = std::stod(f[4]);
+    EXPECT_TRUE(ret == 101.0 - steps || ret == -static_cast<double>(steps)) << line;
+    if (f[0] == "td") {
+      EXPECT_EQ(f[5], "0");
+    }
+    ++rows;
+  }
+  EXPECT_EQ(rows, 2 * 2 * 12);
+}
+
+TEST(Experiment, JsonShape) {
+  const ExperimentResult r = run_experiment(small({"qla", "td"}, 10, 3));
+  const auto j = nlohmann::json::parse(to_json(r));
+  EXPECT_EQ(j.size(), 3u);
+  EXPECT_EQ(j.at("map"), "open13");
+  EXPECT_EQ(j.at("optimal_steps"), 20);
+  ASSERT_EQ(j.at("agents").size(), 2u);
+  for (const char* name : {"qla", "td"}) {
+    const auto& a = j.at("agents").at(name);
+    EXPECT_EQ(a.size(), 5u);
+    const auto& e = a.at("episodes_to_converge");
+    EXPECT_EQ(e.size(), 2u);
+    EXPECT_TRUE(e.at("median").is_null() || e.at("median").is_number());
+    ASSERT_EQ(e.at("per_seed").size(), 3u);
+    for (const auto& v : e.at("per_seed")) EXPECT_TRUE(v.is_null() || v.is_number_integer());
+    for (const char* k : {"final_steps_mean", "grover_iterations", "gates_executed", "wall_seconds"})
+      EXPECT_TRUE(a.at(k).is_number()) << k;
+  }
+  // 10 episodes are far too few for anything to converge on open13: nulls, and a null median.
+  EXPECT_TRUE(j["agents"]["td"]["episodes_to_converge"]["median"].is_null());
+}
+
+TEST(Experiment, MedianTreatsNeverAsLast) {
+  // Through the summary of a real run: 1 seed that never converges gives a null median.
+  ExperimentConfig c = small({"td"}, 2, 1);
+  const ExperimentResult r = run_experiment(c);
+  EXPECT_FALSE(r.agents.front().median.has_value());
+  EXPECT_EQ(r.agents.front().converged_seeds, 0);
+}
+
+TEST(Experiment, RejectsBadConfigurations) {
+  ExperimentConfig c = small({"qla"}, 10, 1);
+  c.agents = {"nope"};
+  EXPECT_THROW(run_experiment(c), InvalidArgument);
+  c = small({"qla"}, 0, 1);
+  EXPECT_THROW(run_experiment(c), InvalidArgument);
+  c = small({"td"}, 10, 1);
+  c.alpha = 0.0;
+  EXPECT_THROW(run_experiment(c), InvalidArgument);
+  c = small({"td"}, 10, 1);
+  c.map = "missing-map";
+  EXPECT_THROW(run_experiment(c), InvalidArgument);
+}
+
+TEST(Experiment, DumpedCircuitsHoldTheAccumulatedGates) {
+  const auto dir = std::filesystem::temp_directory_path() / "qlasim_test_dump";
+  std::filesystem::remove_all(dir);
+  const ExperimentResult r = run_experiment(small({"qla-phase"}, 20, 1), {}, dir.string());
+  const auto seed_dir = dir / "qla-phase" / "seed-7";
+  int files = 0;
+  for (const auto& f : std::filesystem::directory_iterator(seed_dir)) {
+    (void)f;
+    ++files;
+  }
+  EXPECT_EQ(files, Gridworld::load("open13").free_cells() - 1);  // every free cell but the goal
+  // The file of the run's largest register parses back to a circuit with the gate count the bank
+  // kept for it (2-qubit registers use only h, x, cz and cu1, all in qelib1.inc).
+  const RegisterExtreme& big = r.runs.front().largest;
+  ASSERT_GE(big.state, 0);
+  const auto name = "r" + std::to_string(big.state / 13) + "-c" + std::to_string(big.state % 13) + ".qasm";
+  const Circuit c = qasm::parse_file((seed_dir / name).string());
+  EXPECT_EQ(gate_count(c), big.info.gates);
+  EXPECT_GT(big.info.updates, 0u);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Experiment, WriteFileAtomicReplacesTheFile) {
+  const auto p = std::filesystem::temp_directory_path() / "qlasim_atomic" / "x.txt";
+  write_file_atomic(p.string(), "one");
+  write_file_atomic(p.string(), "two");
+  std::ifstream in(p);
+  std::string s;
+  in >> s;
+  EXPECT_EQ(s, "two");
+  EXPECT_FALSE(std::filesystem::exists(p.string() + ".tmp"));
+  std::filesystem::remove_all(p.parent_path());
+}
