@@ -10,7 +10,3 @@ add_library(qlasim_circuit
   qasm/printer.cpp)
 add_library(qlasim::circuit ALIAS qlasim_circuit)
 target_link_libraries(qlasim_circuit PUBLIC qlasim::options Eigen3::Eigen)
-# The OpenQASM writers call the decompose pass for gates qelib1.inc / stdgates.inc cannot express.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/passes/decompose.cpp)
-  set_source_files_properties(qasm/printer.cpp PROPERTIES COMPILE_DEFINITIONS QLASIM_HAVE_DECOMPOSE)
-endif()

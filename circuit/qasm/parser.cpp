@@ -433,9 +433,9 @@ class Parser {
     op.modifiers = modifiers();
     const Token name = expect_identifier("a gate name");
     op.where = name;
-    op.gate = lookup_gate(name);
-    if (op.gate->name == gate_name)
+    if (name.text == gate_name)
       fail(name, "gate '" + gate_name + "' calls itself; recursive gate definitions are not allowed");
+    op.gate = lookup_gate(name);
     if (is_symbol("(")) {
       next();
       if (!is_symbol(")")) {
@@ -677,7 +677,8 @@ class Parser {
     const double v = evaluate(e, env);
     if (!std::isfinite(v)) {
       std::ostringstream s;
-      s << v;
+      if (std::isnan(v)) s << "nan";
+      else s << v;
       if (gate_stack_.empty())
         throw Failure{ParseError(file_, e.line, e.column, "parameter evaluates to " + s.str() + ", a gate parameter must be finite")};
       throw Failure{ParseError(gate_stack_.back()->file, e.line, e.column,
@@ -847,7 +848,7 @@ class Parser {
 
   void add_controls(Sequence& seq, const std::vector<Control>& cs) {
     for (auto& g : seq.gates)
-      if (g.kind != GateKind::Barrier) g.controls.insert(g.controls.end(), cs.begin(), cs.end());
+      if (g.kind != GateKind::Barrier) g.controls.insert(g.controls.begin(), cs.begin(), cs.end());  // outer first
       else
         for (const auto& c : cs) g.targets.push_back(c.qubit);
     if (seq.phase != 0.0 && !cs.empty()) {
@@ -1090,8 +1091,9 @@ class Parser {
     if (r.ec != std::errc() || r.ptr != t.text.data() + t.text.size()) return std::nullopt;
     return v;
   }
+  // A lexical problem (Bad token) is reported as itself, whatever the parser expected there.
   [[noreturn]] void fail(const Token& t, const std::string& message) const {
-    throw Failure{ParseError(file_, t.line, t.column, message)};
+    throw Failure{ParseError(file_, t.line, t.column, t.kind == Tok::Bad ? t.text : message)};
   }
 
   struct Where {

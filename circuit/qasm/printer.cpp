@@ -214,7 +214,9 @@ class Writer2 {
         case GateKind::RY: return one("ry" + params({g.params[0]}), t);
         case GateKind::RZ: return one("rz" + params({g.params[0]}), t);
         case GateKind::P: return one("u1" + params({g.params[0]}), t);
-        case GateKind::U: return one("u3" + params({g.params[0], g.params[1], g.params[2]}), t);
+        case GateKind::U:
+          if (g.params[0] == 0.0 && g.params[1] == 0.0) return one("u1" + params({g.params[2]}), t);  // the same matrix
+          return one("u3" + params({g.params[0], g.params[1], g.params[2]}), t);
         case GateKind::U2: return one("u2" + params({g.params[0], g.params[1]}), t);
         case GateKind::Swap: return two("swap", g.targets[0], g.targets[1]);
         case GateKind::SXdg:
@@ -260,9 +262,6 @@ class Writer2 {
   void general(const Gate& g, int depth) {
     if (depth > 0)
       throw InvalidArgument("to_qasm2: the decompose pass returned gate '" + g.name() + "', which is not in its basis");
-#ifndef QLASIM_HAVE_DECOMPOSE
-    throw InvalidArgument("to_qasm2: gate '" + g.name() + "' needs the decompose pass, which this build lacks");
-#else
     Gate bare = g;
     bare.condition.reset();
     Circuit one_gate(c_.num_qubits());
@@ -273,7 +272,6 @@ class Writer2 {
       if (!d.is_unitary()) continue;  // barriers
       gate(d, depth + 1);
     }
-#endif
   }
 
   const Circuit& c_;
@@ -365,20 +363,18 @@ class Writer3 {
     return cond.substr(0, at) + " == " + cond.substr(at + 2);
   }
 
-  // The modifier prefix and control operands of a gate's controls.
+  // The modifier prefix and control operands of a gate's controls: one modifier per run of equal
+  // control values, in the gate's control order ("ctrl(2) @ negctrl @ x a, b, c, t").
   static std::string modifiers(const std::vector<Control>& cs, std::vector<Qubit>& operands) {
     std::string s;
-    int pos = 0, neg = 0;
-    for (const auto& c : cs) (c.value ? pos : neg)++;
-    auto mod = [](const char* name, int k) {
-      return std::string(name) + (k == 1 ? "" : "(" + std::to_string(k) + ")") + " @ ";
-    };
-    if (pos > 0) s += mod("ctrl", pos);
-    if (neg > 0) s += mod("negctrl", neg);
-    for (const auto& c : cs)
-      if (c.value) operands.push_back(c.qubit);
-    for (const auto& c : cs)
-      if (!c.value) operands.push_back(c.qubit);
+    for (std::size_t i = 0; i < cs.size();) {
+      std::size_t j = i;
+      while (j < cs.size() && cs[j].value == cs[i].value) operands.push_back(cs[j++].qubit);
+      s += cs[i].value ? "ctrl" : "negctrl";
+      if (j - i > 1) s += "(" + std::to_string(j - i) + ")";
+      s += " @ ";
+      i = j;
+    }
     return s;
   }
 
@@ -437,9 +433,6 @@ class Writer3 {
   void general(const Gate& g, int depth) {
     if (depth > 0)
       throw InvalidArgument("to_qasm3: the decompose pass returned gate '" + g.name() + "', which is not in its basis");
-#ifndef QLASIM_HAVE_DECOMPOSE
-    throw InvalidArgument("to_qasm3: gate '" + g.name() + "' needs the decompose pass, which this build lacks");
-#else
     Gate bare = g;
     bare.condition.reset();
     Circuit one_gate(c_.num_qubits());
@@ -449,7 +442,6 @@ class Writer3 {
     phase_ += r.circuit.global_phase();
     for (const auto& d : r.circuit.ops())
       if (d.is_unitary()) gate(d, depth + 1);
-#endif
   }
 
   const Circuit& c_;

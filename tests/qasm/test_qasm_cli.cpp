@@ -1,0 +1,139 @@
+// `qlasim run` and `qlasim convert`, run as the real program.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <sys/wait.h>
+
+namespace {
+
+struct Result {
+  int status = -1;
+  std::string out;
+};
+
+// Runs the qlasim binary with `args` (stderr discarded unless `with_stderr`).
+Result qlasim(const std::string& args, bool with_stderr = false) {
+  const std::string cmd = std::string("'") + QLASIM_EXE + "' " + args + (with_stderr ? " 2>&1" : " 2>/dev/null");
+  Result r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf{};
+  std::size_t n = 0;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+  const int st = pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+std::string write(const std::string& name, const std::string& text) {
+  const std::string path = std::string(QLASIM_TEST_TMP) + "/" + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+const std::string kBell =
+    "OPENQASM 2.0;\ninclude \"qelib1.inc\";\nqreg q[2];\ncreg c[2];\nh q[0];\ncx q[0],q[1];\nmeasure q -> c;\n";
+
+}  // namespace
+
+TEST(QasmCli, RunJsonHasProbabilitiesByBasisIndex) {
+  const Result r = qlasim("run '" + write("bell.qasm", kBell) + "' --json");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j.at("num_qubits"), 2);
+  const auto& p = j.at("probabilities");
+  ASSERT_EQ(p.size(), 4u);
+  EXPECT_NEAR(p[0].get<double>(), 0.5, 1e-12);
+  EXPECT_NEAR(p[1].get<double>(), 0.0, 1e-12);
+  EXPECT_NEAR(p[2].get<double>(), 0.0, 1e-12);
+  EXPECT_NEAR(p[3].get<double>(), 0.5, 1e-12);
+  EXPECT_FALSE(j.contains("counts"));
+  EXPECT_FALSE(j.contains("amplitudes"));
+}
+
+TEST(QasmCli, RunJsonBitOrderPutsQubitZeroLeastSignificant) {
+  // x on q[0] only: basis index 1, bitstring "001" (q[2] q[1] q[0]).
+  const std::string f = write("x0.qasm", "OPENQASM 2.0;\ninclude \"qelib1.inc\";\nqreg q[3];\nx q[0];\n");
+  const auto j = nlohmann::json::parse(qlasim("run '" + f + "' --json --shots 10 --seed 3").out);
+  EXPECT_NEAR(j.at("probabilities")[1].get<double>(), 1.0, 1e-12);
+  EXPECT_EQ(j.at("counts").at("001"), 10);
+  const Result text = qlasim("run '" + f + "'");
+  EXPECT_NE(text.out.find("\n001"), std::string::npos) << text.out;
+}
+
+TEST(QasmCli, RunJsonCountsAndAmplitudes) {
+  const std::string f = write("bell2.qasm", kBell);
+  const auto j = nlohmann::json::parse(qlasim("run '" + f + "' --json --shots 4000 --seed 9 --statevector").out);
+  const auto& counts = j.at("counts");
+  ASSERT_EQ(counts.size(), 2u);
+  const int c00 = counts.at("00"), c11 = counts.at("11");
+  EXPECT_EQ(c00 + c11, 4000);
+  // Binomial(4000, 1/2): standard deviation about 32; allow 5 sigma.
+  EXPECT_NEAR(c00, 2000, 160);
+  const auto& amps = j.at("amplitudes");
+  ASSERT_EQ(amps.size(), 4u);
+  EXPECT_NEAR(amps[0][0].get<double>(), 1 / std::sqrt(2.0), 1e-12);
+  EXPECT_NEAR(amps[0][1].get<double>(), 0.0, 1e-12);
+  EXPECT_NEAR(amps[3][0].get<double>(), 1 / std::sqrt(2.0), 1e-12);
+  // The same seed gives the same counts.
+  const auto again = nlohmann::json::parse(qlasim("run '" + f + "' --json --shots 4000 --seed 9").out);
+  EXPECT_EQ(again.at("counts"), counts);
+}
+
+TEST(QasmCli, MidCircuitMeasurementIsSampledPerShot) {
+  // Measure a |+> qubit, then copy the outcome to q[1] with if: c reads 00 or 11, never mixed.
+  const std::string f = write("mid.qasm",
+                              "OPENQASM 2.0;\ninclude \"qelib1.inc\";\nqreg q[2];\ncreg a[1];\ncreg b[1];\n"
+                              "h q[0];\nmeasure q[0] -> a[0];\nif(a==1) x q[1];\nmeasure q[1] -> b[0];\n");
+  const auto j = nlohmann::json::parse(qlasim("run '" + f + "' --json --shots 2000 --seed 4").out);
+  const auto& counts = j.at("counts");
+  EXPECT_FALSE(counts.contains("01"));
+  EXPECT_FALSE(counts.contains("10"));
+  EXPECT_EQ(counts.at("00").get<int>() + counts.at("11").get<int>(), 2000);
+  EXPECT_NEAR(counts.at("11").get<int>(), 1000, 120);  // 5 sigma of Binomial(2000, 1/2)
+  EXPECT_FALSE(j.contains("probabilities"));
+}
+
+TEST(QasmCli, LargeRegistersListOnlyTheTopStates) {
+  std::string text = "OPENQASM 3.0;\ninclude \"stdgates.inc\";\nqubit[21] q;\nh q[0];\nh q[1];\nh q[2];\n";
+  const std::string f = write("wide.qasm", text);
+  const auto j = nlohmann::json::parse(qlasim("run '" + f + "' --json --top 5").out);
+  EXPECT_EQ(j.at("num_qubits"), 21);
+  EXPECT_FALSE(j.contains("probabilities"));
+  ASSERT_EQ(j.at("top").size(), 5u);
+  EXPECT_EQ(j.at("omitted"), 3);
+  EXPECT_NEAR(j.at("top")[0].at("probability").get<double>(), 0.125, 1e-12);
+  EXPECT_EQ(j.at("top")[0].at("bitstring").get<std::string>().size(), 21u);
+  const Result table = qlasim("run '" + f + "' --top 2");
+  EXPECT_NE(table.out.find("# 6 more states"), std::string::npos) << table.out;
+}
+
+TEST(QasmCli, RunReadsStdinAndReportsErrors) {
+  const std::string f = write("stdin.qasm", kBell);
+  const Result r = qlasim("run - --json < '" + f + "'");
+  ASSERT_EQ(r.status, 0);
+  EXPECT_EQ(nlohmann::json::parse(r.out).at("num_qubits"), 2);
+  const std::string bad = write("bad.qasm", "OPENQASM 2.0;\nqreg q[1];\nh q[0];\n");
+  const Result e = qlasim("run '" + bad + "'", true);
+  EXPECT_EQ(e.status, 1);
+  EXPECT_NE(e.out.find("bad.qasm:3:1: undefined gate 'h'"), std::string::npos) << e.out;
+  EXPECT_EQ(qlasim("run '" + f + "' --shots 0").status, 2);
+}
+
+TEST(QasmCli, ConvertWritesBothLanguages) {
+  const std::string in = write("conv.qasm", kBell);
+  const std::string out = std::string(QLASIM_TEST_TMP) + "/conv3.qasm";
+  ASSERT_EQ(qlasim("convert '" + in + "' --to qasm3 -o '" + out + "'").status, 0);
+  std::ifstream f(out);
+  const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(text.rfind("OPENQASM 3.0;\ninclude \"stdgates.inc\";\nqubit[2] q;\nbit[2] c;\n", 0), 0u) << text;
+  EXPECT_NE(text.find("c = measure q;"), std::string::npos);
+  const Result two = qlasim("convert '" + out + "' --to qasm2");
+  EXPECT_EQ(two.out.rfind("OPENQASM 2.0;\ninclude \"qelib1.inc\";\nqreg q[2];\ncreg c[2];\n", 0), 0u) << two.out;
+  EXPECT_EQ(qlasim("convert '" + in + "' --to qasm4").status, 2);
+}

@@ -1,0 +1,209 @@
+// Malformed OpenQASM: each input with the exact message (file:line:col: expected ..., found ...).
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "circuit/error.hpp"
+#include "circuit/qasm/qasm.hpp"
+#include "test_helpers.hpp"
+
+using namespace qlasim;
+using qasm_test::header2;
+using qasm_test::header3;
+
+namespace {
+
+// The full message of the ParseErrors thrown for `text` (named "t.qasm"), or "" if none.
+std::string error_of(const std::string& text, const qasm::Limits& limits = {}) {
+  try {
+    qasm::parse(text, "t.qasm", limits);
+  } catch (const ParseError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+struct Case {
+  const char* name;
+  std::string text;
+  std::string message;
+};
+
+// Header lines are lines 1-2, so the first statement of a body is on line 3.
+const std::string H = header2();
+const std::string Q = header2() + "qreg q[2];\ncreg c[2];\n";  // body starts on line 5
+
+std::vector<Case> cases() {
+  return {
+      {"MissingHeader", "qreg q[1];\n", "t.qasm:1:1: expected 'OPENQASM 2.0;' or 'OPENQASM 3.0;' header, found 'qreg'"},
+      {"EmptyFile", "", "t.qasm:1:1: expected 'OPENQASM 2.0;' or 'OPENQASM 3.0;' header, found end of file"},
+      {"BadVersion", "OPENQASM 4.0;\n", "t.qasm:1:10: unsupported OpenQASM version 4.0, supported: 2.0, 3.0"},
+      {"HeaderWithoutSemicolon", "OPENQASM 2.0\nqreg q[1];\n", "t.qasm:2:1: expected ';', found 'qreg'"},
+      {"MissingSemicolon", Q + "h q[0]\nx q[1];\n", "t.qasm:6:1: expected ';', found 'x'"},
+      {"TruncatedFile", Q + "cx q[0],", "t.qasm:5:9: expected a qubit or quantum register, found end of file"},
+      {"UndefinedGate", Q + "foo q[0];\n", "t.qasm:5:1: undefined gate 'foo'"},
+      {"GateWithoutInclude", "OPENQASM 2.0;\nqreg q[1];\nh q[0];\n",
+       "t.qasm:3:1: undefined gate 'h' (did you forget 'include \"qelib1.inc\";'?)"},
+      {"UndefinedRegister", Q + "h r[0];\n", "t.qasm:5:3: undefined quantum register 'r'"},
+      {"ClassicalAsQuantum", Q + "h c[0];\n", "t.qasm:5:3: 'c' is a classical register, expected a quantum one"},
+      {"IndexOutOfRange", Q + "x q[2];\n", "t.qasm:5:5: index 2 is out of range for register 'q' of size 2, allowed 0..1"},
+      {"HugeIndex", Q + "x q[99999999999999999999999];\n",
+       "t.qasm:5:5: index 99999999999999999999999 is out of range for register 'q' of size 2, allowed 0..1"},
+      {"WrongArity", Q + "cx q[0];\n", "t.qasm:5:1: gate 'cx' takes 2 qubit arguments, found 1"},
+      {"WrongParameterCount", Q + "rz q[0];\n", "t.qasm:5:1: gate 'rz' takes 1 parameter, found 0"},
+      {"SameQubitTwice", Q + "cx q[0],q[0];\n", "t.qasm:5:9: qubit q[0] is used twice in one call of 'cx'"},
+      {"RegisterSizeMismatch", H + "qreg a[2];\nqreg b[3];\ncx a, b;\n",
+       "t.qasm:5:7: register 'b' has size 3 but 'a' has size 2; registers used together must have the same size"},
+      {"TooManyQubits", H + "qreg a[40];\nqreg b[30];\n",
+       "t.qasm:4:8: qubit register 'b' of size 30 makes 70 qubits, allowed at most 64"},
+      {"ZeroSizeRegister", H + "qreg a[0];\n", "t.qasm:3:8: register size 0 is out of range, allowed 1..1048576"},
+      {"DuplicateRegister", H + "qreg a[1];\ncreg a[1];\n", "t.qasm:4:6: register 'a' is already declared"},
+      {"HugeNumber", Q + "rz(1e999) q[0];\n", "t.qasm:5:4: number '1e999' is out of the range of a double (about 1.8e308)"},
+      {"InfiniteParameter", Q + "rz(1/0) q[0];\n", "t.qasm:5:5: parameter evaluates to inf, a gate parameter must be finite"},
+      {"NaNParameter", Q + "rz(sqrt(-1)) q[0];\n", "t.qasm:5:4: parameter evaluates to nan, a gate parameter must be finite"},
+      {"UnknownNameInExpression", Q + "rz(theta) q[0];\n",
+       "t.qasm:5:4: undefined name 'theta' in a parameter expression (only numbers, pi and functions are allowed outside "
+       "gate definitions)"},
+      {"UnbalancedParenthesis", Q + "rz((1+2) q[0];\n", "t.qasm:5:10: expected ')', found 'q'"},
+      {"UnexpectedCharacter", Q + "h q[0]; $\n", "t.qasm:5:9: expected a statement, found '$'"},
+      {"ControlCharacter", Q + "h q[0];\x01\n", "t.qasm:5:8: unexpected character 0x01"},
+      {"UnterminatedComment", Q + "h q[0]; /* never closed\n", "t.qasm:5:9: unterminated /* comment"},
+      {"UnterminatedString", H + "include \"x.inc;\n", "t.qasm:3:9: unterminated string"},
+      {"MalformedNumber", Q + "rz(2pi) q[0];\n", "t.qasm:5:4: malformed number '2pi'"},
+      {"RecursiveGate", H + "gate g a { g a; }\n",
+       "t.qasm:3:12: gate 'g' calls itself; recursive gate definitions are not allowed"},
+      {"GateCallsLaterGate", H + "gate f a { g a; }\ngate g a { x a; }\n",
+       "t.qasm:3:12: undefined gate 'g'; a gate body can only call gates defined before it"},
+      {"UnknownArgumentInBody", H + "gate g a { h b; }\n", "t.qasm:3:14: 'b' is not a qubit argument of gate 'g'"},
+      {"UnclosedGateBody", H + "gate g a { h a;\n", "t.qasm:4:1: expected '}' to close gate 'g', found end of file"},
+      {"DuplicateGate", H + "gate g a { h a; }\ngate g a { x a; }\n", "t.qasm:4:6: gate 'g' is already defined"},
+      {"MeasureSizeMismatch", H + "qreg q[2];\ncreg c[3];\nmeasure q -> c;\n",
+       "t.qasm:5:14: measure: 'q' has 2 qubits but 'c' has 3 bits; measure a qubit into a bit or a register into a "
+       "register of the same size"},
+      {"MeasureArrowMissing", Q + "measure q[0] c[0];\n", "t.qasm:5:14: expected '->', found 'c'"},
+      {"IfValueTooLarge", Q + "if(c==4) x q[0];\n", "t.qasm:5:7: value 4 does not fit in the 2 bits of 'c'"},
+      {"IfOnBitIn2", Q + "if(c[0]==1) x q[0];\n", "t.qasm:5:5: OpenQASM 2.0 compares a whole register: expected '==', found '['"},
+      {"OpaqueApplied", H + "opaque magic a;\nqreg q[1];\nmagic q[0];\n",
+       "t.qasm:5:1: gate 'magic' is opaque (declared without a body), so qlasim cannot apply it"},
+      {"MissingInclude", H + "include \"does-not-exist.inc\";\n", "t.qasm:3:9: cannot open include file 'does-not-exist.inc'"},
+      {"Qasm3Unsupported", header3() + "qubit[1] q;\nfor int i in [0:3] { x q[0]; }\n",
+       "t.qasm:4:1: 'for' is not supported (qlasim reads OpenQASM 2.0 and the OpenQASM 3.0 subset it writes)"},
+      {"Qasm3Pow", header3() + "qubit[1] q;\npow(2) @ x q[0];\n",
+       "t.qasm:4:1: the 'pow' modifier is not supported (qlasim reads OpenQASM 2.0 and the OpenQASM 3.0 subset it writes)"},
+      {"Qasm3CtrlArity", header3() + "qubit[3] q;\nctrl(2) @ x q[0], q[1];\n",
+       "t.qasm:4:11: gate 'x' takes 3 qubit arguments with its modifiers, found 2"},
+      {"Qasm3Range", header3() + "qubit[3] q;\nx q[0:1];\n",
+       "t.qasm:4:6: indexing with a range or a list is not supported (qlasim reads OpenQASM 2.0 and the OpenQASM 3.0 "
+       "subset it writes)"},
+  };
+}
+
+}  // namespace
+
+TEST(QasmErrors, EachMalformedInputHasItsMessage) {
+  const auto all = cases();
+  ASSERT_GE(all.size(), 25u);
+  for (const auto& k : all) EXPECT_EQ(error_of(k.text), k.message) << k.name;
+}
+
+TEST(QasmErrors, SeveralErrorsAreCollected) {
+  const std::string text = Q + "h q[5];\nfoo q[0];\ncx q[0];\nx q[1];\nrz(1/0) q[0];\n";
+  try {
+    qasm::parse(text, "t.qasm");
+    FAIL() << "no error";
+  } catch (const qasm::ParseErrors& e) {
+    ASSERT_EQ(e.errors().size(), 4u);
+    EXPECT_EQ(e.line(), 5u);
+    EXPECT_EQ(e.column(), 5u);
+    EXPECT_EQ(std::string(e.what()),
+              "t.qasm:5:5: index 5 is out of range for register 'q' of size 2, allowed 0..1\n"
+              "t.qasm:6:1: undefined gate 'foo'\n"
+              "t.qasm:7:1: gate 'cx' takes 2 qubit arguments, found 1\n"
+              "t.qasm:9:5: parameter evaluates to inf, a gate parameter must be finite");
+  }
+}
+
+TEST(QasmErrors, ErrorInsideGateBodySkipsTheBody) {
+  // One error for the bad body, none for the statements inside it, one for the later bad call.
+  const std::string text = H + "gate g a { h a; bogus a; x a; }\nqreg q[1];\ng q[0];\ny r;\n";
+  try {
+    qasm::parse(text, "t.qasm");
+    FAIL() << "no error";
+  } catch (const qasm::ParseErrors& e) {
+    ASSERT_EQ(e.errors().size(), 3u) << e.what();
+    EXPECT_EQ(std::string(e.errors()[0].what()), "t.qasm:3:17: undefined gate 'bogus'; a gate body can only call gates defined before it");
+    EXPECT_EQ(std::string(e.errors()[1].what()), "t.qasm:5:1: undefined gate 'g'");
+    EXPECT_EQ(std::string(e.errors()[2].what()), "t.qasm:6:3: undefined quantum register 'r'");
+  }
+}
+
+TEST(QasmErrors, ErrorCountIsBounded) {
+  std::string text = Q;
+  for (int i = 0; i < 100; ++i) text += "foo q[0];\n";
+  qasm::Limits limits;
+  limits.max_errors = 5;
+  try {
+    qasm::parse(text, "t.qasm", limits);
+    FAIL() << "no error";
+  } catch (const qasm::ParseErrors& e) {
+    EXPECT_EQ(e.errors().size(), 5u);
+  }
+}
+
+TEST(QasmErrors, DeepNestingIsRefusedNotACrash) {
+  // The 501st '(' (column 504) opens level 501; the error is at the first token inside it.
+  std::string deep(100000, '(');
+  EXPECT_EQ(error_of(Q + "rz(" + deep + "1) q[0];\n"), "t.qasm:5:505: expression is nested deeper than 500 levels");
+  std::string minus(100000, '-');
+  EXPECT_NE(error_of(Q + "rz(" + minus + "1) q[0];\n").find("nested deeper than 500 levels"), std::string::npos);
+  std::string sum = "1";
+  for (int i = 0; i < 100000; ++i) sum += "+1";
+  EXPECT_NE(error_of(Q + "rz(" + sum + ") q[0];\n").find("nested deeper than 500 levels"), std::string::npos);
+}
+
+TEST(QasmErrors, ExponentialGateExpansionHitsTheOperationLimit) {
+  // Each level doubles: 2^40 operations if it were expanded.
+  std::string text = H + "gate g0 a { x a; }\n";
+  for (int i = 1; i <= 40; ++i)
+    text += "gate g" + std::to_string(i) + " a { g" + std::to_string(i - 1) + " a; g" + std::to_string(i - 1) + " a; }\n";
+  text += "qreg q[1];\ng40 q[0];\n";
+  qasm::Limits limits;
+  limits.max_operations = 100000;
+  try {
+    qasm::parse(text, "t.qasm", limits);
+    FAIL() << "no error";
+  } catch (const ResourceLimit& e) {
+    EXPECT_EQ(std::string(e.what()), "t.qasm:45:1: the circuit exceeds the limit of 100000 operations");
+  }
+}
+
+TEST(QasmErrors, FileSizeIsBounded) {
+  qasm::Limits limits;
+  limits.max_file_bytes = 100;
+  EXPECT_THROW(qasm::parse(std::string(200, ' '), "t.qasm", limits), ResourceLimit);
+}
+
+TEST(QasmErrors, GarbageNeverCrashes) {
+  // Every prefix of a valid program and a few byte soups: an error or a circuit, nothing else.
+  const std::string good = header3() +
+                           "qubit[3] q;\nbit[3] c;\ngate g(t) a, b { ctrl @ rz(t) a, b; gphase(-t); }\n"
+                           "ctrl @ negctrl @ g(pi/3) q[0], q[1], q[2];\nc = measure q;\nif (c == 2) { x q[0]; }\n";
+  for (std::size_t n = 0; n <= good.size(); ++n) {
+    try {
+      qasm::parse(good.substr(0, n), "t.qasm");
+    } catch (const Error&) {
+    }
+  }
+  std::mt19937_64 rng(7);
+  for (int i = 0; i < 300; ++i) {
+    std::string s = i % 2 ? header2() : header3();
+    const int len = static_cast<int>(rng() % 200);
+    const std::string alphabet = "qcreg[]();,{}-+*/^@ \n0123456789.xhU CX ctrl negctrl inv measure -> if == pi gate";
+    for (int k = 0; k < len; ++k) s += alphabet[rng() % alphabet.size()];
+    try {
+      qasm::parse(s, "t.qasm");
+    } catch (const Error&) {
+    }
+  }
+  SUCCEED();
+}
