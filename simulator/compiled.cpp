@@ -14,12 +14,53 @@ namespace {
 using Op = CompiledCircuit::Op;
 using PKind = plan_detail::Op::Kind;
 
-enum : std::uint8_t { kMatrix, kReal, kDiagonal, kPhase, kPhaseOne, kX, kSwap, kDense };
+enum : std::uint8_t { kMatrix, kReal, kDiagonal, kPhase, kPhaseOne, kNegateOne, kX, kSwap, kDense };
 
 // Insert a zero bit at position t of j.
 constexpr std::uint32_t insert_zero(std::uint32_t j, std::uint32_t tb) noexcept {
   return ((j & ~(tb - 1)) << 1) | (j & (tb - 1));
 }
+
+// One-qubit kernels with the qubit count and the target fixed at compile time: every index is a
+// constant, the loops unroll, and only the control test remains at run time.
+template <int N, int T>
+inline void real_1q(const Op& op, double* a) noexcept {
+  constexpr std::uint32_t D = 1U << N, tb = 1U << T;
+  const double m0 = op.m[0], m1 = op.m[1], m2 = op.m[2], m3 = op.m[3];
+  for (std::uint32_t j = 0; j < D / 2; ++j) {
+    const std::uint32_t i0 = insert_zero(j, tb), i1 = i0 | tb;
+    if ((i0 & op.cmask) != op.cvals) continue;
+    const double xr = a[2 * i0], xi = a[2 * i0 + 1], yr = a[2 * i1], yi = a[2 * i1 + 1];
+    a[2 * i0] = m0 * xr + m1 * yr;
+    a[2 * i0 + 1] = m0 * xi + m1 * yi;
+    a[2 * i1] = m2 * xr + m3 * yr;
+    a[2 * i1 + 1] = m2 * xi + m3 * yi;
+  }
+}
+
+template <int N, int T>
+inline void x_1q(const Op& op, double* a) noexcept {
+  constexpr std::uint32_t D = 1U << N, tb = 1U << T;
+  for (std::uint32_t j = 0; j < D / 2; ++j) {
+    const std::uint32_t i0 = insert_zero(j, tb), i1 = i0 | tb;
+    if ((i0 & op.cmask) != op.cvals) continue;
+    const double xr = a[2 * i0], xi = a[2 * i0 + 1];
+    a[2 * i0] = a[2 * i1];
+    a[2 * i0 + 1] = a[2 * i1 + 1];
+    a[2 * i1] = xr;
+    a[2 * i1 + 1] = xi;
+  }
+}
+
+// Calls F<N, t>(op, a) for the op's target t (N <= 5).
+#define QLASIM_BY_TARGET(F)                        \
+  switch (op.t0) {                                 \
+    case 0: F<N, 0>(op, a); break;                 \
+    case 1: if constexpr (N > 1) F<N, 1>(op, a); break; \
+    case 2: if constexpr (N > 2) F<N, 2>(op, a); break; \
+    case 3: if constexpr (N > 3) F<N, 3>(op, a); break; \
+    default: if constexpr (N > 4) F<N, 4>(op, a); break; \
+  }
 
 template <int N>
 void run_program(const Op* ops, std::size_t count, const std::complex<double>* dense, std::complex<double>* amps) {
@@ -28,6 +69,16 @@ void run_program(const Op* ops, std::size_t count, const std::complex<double>* d
   for (std::size_t k = 0; k < count; ++k) {
     const Op& op = ops[k];
     const std::uint32_t cm = op.cmask, cv = op.cvals;
+    if constexpr (N >= 1 && N <= 5) {
+      if (op.kind == kReal) {
+        QLASIM_BY_TARGET(real_1q)
+        continue;
+      }
+      if (op.kind == kX) {
+        QLASIM_BY_TARGET(x_1q)
+        continue;
+      }
+    }
     switch (op.kind) {
       case kReal: {
         const std::uint32_t tb = 1U << op.t0;
@@ -83,6 +134,10 @@ void run_program(const Op* ops, std::size_t count, const std::complex<double>* d
         a[2 * cv + 1] = op.m[0] * xi + op.m[1] * xr;
         break;
       }
+      case kNegateOne:
+        a[2 * cv] = -a[2 * cv];
+        a[2 * cv + 1] = -a[2 * cv + 1];
+        break;
       case kX: {
         const std::uint32_t tb = 1U << op.t0;
         for (std::uint32_t j = 0; j < D / 2; ++j) {
@@ -181,7 +236,7 @@ CompiledCircuit::CompiledCircuit(const Circuit& circuit, bool fuse) : num_qubits
         set_complex(op.m + 2, d.m[1]);
         break;
       case PKind::Phase:
-        op.kind = std::popcount(d.cmask) == num_qubits_ ? kPhaseOne : kPhase;
+        op.kind = std::popcount(d.cmask) == num_qubits_ ? (d.m[0] == -1.0 ? kNegateOne : kPhaseOne) : kPhase;
         set_complex(op.m, d.m[0]);
         break;
       case PKind::X:

@@ -29,8 +29,10 @@ struct PlanOptions {
   bool block = true;
   // Qubits per tile: 2^15 amplitudes = 512 KiB, half the 1 MiB L2 of this machine.
   int block_qubits = 15;
-  // Qubits per inner tile: 2^11 amplitudes = 32 KiB of the 48 KiB L1 (0 = one level only).
-  int inner_block_qubits = 11;
+  // Qubits per inner tile (a second level of tiling inside each tile, e.g. 11 = 32 KiB for the
+  // 48 KiB L1); 0 = one level only. Measured on this machine one level was faster (Grover n=24:
+  // 14.9 sweeps with 15/0, 20.2 with 15/11), so it is off by default.
+  int inner_block_qubits = 0;
 };
 
 namespace plan_detail {

@@ -112,14 +112,14 @@ Circuit grover(int n) {
   return c;
 }
 
-// Random circuit: 10n gates, each a one-qubit gate (h, rx, rz, t) or a two-qubit gate (cx, cz,
+// Random circuit: 4n gates, each a one-qubit gate (h, rx, rz, t) or a two-qubit gate (cx, cz,
 // swap) on random qubits. Fixed seed.
 Circuit random_circuit(int n) {
   std::mt19937_64 rng(1234);
   Circuit c(n);
   std::uniform_int_distribution<int> q(0, n - 1), kind(0, 6);
   std::uniform_real_distribution<double> angle(-3.0, 3.0);
-  for (int i = 0; i < 10 * n; ++i) {
+  for (int i = 0; i < 4 * n; ++i) {
     const int a = q(rng);
     int b = q(rng);
     while (b == a) b = q(rng);
@@ -170,9 +170,31 @@ void circuit_plan(benchmark::State& st, int n, int threads, Circuit c) {
   st.counters["passes"] = static_cast<double>(plan.num_passes());
 }
 
+int env_int(const char* var, int fallback) {
+  const char* v = std::getenv(var);
+  return v && *v ? std::stoi(v) : fallback;
+}
+
+// Repetitions of every big-register figure (QLASIM_BENCH_REPS, default 3); the table uses the
+// fastest repetition, which is the least disturbed by other work on a shared machine.
+int big_reps() { return env_int("QLASIM_BENCH_REPS", 3); }
+
 void register_big(int n, int threads, bool all_targets) {
   auto reg = [&](const std::string& fig, auto fn) {
-    benchmark::RegisterBenchmark(name(fig, n, threads).c_str(), fn)->UseRealTime()->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark(name(fig, n, threads).c_str(), fn)
+        ->UseRealTime()
+        ->Unit(benchmark::kMillisecond)
+        ->Repetitions(big_reps())
+        ->MinTime(0.02);
+  };
+  // Gate-by-gate circuits cost ~100 sweeps: one repetition of one iteration from n = 26 up, none at 28.
+  auto reg_slow = [&](const std::string& fig, auto fn) {
+    if (n >= 28) return;
+    benchmark::RegisterBenchmark(name(fig, n, threads).c_str(), fn)
+        ->UseRealTime()
+        ->Unit(benchmark::kMillisecond)
+        ->Repetitions(n >= 26 ? 1 : big_reps())
+        ->Iterations(1);
   };
   reg("probe", [=](benchmark::State& st) { probe(st, n, threads); });
   std::vector<int> targets;
@@ -205,12 +227,13 @@ void register_big(int n, int threads, bool all_targets) {
     benchmark::RegisterBenchmark(name("mcz all", n, threads).c_str(),
                                  [=](benchmark::State& st) { gate(st, n, threads, mcz); })
         ->UseRealTime()
-        ->Unit(benchmark::kMicrosecond);
+        ->Unit(benchmark::kMicrosecond)
+        ->Repetitions(big_reps());
   }
   const Circuit g = grover(n), r = random_circuit(n);
-  reg("grover gate-by-gate", [=](benchmark::State& st) { circuit_gate_by_gate(st, n, threads, g); });
+  reg_slow("grover gate-by-gate", [=](benchmark::State& st) { circuit_gate_by_gate(st, n, threads, g); });
   reg("grover plan", [=](benchmark::State& st) { circuit_plan(st, n, threads, g); });
-  reg("random gate-by-gate", [=](benchmark::State& st) { circuit_gate_by_gate(st, n, threads, r); });
+  reg_slow("random gate-by-gate", [=](benchmark::State& st) { circuit_gate_by_gate(st, n, threads, r); });
   reg("random plan", [=](benchmark::State& st) { circuit_plan(st, n, threads, r); });
 }
 
@@ -298,7 +321,10 @@ void register_tiny() {
   for (int n = 2; n <= 5; ++n) {
     const std::string sn = "/n:" + std::to_string(n) + "/threads:1";
     auto reg = [&](const std::string& fig, auto fn) {
-      benchmark::RegisterBenchmark((fig + sn).c_str(), fn)->Unit(benchmark::kNanosecond);
+      benchmark::RegisterBenchmark((fig + sn).c_str(), fn)
+          ->Unit(benchmark::kNanosecond)
+          ->Repetitions(env_int("QLASIM_BENCH_TINY_REPS", 10))
+          ->MinTime(0.05);
     };
     reg("tiny compiled", [=](benchmark::State& st) { tiny_compiled(st, n, false); });
     reg("tiny compiled+fused", [=](benchmark::State& st) { tiny_compiled(st, n, true); });
@@ -332,6 +358,11 @@ int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   // QLASIM_BENCH_QUBITS (default 20,24,26,28) and QLASIM_BENCH_THREADS (default 1,2).
   const auto sizes = env_list("QLASIM_BENCH_QUBITS", {20, 24, 26, 28});
+  for (int n : sizes)
+    if (n < 8 || n > 30) {
+      std::fprintf(stderr, "bench_simulator: QLASIM_BENCH_QUBITS has %d, allowed 8..30\n", n);
+      return 2;
+    }
   const auto threads = env_list("QLASIM_BENCH_THREADS", {1, 2});
   register_tiny();
   for (int n : sizes)
