@@ -88,4 +88,12 @@ void normalize(StateVector& s, const Parallel& par) {
   if (n2 > 0.0) kernels::scale(s.data(), s.num_qubits(), 1.0 / std::sqrt(n2), par);
 }
 
+double norm_error(const StateVector& s, const Parallel& par) { return std::abs(std::sqrt(norm_squared(s, par)) - 1.0); }
+
+double norm_error(std::span<const Amp> amplitudes) noexcept {
+  double total = 0.0;
+  for (const Amp& a : amplitudes) total += std::norm(a);
+  return std::abs(std::sqrt(total) - 1.0);
+}
+
 }  // namespace qlasim

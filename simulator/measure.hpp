@@ -1,6 +1,7 @@
 #pragma once
 // Reading a state: probabilities, sampling, measure-and-collapse, reset, norm.
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "simulator/parallel.hpp"
@@ -25,5 +26,10 @@ bool measure(StateVector& state, int qubit, Rng& rng, const Parallel& par = {});
 void reset(StateVector& state, int qubit, Rng& rng, const Parallel& par = {});
 // Divides by the norm (no-op on a zero vector).
 void normalize(StateVector& state, const Parallel& par = {});
+// |norm - 1|, the norm being sqrt(sum |a_i|^2): how far rounding has moved a state off the unit
+// sphere (0 for an exactly normalised state). The span form serves raw register amplitudes
+// (simulator/compiled.hpp). docs/hardening.md gives the drift measured over long runs.
+double norm_error(const StateVector& state, const Parallel& par = {});
+double norm_error(std::span<const Amp> amplitudes) noexcept;
 
 }  // namespace qlasim
