@@ -10,6 +10,12 @@ namespace qlasim {
 
 Eigen::MatrixXcd embed(const Gate& g, int n) {
   if (!g.is_unitary()) throw InvalidArgument("embed: '" + g.name() + "' is not a unitary gate");
+  if (n < 0 || n > kMaxUnitaryCircuitQubits)
+    throw ResourceLimit("embed: " + std::to_string(n) + " qubits, allowed 0.." + std::to_string(kMaxUnitaryCircuitQubits));
+  for (Qubit q : g.qubits())
+    if (q < 0 || q >= n)
+      throw InvalidArgument("embed: gate '" + g.name() + "' uses qubit " + std::to_string(q) + ", allowed 0.." +
+                            std::to_string(n - 1));
   const Eigen::MatrixXcd m = target_matrix(g);
   const std::uint64_t dim = std::uint64_t{1} << n;
   std::uint64_t target_mask = 0;

@@ -107,6 +107,18 @@ TEST(Unitary, Limits) {
     EXPECT_STREQ(e.what(), "to_unitary: the circuit measures, resets or is conditioned; it has no unitary");
   }
   try {
+    (void)embed(gates::cx(0, 3), 2);
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    EXPECT_STREQ(e.what(), "embed: gate 'cx' uses qubit 3, allowed 0..1");
+  }
+  try {
+    (void)embed(gates::x(0), 13);
+    FAIL();
+  } catch (const ResourceLimit& e) {
+    EXPECT_STREQ(e.what(), "embed: 13 qubits, allowed 0..12");
+  }
+  try {
     (void)embed(gates::reset(0), 1);
     FAIL();
   } catch (const InvalidArgument& e) {
