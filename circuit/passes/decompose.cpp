@@ -423,6 +423,19 @@ class Emitter {
         w.pop_back();
         return;
       }
+      // h x h = z and h z h = x (exactly, no phase).
+      if (t.kind == Token::H && w.size() >= 2 && w[w.size() - 2].kind == Token::H) {
+        if (last.kind == Token::X) {
+          w.pop_back(), w.pop_back();
+          push(q, {Token::Diag, 4});
+          return;
+        }
+        if (last.kind == Token::Diag && last.eighths == 4) {
+          w.pop_back(), w.pop_back();
+          push(q, {Token::X});
+          return;
+        }
+      }
     }
     w.push_back(t);
   }
