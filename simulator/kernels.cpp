@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <type_traits>
 #include <utility>
 
 #if defined(__AVX512F__)
@@ -326,6 +327,126 @@ void avx_dense(Amp* a, int n, const std::uint64_t* off, int k, const Amp* m, Con
     }
   });
 }
+
+// A sequence of uncontrolled one-qubit gates on qubits 0, 1 and at most three qubits >= 2, in one
+// pass: the 2^K vectors of a group (K = number of qubits >= 2) are loaded once, every gate is
+// applied in registers, and they are stored once. An exact Hadamard is applied as the butterfly
+// (a + b, a - b) and the 2^(-1/2) factors are applied once at the end.
+struct SeqGate {
+  int where;  // 0, 1: lane gate on qubit 0 / 1; 2 + h: gate on the h-th qubit >= 2
+  int type;   // 0 complex, 1 real, 2 butterfly
+  CV c[4];    // lane gates: self, other; row gates: m00, m01, m10, m11
+};
+
+// One gate of a sequence on the register group; R and H are compile-time so every v[] index is a
+// constant and the group stays in registers.
+template <int R, int H>
+inline void seq_row(V* v, const SeqGate& q) noexcept {
+#pragma GCC unroll 8
+  for (int r = 0; r < R; ++r) {
+    if (r & H) continue;
+    const V x = v[r], y = v[r | H];
+    if (q.type == 2) {
+      v[r] = _mm512_add_pd(x, y);
+      v[r | H] = _mm512_sub_pd(x, y);
+    } else if (q.type == 1) {
+      v[r] = rmul2(q.c[0].re, x, q.c[1].re, y);
+      v[r | H] = rmul2(q.c[2].re, x, q.c[3].re, y);
+    } else {
+      v[r] = cmul2(q.c[0], x, q.c[1], y);
+      v[r | H] = cmul2(q.c[2], x, q.c[3], y);
+    }
+  }
+}
+
+template <int R, int T>
+inline void seq_lane(V* v, const SeqGate& q) noexcept {
+#pragma GCC unroll 8
+  for (int r = 0; r < R; ++r) {
+    const V x = v[r], y = partner(x, T);
+    v[r] = q.type == 0 ? cmul2(q.c[0], x, q.c[1], y) : rmul2(q.c[0].re, x, q.c[1].re, y);
+  }
+}
+
+template <int K>
+void seq_groups(Amp* p, std::uint64_t len, const std::uint64_t* off, const SeqGate* g, int ng, V scale,
+                bool scaled) noexcept {
+  constexpr int R = 1 << K;
+  for (std::uint64_t j = 0; j < len; j += 4) {
+    V v[R];
+#pragma GCC unroll 8
+    for (int r = 0; r < R; ++r) v[r] = load(p + j + off[r]);
+    for (int gi = 0; gi < ng; ++gi) {
+      const SeqGate& q = g[gi];
+      switch (q.where) {
+        case 0: seq_lane<R, 0>(v, q); break;
+        case 1: seq_lane<R, 1>(v, q); break;
+        case 2: if constexpr (K >= 1) seq_row<R, 1>(v, q); break;
+        case 3: if constexpr (K >= 2) seq_row<R, 2>(v, q); break;
+        default: if constexpr (K >= 3) seq_row<R, 4>(v, q); break;
+      }
+    }
+#pragma GCC unroll 8
+    for (int r = 0; r < R; ++r) store(p + j + off[r], scaled ? _mm512_mul_pd(v[r], scale) : v[r]);
+  }
+}
+
+void avx_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* m, const Parallel& par) {
+  const int ng = static_cast<int>(qubits.size());
+  std::vector<int> rows;
+  std::vector<SeqGate> g(static_cast<std::size_t>(ng));
+  const double r2 = 0.70710678118654752440;
+  double scale = 1.0;
+  for (int i = 0; i < ng; ++i) {
+    const int q = qubits[static_cast<std::size_t>(i)];
+    const Amp* mm = m + 4 * i;
+    SeqGate& sg = g[static_cast<std::size_t>(i)];
+    const bool real = is_real(mm);
+    sg.type = real ? 1 : 0;
+    if (q < 2) {
+      sg.where = q;
+      Amp self[4], other[4];
+      for (unsigned l = 0; l < 4; ++l) {
+        const bool one = (l >> q) & 1U;
+        self[l] = one ? mm[3] : mm[0];
+        other[l] = one ? mm[2] : mm[1];
+      }
+      sg.c[0] = lanes(self);
+      sg.c[1] = lanes(other);
+      continue;
+    }
+    auto it = std::find(rows.begin(), rows.end(), q);
+    if (it == rows.end()) rows.push_back(q), it = rows.end() - 1;
+    sg.where = 2 + static_cast<int>(it - rows.begin());
+    auto near = [](Amp x, double y) { return std::abs(x.real() - y) < 4e-16 && x.imag() == 0.0; };
+    if (near(mm[0], r2) && near(mm[1], r2) && near(mm[2], r2) && near(mm[3], -r2)) {
+      sg.type = 2;
+      scale *= r2;
+    }
+    for (int e = 0; e < 4; ++e) sg.c[e] = splat(mm[e]);
+  }
+  const int K = static_cast<int>(rows.size());
+  std::uint64_t rowmask = 0, off[8] = {};
+  for (int q : rows) rowmask |= bit(q);
+  for (int r = 0; r < (1 << K); ++r)
+    for (int h = 0; h < K; ++h)
+      if ((r >> h) & 1) off[r] |= bit(rows[static_cast<std::size_t>(h)]);
+  const V sv = _mm512_set1_pd(scale);
+  const bool scaled = scale != 1.0;
+  const SeqGate* gp = g.data();
+  auto run = [&](auto kc) {
+    constexpr int KK = decltype(kc)::value;
+    for_runs(n, rowmask, 0, par, [=, &off](std::uint64_t s, std::uint64_t len) {
+      seq_groups<KK>(a + s, len, off, gp, ng, sv, scaled);
+    });
+  };
+  switch (K) {
+    case 0: run(std::integral_constant<int, 0>{}); break;
+    case 1: run(std::integral_constant<int, 1>{}); break;
+    case 2: run(std::integral_constant<int, 2>{}); break;
+    default: run(std::integral_constant<int, 3>{}); break;
+  }
+}
 #endif
 
 bool use_simd(int n, const Parallel& par) noexcept {
@@ -448,6 +569,18 @@ void apply_dense(Amp* a, int n, std::span<const int> targets, const Amp* m, Cont
                      }
                    }
                  });
+}
+
+void apply_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* matrices, const Parallel& par) {
+#if defined(QLASIM_AVX512)
+  if (use_simd(n, par)) {
+    std::uint64_t high = 0;
+    for (int q : qubits)
+      if (q >= 2) high |= bit(q);
+    if (std::popcount(high) <= 3) return avx_sequence(a, n, qubits, matrices, par);
+  }
+#endif
+  for (std::size_t i = 0; i < qubits.size(); ++i) apply_1q(a, n, qubits[i], matrices + 4 * i, ControlSet{}, par);
 }
 
 void scale(Amp* a, int n, Amp factor, const Parallel& par) {

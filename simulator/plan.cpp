@@ -101,7 +101,8 @@ std::uint64_t qubit_mask(const Op& op) noexcept {
   switch (op.kind) {
     case Kind::Phase: return op.cmask;
     case Kind::Swap: return op.cmask | bit(op.t0) | bit(op.t1);
-    case Kind::Dense: {
+    case Kind::Dense:
+    case Kind::Sequence: {
       std::uint64_t m = op.cmask;
       for (int t : op.targets) m |= bit(t);
       return m;
@@ -398,6 +399,42 @@ std::vector<Step> schedule(const std::vector<Op>& ops, int n, const std::vector<
   return steps;
 }
 
+// Replaces each run of two or more consecutive uncontrolled, unconditioned one-qubit ops touching
+// at most three qubits >= 2 by one Sequence op (one pass instead of one per gate).
+void merge_sequences(std::vector<Step>& steps) {
+  std::vector<Step> out;
+  out.reserve(steps.size());
+  std::size_t i = 0;
+  while (i < steps.size()) {
+    int q = 0;
+    M2 m;
+    if (!steps[i].qubits.empty()) {
+      merge_sequences(steps[i].inner);
+      out.push_back(std::move(steps[i++]));
+      continue;
+    }
+    std::size_t j = i;
+    std::uint64_t high = 0;
+    Op seq;
+    seq.kind = Kind::Sequence;
+    while (j < steps.size() && steps[j].qubits.empty() && steps[j].op.gmask == 0 && as_one_qubit(steps[j].op, q, m)) {
+      const std::uint64_t h = q >= 2 ? high | bit(q) : high;
+      if (std::popcount(h) > 3) break;
+      high = h;
+      seq.targets.push_back(q);
+      seq.matrix.insert(seq.matrix.end(), m.begin(), m.end());
+      ++j;
+    }
+    if (j - i >= 2) {
+      out.push_back(Step{std::move(seq), {}, {}, 0, {}, {}, {}});
+      i = j;
+    } else {
+      out.push_back(std::move(steps[i++]));
+    }
+  }
+  steps = std::move(out);
+}
+
 std::size_t count_ops(const std::vector<Step>& steps) {
   std::size_t c = 0;
   for (const auto& s : steps) c += s.qubits.empty() ? 1 : count_ops(s.inner);
@@ -416,6 +453,7 @@ void apply_op(const Op& op, Amp* a, int n, std::uint64_t gbase, const Parallel& 
     case Kind::Phase: kernels::apply_basis_phase(a, n, op.cmask, op.cvals, op.m[0], par); return;
     case Kind::Swap: kernels::apply_swap(a, n, op.t0, op.t1, cs, par); return;
     case Kind::Dense: kernels::apply_dense(a, n, op.targets, op.matrix.data(), cs, par); return;
+    case Kind::Sequence: kernels::apply_sequence(a, n, op.targets, op.matrix.data(), par); return;
   }
 }
 
@@ -483,7 +521,7 @@ void exec_steps(const std::vector<Step>& steps, Amp* a, int n, std::uint64_t gba
 }
 
 void describe_steps(const std::vector<Step>& steps, int depth, std::string& out) {
-  static const char* names[] = {"matrix1", "diagonal1", "x", "phase", "swap", "dense"};
+  static const char* names[] = {"matrix1", "diagonal1", "x", "phase", "swap", "dense", "sequence"};
   for (const Step& s : steps) {
     out.append(static_cast<std::size_t>(2 * depth), ' ');
     if (s.qubits.empty()) {
@@ -535,6 +573,7 @@ Plan::Plan(const Circuit& circuit, int num_qubits, PlanOptions options) : num_qu
   std::vector<int> gmap(static_cast<std::size_t>(num_qubits));
   for (int q = 0; q < num_qubits; ++q) gmap[static_cast<std::size_t>(q)] = q;
   steps_ = schedule(ops, num_qubits, levels, 0, gmap);
+  if (options.fuse && options.sequences) merge_sequences(steps_);
   num_ops_ = count_ops(steps_);
 }
 

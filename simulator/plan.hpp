@@ -5,7 +5,9 @@
 //  1. decodes every gate into a kernel operation (matrix, diagonal, X, basis phase, swap, dense);
 //  2. fuses (PlanOptions::fuse) each run of uncontrolled one-qubit gates on one qubit into a single
 //     2x2 operation, the circuit's global phase included;
-//  3. groups (PlanOptions::block) operations into cache-blocked stages. A stage has a set S of at
+//  3. (fuse) merges consecutive uncontrolled one-qubit operations on qubits 0, 1 and at most three
+//     others into one pass that keeps the touched amplitudes in registers (kernels::apply_sequence);
+//  4. groups (PlanOptions::block) operations into cache-blocked stages. A stage has a set S of at
 //     most b qubits; the state splits into tiles of 2^|S| amplitudes (the bits outside S fixed);
 //     each tile is copied into a buffer (or used in place when S is the low qubits 0..b-1), all the
 //     stage's operations are applied to it while it sits in cache, and it is written back. An
@@ -33,6 +35,8 @@ struct PlanOptions {
   // 48 KiB L1); 0 = one level only. Measured on this machine one level was faster (Grover n=24:
   // 14.9 sweeps with 15/0, 20.2 with 15/11), so it is off by default.
   int inner_block_qubits = 0;
+  // Step 3 above (only with fuse).
+  bool sequences = true;
 };
 
 namespace plan_detail {
@@ -40,14 +44,14 @@ namespace plan_detail {
 // One kernel call. Qubits are positions in the array the op runs on; gmask/gvals is a condition on
 // the global basis index bits that lie outside that array (the op is skipped where it fails).
 struct Op {
-  enum class Kind : std::uint8_t { Matrix1, Diagonal1, X, Phase, Swap, Dense };
+  enum class Kind : std::uint8_t { Matrix1, Diagonal1, X, Phase, Swap, Dense, Sequence };
   Kind kind = Kind::Matrix1;
   int t0 = 0, t1 = 0;
   std::uint64_t cmask = 0, cvals = 0;  // controls (Phase: the basis-state mask and values)
   std::uint64_t gmask = 0, gvals = 0;
   Amp m[4] = {};                       // Matrix1: row-major 2x2; Diagonal1: m[0], m[1]; Phase: m[0]
-  std::vector<int> targets;            // Dense
-  std::vector<Amp> matrix;             // Dense, row-major
+  std::vector<int> targets;            // Dense: targets; Sequence: the qubit of each one-qubit gate
+  std::vector<Amp> matrix;             // Dense: row-major; Sequence: four entries per gate
 };
 
 struct Step {

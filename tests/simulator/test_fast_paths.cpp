@@ -146,6 +146,38 @@ TEST(FastKernels, MultiControlledPhaseOnAllQubitsTouchesOneAmplitude) {
   }
 }
 
+TEST(FastKernels, OneQubitSequenceInOnePassMatchesGateByGate) {
+  // Gates on qubits 0 and 1 (lane gates), up to three and then more qubits >= 2, exact Hadamards
+  // (the butterfly path), real and complex matrices.
+  ref::RefRng rng(17);
+  const int n = 8;
+  const double r = 1.0 / std::sqrt(2.0);
+  for (int rep = 0; rep < 60; ++rep) {
+    const int count = ref::random_int(rng, 1, 9);
+    const int spread = rep % 3 == 2 ? n - 1 : 4;  // qubits 0..spread: sometimes more than three >= 2
+    std::vector<int> qubits;
+    std::vector<Amp> mats;
+    for (int i = 0; i < count; ++i) {
+      qubits.push_back(ref::random_int(rng, 0, spread));
+      const int kind = ref::random_int(rng, 0, 2);
+      const ref::Mat u = ref::random_unitary(1, rng);
+      if (kind == 0) mats.insert(mats.end(), {r, r, r, -r});
+      else if (kind == 1) mats.insert(mats.end(), {std::cos(0.3 * i), -std::sin(0.3 * i), std::sin(0.3 * i), std::cos(0.3 * i)});
+      else mats.insert(mats.end(), {u(0, 0), u(0, 1), u(1, 0), u(1, 1)});
+    }
+    const ref::Vec v = ref::random_state(n, rng);
+    StateVector want = to_state(v, n);
+    for (int i = 0; i < count; ++i)
+      kernels::apply_1q(want.data(), n, qubits[static_cast<std::size_t>(i)], mats.data() + 4 * i, {},
+                        with_simd(Parallel::serial(), false));
+    for (const auto& path : all_paths()) {
+      StateVector s = to_state(v, n);
+      kernels::apply_sequence(s.data(), n, qubits, mats.data(), path.parallel);
+      ASSERT_LE(max_diff(s, want), kTol) << "rep " << rep << " " << path.name;
+    }
+  }
+}
+
 namespace {
 
 // Grover iteration as the QLA compiler describes it: oracle X's, MCZ, X's, then H X MCZ X H.
@@ -191,6 +223,7 @@ TEST(Plan, RandomCircuitsMatchGateByGate) {
       {false, true, 5, 0},     // blocking only, one level, tiny tiles so most gates tile
       {true, true, 6, 5},      // both, two levels
       {true, true, 7, 5},
+      {true, true, 6, 0, false},  // fusion without one-pass sequences
   };
   for (int n : {5, 7, 9, 11}) {
     for (int rep = 0; rep < 4; ++rep) {

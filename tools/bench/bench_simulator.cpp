@@ -155,6 +155,7 @@ PlanOptions plan_options() {
     const auto comma = s.find(',');
     o.inner_block_qubits = comma == std::string::npos ? 0 : std::stoi(s.substr(comma + 1));
   }
+  if (std::getenv("QLASIM_BENCH_NO_SEQUENCES")) o.sequences = false;
   return o;
 }
 
