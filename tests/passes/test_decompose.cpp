@@ -321,3 +321,32 @@ TEST(Decompose, MeasureResetBarrierAndConditionsPassThrough) {
     EXPECT_EQ(r.circuit.ops().back().kind, GateKind::Reset);
   }
 }
+
+TEST(Decompose, CliffordTDenseCliffordMatricesAndManyControls) {
+  // Dense matrices that happen to be Clifford: the two-level factors come out as exact rotations.
+  Eigen::MatrixXcd cx = Eigen::MatrixXcd::Zero(4, 4);
+  cx(0, 0) = cx(2, 2) = cx(3, 1) = cx(1, 3) = 1;  // control targets[0], X on targets[1]
+  Eigen::MatrixXcd sw = Eigen::MatrixXcd::Zero(4, 4);
+  sw(0, 0) = sw(1, 2) = sw(2, 1) = sw(3, 3) = 1;
+  for (const Eigen::MatrixXcd& m : {cx, sw}) {
+    Circuit c(3);
+    c.append(gates::unitary(m, {2, 0}));
+    const DecomposeResult r = decompose(c, Basis::CliffordT);
+    EXPECT_LT(exact_error(c, r), kTol);
+    for (const auto& o : r.circuit.ops()) EXPECT_TRUE(in_clifford_t(o)) << o.name();
+  }
+  // Four controls (on |0> or |1>) on 5 qubits: mcz/mcx/controlled-H over 5 qubits keep 3 for the
+  // phase polynomial (2 ancillas), controlled-S keeps 2 (3 ancillas). (Controlled-T with 3 controls,
+  // 3 ancillas, is in CliffordTRandomExactGates.)
+  Rng64 rng(11);
+  for (GateKind kind : {GateKind::X, GateKind::Z, GateKind::S, GateKind::H}) {
+    const auto qs = pick(5, 5, rng);
+    const Gate g = with_controls(one_qubit_gate(kind, qs[0], {}), qs, 1, 4, rng);
+    Circuit c(5);
+    c.append(g);
+    const DecomposeResult r = decompose(c, Basis::CliffordT);
+    EXPECT_EQ(r.ancillas, kind == GateKind::S ? 3 : 2);
+    ASSERT_LT(exact_error(c, r), kTol) << describe(g);
+    for (const auto& o : r.circuit.ops()) ASSERT_TRUE(in_clifford_t(o)) << o.name();
+  }
+}
