@@ -115,6 +115,8 @@ class Emitter {
 
   void gate(const Gate& g) {
     context_ = g.name();
+    for (std::size_t i = 0; i < g.params.size(); ++i) context_ += (i == 0 ? "(" : ", ") + show(g.params[i]);
+    if (!g.params.empty()) context_ += ")";
     if (!g.is_unitary()) {
       for (Qubit q : g.targets) flush(q);
       append_as_is(g);

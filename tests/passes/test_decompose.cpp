@@ -288,7 +288,7 @@ TEST(Decompose, CliffordTRejectsInexactGatesNamingThem) {
     FAIL() << "no exception";
   } catch (const InvalidArgument& e) {
     const std::string m = e.what();
-    EXPECT_NE(m.find("'rz'"), std::string::npos) << m;
+    EXPECT_NE(m.find("gate 'rz(0.3)'"), std::string::npos) << m;
     EXPECT_NE(m.find("0.3"), std::string::npos) << m;
     EXPECT_NE(m.find("pi/4"), std::string::npos) << m;
   }
