@@ -371,7 +371,11 @@ class Writer3 {
       std::size_t j = i;
       while (j < cs.size() && cs[j].value == cs[i].value) operands.push_back(cs[j++].qubit);
       s += cs[i].value ? "ctrl" : "negctrl";
-      if (j - i > 1) s += "(" + std::to_string(j - i) + ")";
+      if (j - i > 1) {
+        s += '(';
+        s += std::to_string(j - i);
+        s += ')';
+      }
       s += " @ ";
       i = j;
     }

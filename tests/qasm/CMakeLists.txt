@@ -5,4 +5,5 @@ qlasim_add_test(test_qasm_cli test_qasm_cli.cpp LIBS nlohmann_json::nlohmann_jso
 add_dependencies(test_qasm_cli qlasim)
 target_compile_definitions(test_qasm_cli PRIVATE
   QLASIM_EXE="$<TARGET_FILE:qlasim>"
-  QLASIM_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")
+  QLASIM_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}"
+  QLASIM_EXAMPLES="${PROJECT_SOURCE_DIR}/examples/qasm")

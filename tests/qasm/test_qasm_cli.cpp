@@ -137,3 +137,21 @@ TEST(QasmCli, ConvertWritesBothLanguages) {
   EXPECT_EQ(two.out.rfind("OPENQASM 2.0;\ninclude \"qelib1.inc\";\nqreg q[2];\ncreg c[2];\n", 0), 0u) << two.out;
   EXPECT_EQ(qlasim("convert '" + in + "' --to qasm4").status, 2);
 }
+
+TEST(QasmCli, ExamplesRunAsDocumented) {
+  const std::string dir = QLASIM_EXAMPLES;
+  // Grover over 3 qubits for |101>: success probability sin^2(5 asin(1/sqrt 8)) = 0.9453125.
+  const auto g = nlohmann::json::parse(qlasim("run '" + dir + "/grover3.qasm' --json").out);
+  EXPECT_NEAR(g.at("probabilities")[5].get<double>(), 0.9453125, 1e-12);
+  // Teleportation, then the inverse preparation on q[2]: the out bit (c[2], leftmost) is always 0,
+  // and the two correction bits are uniform.
+  const auto t = nlohmann::json::parse(qlasim("run '" + dir + "/teleport.qasm' --json --shots 2000 --seed 8").out);
+  int total = 0;
+  for (const auto& [key, count] : t.at("counts").items()) {
+    EXPECT_EQ(key[0], '0') << key;
+    EXPECT_NEAR(count.get<int>(), 500, 110) << key;  // 5 sigma of Binomial(2000, 1/4)
+    total += count.get<int>();
+  }
+  EXPECT_EQ(total, 2000);
+  EXPECT_EQ(t.at("counts").size(), 4u);
+}
