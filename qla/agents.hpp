@@ -25,10 +25,10 @@ int grover_lmax(std::uint64_t actions);
 long long robust_floor(double x) noexcept;
 
 struct AgentSettings {
-  double alpha = 0.1;
+  double alpha = 0.2;
   double gamma = 0.99;
   double epsilon = 0.01;   // td, sarsa
-  double k = 0.02;         // qla: L = int(k (r + V(s'))); qla-phase: phase = k delta (radians)
+  double k = 0.015;        // qla: L = int(k (r + V(s'))); qla-phase: phase = k delta (radians)
   double max_phase = 3.141592653589793;  // qla-phase: largest phase of one update (radians)
   MeasureMode measure = MeasureMode::Probabilities;
   bool keep_history = false;  // keep every register's update sequence (for --dump-circuits)
