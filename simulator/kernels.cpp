@@ -137,7 +137,7 @@ inline void pairs_1q(Amp* p0, Amp* p1, std::uint64_t len, __mmask8 k, CV c00, CV
   }
 }
 
-// Targets 2 and 3 without other fixed qubits below 5: runs of at least 32 amplitudes hold whole
+// Targets 2..7 without other fixed qubits up to t + 1: runs of at least 2^(t+2) amplitudes hold whole
 // pair blocks ([2^T with the bit clear][2^T with it set]); walking them directly avoids one short
 // run (and its index computation) per 2^T pairs.
 template <bool Real, int T>
@@ -164,15 +164,21 @@ void avx_1q_impl(Amp* a, int n, int t, const Amp m[4], ControlSet cs, const Para
   if (t >= 2) {
     const std::uint64_t tb = bit(t);
     const CV c00 = splat(m[0]), c01 = splat(m[1]), c10 = splat(m[2]), c11 = splat(m[3]);
-    if ((t == 2 || t == 3) && n >= 5 && (hmask & 31) == 0) {
-      if (t == 2)
+    if (t <= 7 && n > t + 1 && (hmask & (bit(t + 2) - 1)) == 0) {
+      auto blocks = [&](auto tc) {
+        constexpr int T = decltype(tc)::value;
         for_runs(n, hmask, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
-          blocks_1q<Real, 2>(a + s, len, k, c00, c01, c10, c11);
+          blocks_1q<Real, T>(a + s, len, k, c00, c01, c10, c11);
         });
-      else
-        for_runs(n, hmask, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
-          blocks_1q<Real, 3>(a + s, len, k, c00, c01, c10, c11);
-        });
+      };
+      switch (t) {
+        case 2: blocks(std::integral_constant<int, 2>{}); break;
+        case 3: blocks(std::integral_constant<int, 3>{}); break;
+        case 4: blocks(std::integral_constant<int, 4>{}); break;
+        case 5: blocks(std::integral_constant<int, 5>{}); break;
+        case 6: blocks(std::integral_constant<int, 6>{}); break;
+        default: blocks(std::integral_constant<int, 7>{}); break;
+      }
       return;
     }
     for_runs(n, hmask | tb, hvals, par, [=](std::uint64_t s, std::uint64_t len) {

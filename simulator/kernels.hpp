@@ -79,14 +79,16 @@ bool simd_compiled() noexcept;
 
 // Calls body(start, length) for the indices insert_zeros(i) | values, i in [0, 2^(n - popcount
 // mask)), grouped into runs of consecutive indices; chunks handed to different threads start on
-// multiples of 8 indices.
+// multiples of min(run length, 4096) and of 8.
 template <class Body>
 inline void for_runs(int n, std::uint64_t mask, std::uint64_t values, const Parallel& par, Body&& body) {
   const BitPositions fixed = BitPositions::from_mask(mask);
   const std::uint64_t count = std::uint64_t{1} << (n - fixed.count);
   const int low = fixed.count ? fixed.pos[0] : 63;
   const std::uint64_t run = low >= n - fixed.count ? count : (std::uint64_t{1} << low);
-  for_each_chunk_aligned(count, 8, par, [&](std::uint64_t begin, std::uint64_t end) {
+  // Chunks start on run boundaries (up to 4096 indices), so kernels may walk whole pair blocks.
+  const std::uint64_t align = run < 8 ? 8 : (run > 4096 ? 4096 : run);
+  for_each_chunk_aligned(count, align, par, [&](std::uint64_t begin, std::uint64_t end) {
     std::uint64_t i = begin;
     while (i < end) {
       std::uint64_t len = run - (i & (run - 1));
