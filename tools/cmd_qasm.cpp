@@ -249,7 +249,8 @@ void run_command(const RunOptions& o) {
 
   std::uint64_t above = 0;
   const auto entries = select_states(*state, o.threshold, top, above);
-  std::cout << "# " << n << " qubit" << (n == 1 ? "" : "s") << "; bitstrings are q[" << n - 1 << "]..q[0]";
+  std::cout << "# " << n << " qubit" << (n == 1 ? "" : "s");
+  if (n > 0) std::cout << "; bitstrings are q[" << n - 1 << "]..q[0]";
   if (!s.final_measures.empty()) std::cout << "; probabilities before the final measurements";
   std::cout << '\n';
   const int width = std::max(n, 9);
