@@ -8,6 +8,11 @@ endif()
 option(QLASIM_NATIVE "Compile for the building machine (-march=native)" ON)
 option(QLASIM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(QLASIM_BUILD_BENCH "Build the Google Benchmark binaries" ON)
+# The environment variable of the same name seeds it on the first configure (.ci/run sets it, so
+# that the README's tools/test builds with -Werror in CI unchanged).
+if(DEFINED ENV{QLASIM_WARNINGS_AS_ERRORS} AND NOT DEFINED CACHE{QLASIM_WARNINGS_AS_ERRORS})
+  set(QLASIM_WARNINGS_AS_ERRORS "$ENV{QLASIM_WARNINGS_AS_ERRORS}" CACHE BOOL "Treat compiler warnings as errors")
+endif()
 option(QLASIM_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
 set(QLASIM_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
 option(QLASIM_BUILD_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only; see tools/fuzz)" OFF)
@@ -28,6 +33,14 @@ target_compile_options(qlasim_options INTERFACE
   $<$<CONFIG:Release>:-O3>
   $<$<BOOL:${QLASIM_NATIVE}>:-march=native>
   $<$<BOOL:${QLASIM_WARNINGS_AS_ERRORS}>:-Werror>)
+# GCC 12 false positives that -Werror must not stop the build on (they stay visible as warnings):
+# -Wuninitialized / -Wmaybe-uninitialized inside GCC's own avx512*intrin.h (the self-initialised
+# `__Y = __Y` of _mm512_undefined_*, inlined from Eigen's AVX-512 packets under -march=native) and
+# -Wrestrict inside libstdc++'s char_traits.h for std::string code at -O3. See docs/hardening.md.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(qlasim_options INTERFACE
+    $<$<BOOL:${QLASIM_WARNINGS_AS_ERRORS}>:-Wno-error=uninitialized -Wno-error=maybe-uninitialized -Wno-error=restrict>)
+endif()
 if(QLASIM_SANITIZE)
   target_compile_options(qlasim_options INTERFACE -fsanitize=${QLASIM_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   target_link_options(qlasim_options INTERFACE -fsanitize=${QLASIM_SANITIZE})

@@ -27,10 +27,10 @@ using Problem = std::optional<std::string>;
 // The OpenQASM importer. A circuit that parses is written back with to_qasm3 (which may refuse a
 // circuit it cannot express, with a qlasim::Error), and that text must parse again with the same
 // qubit and classical bit counts: the importer reads every text the exporter writes (qasm.hpp).
-inline Problem check_qasm(std::string_view text, const std::string& name) {
+inline Problem check_qasm(std::string_view text, const std::string& name, const qasm::Limits& limits = {}) {
   Circuit circuit;
   try {
-    circuit = qasm::parse(text, name);
+    circuit = qasm::parse(text, name, limits);
   } catch (const Error&) {
     return std::nullopt;
   }
@@ -41,7 +41,7 @@ inline Problem check_qasm(std::string_view text, const std::string& name) {
     return std::nullopt;
   }
   try {
-    const Circuit back = qasm::parse(written, name + ":to_qasm3");
+    const Circuit back = qasm::parse(written, name + ":to_qasm3", limits);
     if (back.num_qubits() != circuit.num_qubits() || back.num_clbits() != circuit.num_clbits())
       return "to_qasm3 output reads back with other register sizes:\n" + written;
   } catch (const Error& e) {

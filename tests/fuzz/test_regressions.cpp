@@ -4,6 +4,9 @@
 //   corpus/<target>/ok-*    must be accepted (valid by the OpenQASM 2.0/3.0 specs or the map format)
 //   corpus/<target>/bad-*   must be rejected with a qlasim::Error
 //   corpus/<target>/other and regressions/<target>/*: accepted or rejected with a qlasim::Error
+//   regressions/qasm/slow-*: inputs that are refused, but only after seconds of work at the default
+//     limits (a fuzzer timeout); replayed with max_operations = 100000 so that the suite stays fast
+//     while the same refusal path runs (docs/hardening.md lists them as open findings)
 // and in every case the oracle must find nothing and no other exception may escape.
 #include <gtest/gtest.h>
 
@@ -71,10 +74,19 @@ void replay(const std::string& target, const Check& check, const Accepts& accept
 }
 
 #ifdef QLASIM_FUZZ_QASM
+qlasim::qasm::Limits limits_for(const std::string& name) {
+  qlasim::qasm::Limits limits;
+  if (fs::path(name).filename().string().rfind("slow-", 0) == 0) limits.max_operations = 100'000;
+  return limits;
+}
+
 TEST(FuzzRegressions, QasmCorpusAndFindings) {
-  replay("qasm", qlasim::fuzz::check_qasm, [](std::string_view text, const std::string& name) {
+  const auto check = [](std::string_view text, const std::string& name) {
+    return qlasim::fuzz::check_qasm(text, name, limits_for(name));
+  };
+  replay("qasm", check, [](std::string_view text, const std::string& name) {
     try {
-      (void)qlasim::qasm::parse(text, name);
+      (void)qlasim::qasm::parse(text, name, limits_for(name));
       return true;
     } catch (const qlasim::Error&) {
       return false;
