@@ -530,7 +530,10 @@ void describe_steps(const std::vector<Step>& steps, int depth, std::string& out)
       continue;
     }
     out += "stage {";
-    for (std::size_t j = 0; j < s.qubits.size(); ++j) out += (j ? "," : "") + std::to_string(s.qubits[j]);
+    for (std::size_t j = 0; j < s.qubits.size(); ++j) {
+      if (j) out += ',';
+      out += std::to_string(s.qubits[j]);
+    }
     out += "}: " + std::to_string(count_ops(s.inner)) + " ops\n";
     if (depth == 0) describe_steps(s.inner, depth + 1, out);
   }
