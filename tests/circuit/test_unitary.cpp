@@ -60,6 +60,25 @@ TEST(Reference, ApplyGateEqualsFullOperator) {
   }
 }
 
+// The comparisons can fail: flipping one control value, moving a control or reordering the
+// targets of a dense gate changes the reference operator by far more than the tolerance.
+TEST(Reference, DistinguishesControlValuesAndPlacements) {
+  ref::RefRng rng(6);
+  for (int trial = 0; trial < 50; ++trial) {
+    const int n = 5;
+    Gate g = ref::make_gate(GateKind::Unitary, {3, 1}, {{0, true}, {4, false}}, rng);
+    const ref::Mat base = ref::full_operator(g, n);
+    Gate flipped = g;
+    flipped.controls[1].value = true;
+    Gate moved = g;
+    moved.controls[0].qubit = 2;
+    Gate reordered = g;
+    reordered.targets = {1, 3};
+    for (const Gate* other : {&flipped, &moved, &reordered})
+      EXPECT_GT(ref::max_abs_diff(base, ref::full_operator(*other, n)), 1e-3) << ref::describe(*other);
+  }
+}
+
 TEST(Reference, RandomUnitariesAndStatesAreNormalised) {
   ref::RefRng rng(2);
   for (int k = 1; k <= 5; ++k) {

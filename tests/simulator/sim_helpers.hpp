@@ -22,8 +22,14 @@ struct Path {
   Parallel parallel;
 };
 
-// The serial path and the threaded path with a forced 2-thread team (threshold 0).
-inline std::vector<Path> both_paths() { return {{"serial", Parallel::serial()}, {"forced(2)", Parallel::forced(2)}}; }
+// The serial path and the threaded path with a forced 2-thread team (threshold 0), both with the
+// vector kernels where the build has them (Parallel::simd, the default), plus the serial portable
+// scalar kernels (simd = false) so both kernel implementations meet the reference.
+inline std::vector<Path> both_paths() {
+  Parallel scalar = Parallel::serial();
+  scalar.simd = false;
+  return {{"serial", Parallel::serial()}, {"forced(2)", Parallel::forced(2)}, {"serial scalar", scalar}};
+}
 
 inline ref::Vec to_vec(const StateVector& s) {
   ref::Vec v(static_cast<Eigen::Index>(s.size()));

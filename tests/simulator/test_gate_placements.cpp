@@ -1,7 +1,7 @@
 // Every gate kind, applied by the Executor, against the dense Kronecker reference on random
 // normalised states, for every ordered target placement and every control set with every
-// assignment of control values (|1> and |0> controls) on 1..6 qubits, under the serial path and
-// the forced 2-thread path. Tolerance: 1e-12 per amplitude (kTol).
+// assignment of control values (|1> and |0> controls) on 1..6 qubits, under the serial path, the
+// forced 2-thread path and the serial scalar (non-SIMD) path. Tolerance: 1e-12 per amplitude (kTol).
 #include <gtest/gtest.h>
 
 #include <sstream>
@@ -91,7 +91,7 @@ class OneQubitKind : public ::testing::TestWithParam<GateKind> {};
 TEST_P(OneQubitKind, EveryTargetAndControlPlacementMatchesReference) {
   const GateKind kind = GetParam();
   const Tally t = check_all_placements(kind, 1, 1000 + static_cast<std::uint64_t>(kind));
-  EXPECT_EQ(t.checked, 2 * expected_placements(1, kMaxPlacementQubits));
+  EXPECT_EQ(t.checked, both_paths().size() * expected_placements(1, kMaxPlacementQubits));
   EXPECT_EQ(t.failed, 0u) << t.first_failures.str();
 }
 
@@ -106,7 +106,7 @@ INSTANTIATE_TEST_SUITE_P(AllKinds, OneQubitKind,
 
 TEST(Placements, SwapEveryOrderedPairAndControlSet) {
   const Tally t = check_all_placements(GateKind::Swap, 2, 77);
-  EXPECT_EQ(t.checked, 2 * expected_placements(2, kMaxPlacementQubits));
+  EXPECT_EQ(t.checked, both_paths().size() * expected_placements(2, kMaxPlacementQubits));
   EXPECT_EQ(t.failed, 0u) << t.first_failures.str();
 }
 
@@ -117,7 +117,7 @@ class DenseK : public ::testing::TestWithParam<int> {};
 TEST_P(DenseK, EveryOrderedTargetTupleAndControlSet) {
   const int k = GetParam();
   const Tally t = check_all_placements(GateKind::Unitary, k, 500 + static_cast<std::uint64_t>(k));
-  EXPECT_EQ(t.checked, 2 * expected_placements(k, kMaxPlacementQubits));
+  EXPECT_EQ(t.checked, both_paths().size() * expected_placements(k, kMaxPlacementQubits));
   EXPECT_EQ(t.failed, 0u) << t.first_failures.str();
 }
 
@@ -140,7 +140,7 @@ TEST(Placements, DenseSixToTenTargets) {
       check_gate(ref::make_gate(GateKind::Unitary, targets, {{qs.back(), false}}, rng), n, rng, tally);
     }
   }
-  EXPECT_EQ(tally.checked, 2u * (3 + 3 + 3 + 1 + 1));
+  EXPECT_EQ(tally.checked, both_paths().size() * (3 + 3 + 3 + 1 + 1));
   EXPECT_EQ(tally.failed, 0u) << tally.first_failures.str();
 }
 

@@ -1,6 +1,7 @@
 // The kernels of simulator/kernels.hpp called directly (not through the Executor), each against the
 // dense Kronecker reference on random normalised states, for every target/control placement with
-// every control value on 1..6 qubits, under the serial and the forced 2-thread path.
+// every control value on 1..6 qubits, under the serial, the forced 2-thread and the serial scalar
+// (non-SIMD) path.
 // Tolerance: 1e-12 per amplitude (kTol).
 #include <gtest/gtest.h>
 
@@ -152,7 +153,7 @@ TEST(Kernels, BasisPhaseEveryMaskAndValue) {
       }
   }
   EXPECT_EQ(t.failed, 0u) << t.log.str();
-  EXPECT_EQ(t.checked, 2u * (3 + 9 + 27 + 81 + 243 + 729));
+  EXPECT_EQ(t.checked, both_paths().size() * (3 + 9 + 27 + 81 + 243 + 729));
 }
 
 // Touches only the amplitudes it changes: with every qubit in the mask, exactly one entry changes

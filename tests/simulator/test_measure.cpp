@@ -223,7 +223,7 @@ TEST(Sample, RejectsZeroNormAndTooManyShots) {
   }
 }
 
-// 10000 measurements (serial path) and 2000 (forced 2-thread path) of each qubit of a random
+// 10000 measurements (serial path) and 2000 (forced 2-thread and scalar paths) of each qubit of a random
 // 3-qubit state: the number of ones is binomial(trials, P(1)) within 4.5 sd, and every post-measurement state is the normalised
 // projection onto the outcome (1e-12).
 TEST(MeasureCollapse, OutcomeStatisticsAndPostMeasurementState) {
@@ -232,7 +232,7 @@ TEST(MeasureCollapse, OutcomeStatisticsAndPostMeasurementState) {
   const ref::Vec v = ref::random_state(n, rng);
   Rng gen(2024);
   for (const auto& path : both_paths()) {
-    const std::size_t trials = path.parallel.threads == 1 ? 10000 : 2000;
+    const std::size_t trials = path.parallel.threads == 1 && path.parallel.simd ? 10000 : 2000;
     for (int q = 0; q < n; ++q) {
       double p1 = 0.0;
       for (Eigen::Index i = 0; i < v.size(); ++i)
@@ -299,7 +299,7 @@ TEST(Reset, LeavesTheQubitInZero) {
   std::size_t via_one = 0, neither = 0, total = 0;
   StateVector s(n);
   for (const auto& path : both_paths()) {
-    const std::size_t trials = path.parallel.threads == 1 ? 5000 : 1000;
+    const std::size_t trials = path.parallel.threads == 1 && path.parallel.simd ? 5000 : 1000;
     for (std::size_t t = 0; t < trials; ++t, ++total) {
       qlasim::test_support::load(s, v);
       reset(s, q, gen, path.parallel);
