@@ -7,6 +7,7 @@
 // only for the bodies of gate definitions.
 #include <algorithm>
 #include <charconv>
+#include <cstdint>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -81,6 +82,9 @@ struct GateDef {
   bool opaque = false;
   bool user = false;  // defined in the program (not from a library)
   std::string file;   // where a user gate is defined (for messages)
+  // Operations one call expands to, not counting phase gates that modifiers may add (a lower
+  // bound, saturated at kHuge): lets a call be refused before anything is expanded.
+  std::uint64_t size = 0;
   std::vector<BodyOp> body;
 };
 
@@ -99,6 +103,13 @@ struct Operand {
 };
 
 double checked_pow(double a, double b) { return std::pow(a, b); }
+
+constexpr std::uint64_t kHuge = std::uint64_t{1} << 62;
+std::uint64_t saturating_add(std::uint64_t a, std::uint64_t b) { return a >= kHuge - std::min(b, kHuge) ? kHuge : a + b; }
+std::uint64_t saturating_mul(std::uint64_t a, std::uint64_t b) {
+  if (a == 0 || b == 0) return 0;
+  return a > kHuge / b ? kHuge : a * b;
+}
 
 class Parser {
  public:
@@ -335,6 +346,11 @@ class Parser {
     def->num_params = g.num_params;
     def->num_qubits = g.num_qubits;
     def->native = &g;
+    Sequence probe;
+    std::vector<Qubit> qs(static_cast<std::size_t>(g.num_qubits));
+    for (int i = 0; i < g.num_qubits; ++i) qs[static_cast<std::size_t>(i)] = i;
+    g.build(std::vector<double>(static_cast<std::size_t>(g.num_params), 0.0), qs, probe);
+    def->size = probe.gates.size();
     gates_[def->name] = def.get();
     gate_store_.push_back(std::move(def));
   }
@@ -390,6 +406,8 @@ class Parser {
       fail(name, "'" + name.text + "' is already declared as a register");
     (void)kw;
     def->file = file_;
+    for (const auto& op : def->body)
+      def->size = saturating_add(def->size, op.kind == BodyOp::Barrier ? 1 : op.kind == BodyOp::Call ? op.gate->size : 0);
     gates_[name.text] = def.get();
     gate_store_.push_back(std::move(def));
   }
@@ -773,6 +791,10 @@ class Parser {
     std::vector<double> values;
     for (const auto& p : params) values.push_back(value_of(*p, {}, name));
     const int width = broadcast(args);
+    const std::uint64_t total = saturating_add(ops_.size(), saturating_mul(static_cast<std::uint64_t>(width), g->size));
+    if (total > limits_.max_operations)
+      throw ResourceLimit(file_ + ":" + std::to_string(name.line) + ":" + std::to_string(name.column) +
+                          ": the circuit exceeds the limit of " + std::to_string(limits_.max_operations) + " operations");
     for (int k = 0; k < width; ++k) {
       std::vector<Qubit> qs;
       for (const auto& a : args) qs.push_back(element(a, k));
