@@ -6,5 +6,5 @@ target_link_libraries(qlasim_qla PUBLIC qlasim::circuit qlasim::simulator qlasim
 # The learner (issue 4): gridworlds with the built-in maps of qla/maps, registers, agents, experiments.
 include(maps/embed.cmake)
 qlasim_embed_maps(QLASIM_BUILTIN_MAPS paper13 paper20 open13)
-target_sources(qlasim_qla PRIVATE gridworld.cpp register.cpp agents.cpp experiment.cpp ${QLASIM_BUILTIN_MAPS})
+target_sources(qlasim_qla PRIVATE gridworld.cpp register.cpp agents.cpp experiment.cpp checkpoint.cpp ${QLASIM_BUILTIN_MAPS})
 target_link_libraries(qlasim_qla PRIVATE nlohmann_json::nlohmann_json)

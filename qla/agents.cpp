@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "circuit/error.hpp"
+#include "qla/checkpoint.hpp"
 
 namespace qlasim::qla {
 
@@ -19,7 +20,36 @@ long long robust_floor(double x) noexcept {
   return static_cast<long long>(std::floor(x + 1e-9 * std::max(1.0, std::abs(x))));
 }
 
+void Agent::save_state(StateWriter& w) const {
+  w.str(name());
+  w.u64(counters_.updates);
+  w.u64(counters_.iterations);
+  w.u64(counters_.gates);
+  w.u64(counters_.update_gates);
+  w.u64(counters_.update_depth);
+}
+
+void Agent::load_state(StateReader& r) {
+  const std::string n = r.str();
+  if (n != name()) r.fail("it holds agent '" + n + "', this run needs '" + std::string(name()) + "'");
+  counters_.updates = r.u64();
+  counters_.iterations = r.u64();
+  counters_.gates = r.u64();
+  counters_.update_gates = r.u64();
+  counters_.update_depth = r.u64();
+}
+
 namespace {
+
+void save_table(StateWriter& w, const std::vector<double>& t) {
+  w.u64(t.size());
+  for (double x : t) w.f64(x);
+}
+
+void load_table(StateReader& r, std::vector<double>& t, const char* what) {
+  r.expect(t.size(), what);
+  for (double& x : t) x = r.f64();
+}
 
 std::string show(double v) {
   std::ostringstream s;
@@ -48,6 +78,16 @@ class RegisterAgent : public Agent {
   int begin_episode(int s, Rng& rng) override { return select(s, rng); }
   int greedy(int s) const override { return bank_.most_probable(s); }
   const RegisterBank* registers() const noexcept override { return &bank_; }
+  void save_state(StateWriter& w) const override {
+    Agent::save_state(w);
+    save_table(w, v_);
+    bank_.save_state(w);
+  }
+  void load_state(StateReader& r) override {
+    Agent::load_state(r);
+    load_table(r, v_, "V table size");
+    bank_.load_state(r);
+  }
 
  protected:
   int select(int s, Rng& rng) {
@@ -163,6 +203,14 @@ class TdAgent final : public Agent {
     const double bootstrap = sarsa_ ? q_[index(t.next, next)] : q_[index(t.next, greedy(t.next))];
     q += st_.alpha * (t.reward + st_.gamma * bootstrap - q);
     return next;
+  }
+  void save_state(StateWriter& w) const override {
+    Agent::save_state(w);
+    save_table(w, q_);
+  }
+  void load_state(StateReader& r) override {
+    Agent::load_state(r);
+    load_table(r, q_, "Q table size");
   }
   int greedy(int s) const override {
     int best = 0;

@@ -15,6 +15,9 @@
 
 namespace qlasim::qla {
 
+class StateWriter;
+class StateReader;
+
 enum class MeasureMode { Probabilities, Shots };
 
 // L_max = floor(pi / (4 theta) - 1/2) with sin(theta) = 1/sqrt(actions), computed with a
@@ -56,6 +59,10 @@ class Agent {
   // The registers of a register-based agent, nullptr otherwise.
   virtual const RegisterBank* registers() const noexcept { return nullptr; }
   const AgentCounters& counters() const noexcept { return counters_; }
+  // Checkpoints: the counters and the learned tables (V/Q, registers), exact; load_state needs an
+  // agent made with the same name, world and settings.
+  virtual void save_state(StateWriter& w) const;
+  virtual void load_state(StateReader& r);
 
  protected:
   AgentCounters counters_;

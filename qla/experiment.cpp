@@ -16,6 +16,7 @@
 
 #include "circuit/error.hpp"
 #include "circuit/qasm/qasm.hpp"
+#include "qla/checkpoint.hpp"
 
 namespace qlasim::qla {
 namespace {
@@ -61,18 +62,153 @@ void dump_registers(const RegisterBank& bank, const Gridworld& world, const std:
   }
 }
 
-RunResult run_one(const std::string& agent_name, const AgentSettings& st, const Gridworld& world,
-                  const ExperimentConfig& cfg, std::uint64_t seed, std::atomic<std::uint64_t>& done,
-                  const std::string& dump_dir) {
+// What a run needs to checkpoint itself; null `ck` in run_one: no checkpoints.
+struct RunCheckpoint {
+  std::filesystem::path dir;
+  std::string description;  // describe_run(): the run's configuration
+  bool resume = false;
+  int every = 100;
+  const std::atomic<int>* stop = nullptr;
+  int stop_after = 0;
+};
+
+bool stop_requested(const std::atomic<int>* stop) { return stop && stop->load(std::memory_order_relaxed) != 0; }
+
+std::string g17(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
+
+// The configuration of a run as key=value lines: everything the results depend on.
+std::string describe_run(const ExperimentConfig& cfg, const Gridworld& world, const std::vector<AgentSettings>& settings) {
+  std::ostringstream d;
+  char hash[32];
+  std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(fnv1a64(world.to_text())));
+  d << "map=" << world.name() << "\nmap contents (FNV-1a 64)=" << hash << "\nmap size=" << world.rows() << "x"
+    << world.cols() << "\nactions=" << world.num_actions() << "\nagents=";
+  for (std::size_t i = 0; i < cfg.agents.size(); ++i) d << (i ? "," : "") << cfg.agents[i];
+  d << "\nepisodes=" << cfg.episodes << "\nseeds=" << cfg.seeds << "\nseed=" << cfg.seed << "\nmax-steps=" << cfg.max_steps
+    << "\n";
+  for (std::size_t i = 0; i < cfg.agents.size(); ++i) {
+    const AgentSettings& st = settings[i];
+    const std::string a = cfg.agents[i] + " ";
+    d << a << "alpha=" << g17(st.alpha) << "\n" << a << "gamma=" << g17(st.gamma) << "\n" << a
+      << "epsilon=" << g17(st.epsilon) << "\n" << a << "k=" << g17(st.k) << "\n" << a
+      << "max-phase=" << g17(st.max_phase) << "\n" << a
+      << "measure=" << (st.measure == MeasureMode::Shots ? "shots" : "probabilities") << "\n" << a
+      << "register history (--dump-circuits)=" << (st.keep_history ? "kept" : "not kept") << "\n";
+  }
+  return d.str();
+}
+
+// Throws InvalidArgument naming the first setting in which `saved` and `now` differ.
+void check_same_run(const std::string& saved, const std::string& now, const std::string& source) {
+  if (saved == now) return;
+  auto lines = [](const std::string& t) {
+    std::vector<std::string> v;
+    std::istringstream in(t);
+    for (std::string l; std::getline(in, l);) v.push_back(l);
+    return v;
+  };
+  const auto a = lines(saved), b = lines(now);
+  for (std::size_t i = 0; i < std::max(a.size(), b.size()); ++i) {
+    const std::string x = i < a.size() ? a[i] : "(nothing)", y = i < b.size() ? b[i] : "(nothing)";
+    if (x == y) continue;
+    const auto key = y.substr(0, y.find('='));
+    const auto value = [](const std::string& l) { return l.find('=') == std::string::npos ? l : l.substr(l.find('=') + 1); };
+    if (x.substr(0, x.find('=')) == key)
+      throw InvalidArgument("checkpoint '" + source + "' belongs to a different run: " + key + " is " + value(x) +
+                            " there, " + value(y) + " in this run; refusing to resume");
+    throw InvalidArgument("checkpoint '" + source + "' belongs to a different run: it has '" + x + "' where this run has '" +
+                          y + "'; refusing to resume");
+  }
+}
+
+std::filesystem::path run_file(const RunCheckpoint& ck, const std::string& agent, std::uint64_t seed) {
+  return ck.dir / (agent + "-seed-" + std::to_string(seed) + ".ckpt");
+}
+
+struct RunState {
+  int done = 0;          // episodes finished
+  int last_failure = 0;  // the last episode (1-based) after which the greedy path was not optimal
+  double wall = 0.0;     // seconds spent in earlier sessions
+};
+
+void save_run(const RunCheckpoint& ck, const RunResult& r, const RunState& st, double wall, const Rng& rng,
+              const Agent& agent) {
+  StateWriter w;
+  w.str(ck.description);
+  w.str(r.agent);
+  w.u64(r.seed);
+  w.i64(st.done);
+  w.i64(st.last_failure);
+  w.f64(wall);
+  w.u64(r.episodes.size());
+  for (const EpisodeRecord& e : r.episodes) {
+    w.i64(e.steps);
+    w.f64(e.ret);
+    w.u64(e.iterations);
+    w.u64(e.gates);
+  }
+  std::ostringstream rs;
+  rs << rng;
+  w.str(rs.str());
+  agent.save_state(w);
+  write_file_durable(run_file(ck, r.agent, r.seed).string(), seal_checkpoint(w.bytes()));
+}
+
+// Loads the run's checkpoint if there is one; false if there is none.
+bool load_run(const RunCheckpoint& ck, const ExperimentConfig& cfg, RunResult& r, RunState& st, Rng& rng, Agent& agent) {
+  const std::string path = run_file(ck, r.agent, r.seed).string();
+  if (!std::filesystem::exists(path)) return false;
+  const std::string payload = unseal_checkpoint(read_file_bytes(path), path);
+  StateReader rd(payload, path);
+  check_same_run(rd.str(), ck.description, path);
+  if (rd.str() != r.agent) rd.fail("it holds another agent");
+  if (rd.u64() != r.seed) rd.fail("it holds another seed");
+  st.done = static_cast<int>(rd.i64());
+  st.last_failure = static_cast<int>(rd.i64());
+  st.wall = rd.f64();
+  if (st.done < 0 || st.done > cfg.episodes || st.last_failure < 0 || st.last_failure > st.done)
+    rd.fail("episode counters " + std::to_string(st.done) + "/" + std::to_string(st.last_failure) + " are out of range");
+  rd.expect(static_cast<std::uint64_t>(st.done), "episode record count");
+  r.episodes.resize(static_cast<std::size_t>(st.done));
+  for (EpisodeRecord& e : r.episodes) {
+    e.steps = static_cast<int>(rd.i64());
+    e.ret = rd.f64();
+    e.iterations = rd.u64();
+    e.gates = rd.u64();
+  }
+  std::istringstream rs(rd.str());
+  rs >> rng;
+  if (!rs) rd.fail("the random generator state does not parse");
+  agent.load_state(rd);
+  if (!rd.at_end()) rd.fail("bytes left over after the agent state");
+  return true;
+}
+
+// One (agent, seed) run. Returns false if it stopped early on *ck->stop (after saving its checkpoint).
+bool run_one(RunResult& r, const std::string& agent_name, const AgentSettings& st, const Gridworld& world,
+             const ExperimentConfig& cfg, std::uint64_t seed, std::atomic<std::uint64_t>& done,
+             const std::string& dump_dir, const RunCheckpoint* ck) {
   const auto t0 = Clock::now();
-  RunResult r;
+  r = RunResult{};
   r.agent = agent_name;
   r.seed = seed;
   Rng rng(splitmix64(seed) ^ fnv1a(agent_name));
   auto agent = make_agent(agent_name, world, st);
   r.episodes.reserve(static_cast<std::size_t>(cfg.episodes));
-  int last_failure = 0;  // the last episode (1-based) after which the greedy path was not optimal
-  for (int e = 1; e <= cfg.episodes; ++e) {
+  RunState state;
+  if (ck && ck->resume && load_run(*ck, cfg, r, state, rng, *agent))
+    done.fetch_add(static_cast<std::uint64_t>(state.done), std::memory_order_relaxed);
+  auto elapsed = [&] { return state.wall + std::chrono::duration<double>(Clock::now() - t0).count(); };
+  const int first = state.done + 1;
+  for (int e = first; e <= cfg.episodes; ++e) {
+    if (ck && (stop_requested(ck->stop) || (ck->stop_after > 0 && e - first >= ck->stop_after))) {
+      if (ck && !ck->dir.empty()) save_run(*ck, r, state, elapsed(), rng, *agent);
+      return false;
+    }
     const AgentCounters before = agent->counters();
     EpisodeRecord rec;
     int s = world.start();
@@ -89,10 +225,13 @@ RunResult run_one(const std::string& agent_name, const AgentSettings& st, const 
     rec.iterations = agent->counters().iterations - before.iterations;
     rec.gates = agent->counters().gates - before.gates;
     r.episodes.push_back(rec);
-    if (!greedy_is_optimal(*agent, world)) last_failure = e;
+    if (!greedy_is_optimal(*agent, world)) state.last_failure = e;
+    state.done = e;
     done.fetch_add(1, std::memory_order_relaxed);
+    if (ck && !ck->dir.empty() && (e % ck->every == 0 || e == cfg.episodes))
+      save_run(*ck, r, state, elapsed(), rng, *agent);
   }
-  if (last_failure < cfg.episodes) r.converged = last_failure + 1;
+  if (state.last_failure < cfg.episodes) r.converged = state.last_failure + 1;
   r.totals = agent->counters();
   if (const RegisterBank* bank = agent->registers()) {
     for (int s = 0; s < world.num_states(); ++s)
@@ -103,8 +242,14 @@ RunResult run_one(const std::string& agent_name, const AgentSettings& st, const 
     if (!dump_dir.empty())
       dump_registers(*bank, world, std::filesystem::path(dump_dir) / agent_name / ("seed-" + std::to_string(seed)));
   }
-  r.wall_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-  return r;
+  r.wall_seconds = elapsed();
+  return true;
+}
+
+std::string signal_name(int sig) {
+  if (sig == 2) return "SIGINT";
+  if (sig == 15) return "SIGTERM";
+  return "signal " + std::to_string(sig);
 }
 
 // Quantile q of values with nullopt sorted last (never converged = infinitely late); nullopt if
@@ -186,6 +331,14 @@ bool greedy_is_optimal(const Agent& agent, const Gridworld& world) {
 }
 
 ExperimentResult run_experiment(const ExperimentConfig& cfg, const Progress& progress, const std::string& dump_dir) {
+  return run_experiment(cfg, progress, dump_dir, CheckpointOptions{});
+}
+
+ExperimentResult run_experiment(const ExperimentConfig& cfg, const Progress& progress, const std::string& dump_dir,
+                                const CheckpointOptions& cko) {
+  if (cko.resume && cko.dir.empty()) throw InvalidArgument("learn: resume needs a checkpoint folder");
+  if (cko.every < 1)
+    throw InvalidArgument("learn: checkpoint-every is " + std::to_string(cko.every) + ", allowed at least 1 episode");
   if (cfg.agents.empty()) throw InvalidArgument("learn: no agent given; allowed agents: qla, qla-phase, qla-parallel, td, sarsa");
   if (cfg.episodes < 1 || cfg.episodes > 10'000'000)
     throw InvalidArgument("learn: episodes is " + std::to_string(cfg.episodes) + ", allowed 1..10000000");
@@ -204,6 +357,34 @@ ExperimentResult run_experiment(const ExperimentConfig& cfg, const Progress& pro
     settings.push_back(st);
   }
 
+  RunCheckpoint ck;
+  ck.stop = cko.stop;
+  ck.stop_after = cko.stop_after;
+  if (!cko.dir.empty()) {
+    ck.dir = cko.dir;
+    ck.description = describe_run(cfg, world, settings);
+    ck.resume = cko.resume;
+    ck.every = cko.every;
+    const std::string manifest = (ck.dir / "run.ckpt").string();
+    if (cko.resume) {
+      if (!std::filesystem::exists(manifest))
+        throw InvalidArgument("resume: '" + cko.dir + "' holds no checkpoint (no run.ckpt)");
+      const std::string payload = unseal_checkpoint(read_file_bytes(manifest), manifest);
+      StateReader rd(payload, manifest);
+      check_same_run(rd.str(), ck.description, manifest);
+    } else {
+      if (std::filesystem::exists(manifest))
+        throw InvalidArgument("checkpoint: '" + cko.dir + "' already holds a checkpoint (run.ckpt); continue it with "
+                              "--resume " + cko.dir + " or choose another folder");
+      StateWriter w;
+      w.str(ck.description);
+      write_file_durable(manifest, seal_checkpoint(w.bytes()));
+    }
+  }
+  if (cko.stop_after < 0)
+    throw InvalidArgument("learn: stop-after is " + std::to_string(cko.stop_after) + ", allowed 0 (off) or more");
+  const RunCheckpoint* ckp = (!cko.dir.empty() || cko.stop || cko.stop_after > 0) ? &ck : nullptr;
+
   const auto t0 = Clock::now();
   const std::size_t tasks = cfg.agents.size() * static_cast<std::size_t>(cfg.seeds);
   ExperimentResult res;
@@ -216,7 +397,8 @@ ExperimentResult run_experiment(const ExperimentConfig& cfg, const Progress& pro
   res.max_steps = cfg.max_steps;
   res.runs.resize(tasks);
 
-  std::atomic<std::size_t> next_task{0}, finished_workers{0};
+  std::atomic<std::size_t> next_task{0}, finished_workers{0}, finished_runs{0};
+  std::atomic<bool> stopped{false};
   std::atomic<std::uint64_t> done{0};
   std::mutex error_mutex;
   std::exception_ptr error;
@@ -224,9 +406,16 @@ ExperimentResult run_experiment(const ExperimentConfig& cfg, const Progress& pro
     for (;;) {
       const std::size_t i = next_task.fetch_add(1);
       if (i >= tasks) break;
+      if (stop_requested(cko.stop)) {  // runs not started yet start afresh on resume
+        stopped.store(true);
+        continue;
+      }
       const std::size_t ag = i / static_cast<std::size_t>(cfg.seeds), sd = i % static_cast<std::size_t>(cfg.seeds);
       try {
-        res.runs[i] = run_one(cfg.agents[ag], settings[ag], world, cfg, cfg.seed + sd, done, dump_dir);
+        if (run_one(res.runs[i], cfg.agents[ag], settings[ag], world, cfg, cfg.seed + sd, done, dump_dir, ckp))
+          finished_runs.fetch_add(1);
+        else
+          stopped.store(true);
       } catch (...) {
         std::lock_guard lock(error_mutex);
         if (!error) error = std::current_exception();
@@ -255,6 +444,16 @@ ExperimentResult run_experiment(const ExperimentConfig& cfg, const Progress& pro
   }
   for (auto& t : pool) t.join();
   if (error) std::rethrow_exception(error);
+  if (stopped.load()) {
+    const int sig = cko.stop ? cko.stop->load() : 0;
+    std::string msg = "learn: stopped by " + (sig ? signal_name(sig) : std::string("stop_after")) + " after " + std::to_string(finished_runs.load()) + " of " +
+                      std::to_string(tasks) + " runs";
+    if (!cko.dir.empty())
+      msg += "; checkpoint saved in '" + cko.dir + "', continue with the same options and --resume " + cko.dir;
+    else
+      msg += "; no checkpoint (no --checkpoint folder)";
+    throw Interrupted(sig, msg);
+  }
 
   for (std::size_t ag = 0; ag < cfg.agents.size(); ++ag) {
     std::vector<const RunResult*> runs;

@@ -3,12 +3,14 @@
 //
 // Every (agent, seed) run owns its agent and its Rng (seeded from the seed and the agent's name),
 // so results are bit-for-bit the same whatever the number of threads the runs are spread over.
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "circuit/error.hpp"
 #include "qla/agents.hpp"
 #include "qla/gridworld.hpp"
 
@@ -86,6 +88,35 @@ int final_window(int episodes) noexcept;
 using Progress = std::function<void(std::uint64_t done, std::uint64_t total)>;
 ExperimentResult run_experiment(const ExperimentConfig& config, const Progress& progress = {},
                                 const std::string& dump_dir = {});
+
+// Checkpoints (docs/qla.md, "Checkpoints"). With a folder, every (agent, seed) run saves its full
+// state (tables, registers, Rng, episode records) to DIR/<agent>-seed-<seed>.ckpt every `every`
+// episodes, when it finishes, and when *stop becomes non-zero (checked at every episode boundary);
+// DIR/run.ckpt records the run's configuration. `resume` continues from DIR: the configuration must
+// be the same (InvalidArgument names what differs), runs with a file continue from it, the others
+// start afresh. The results are bit for bit those of the run left alone (timings aside).
+struct CheckpointOptions {
+  std::string dir;                          // empty: no checkpoints
+  bool resume = false;
+  int every = 100;                          // episodes between two checkpoints of one run (>= 1)
+  const std::atomic<int>* stop = nullptr;   // a signal number once the run must stop, else 0
+  int stop_after = 0;                       // > 0: every run stops as on a signal (signal 0) after
+                                            // this many episodes of this session (runs in slices)
+};
+
+// The run stopped because *stop was set; the checkpoint (if any) is saved. exit_code() is 128 + signal.
+class Interrupted : public Error {
+ public:
+  Interrupted(int signal, const std::string& what) : Error(what), signal_(signal) {}
+  int signal() const noexcept { return signal_; }
+  int exit_code() const noexcept { return 128 + signal_; }
+
+ private:
+  int signal_;
+};
+
+ExperimentResult run_experiment(const ExperimentConfig& config, const Progress& progress, const std::string& dump_dir,
+                                const CheckpointOptions& checkpoint);
 
 // Does the greedy policy lead from start to goal in exactly the shortest-path length?
 bool greedy_is_optimal(const Agent& agent, const Gridworld& world);

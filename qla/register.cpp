@@ -7,6 +7,7 @@
 
 #include "circuit/error.hpp"
 #include "circuit/stats.hpp"
+#include "qla/checkpoint.hpp"
 #include "qla/compiler.hpp"
 #include "simulator/measure.hpp"
 
@@ -137,6 +138,78 @@ Circuit RegisterBank::accumulated_circuit(int s) const {
   Circuit c = prep_;
   for (std::uint32_t id : history_[static_cast<std::size_t>(s)]) c.compose(updates_[id].circuit);
   return c;
+}
+
+void RegisterBank::save_state(StateWriter& w) const {
+  w.u64(static_cast<std::uint64_t>(num_states_));
+  w.u64(static_cast<std::uint64_t>(num_actions_));
+  w.u64(keep_history_ ? 1 : 0);
+  w.u64(updates_.size());
+  for (const CompiledUpdate& u : updates_) {
+    w.u64(u.key.action);
+    w.u64(u.key.count);
+    w.u64(u.key.phase ? 1 : 0);
+    w.i64(u.key.phi_level);
+    w.i64(u.key.varphi_level);
+  }
+  for (const Amp& a : bank_) {
+    w.f64(a.real());
+    w.f64(a.imag());
+  }
+  for (const RegisterInfo& inf : info_) {
+    w.u64(inf.updates);
+    w.u64(inf.iterations);
+    w.u64(inf.gates);
+    w.u64(inf.depth);
+  }
+  if (keep_history_)
+    for (const auto& h : history_) {
+      w.u64(h.size());
+      for (std::uint32_t id : h) w.u64(id);
+    }
+}
+
+void RegisterBank::load_state(StateReader& r) {
+  r.expect(static_cast<std::uint64_t>(num_states_), "register count");
+  r.expect(static_cast<std::uint64_t>(num_actions_), "register actions");
+  r.expect(keep_history_ ? 1 : 0, "register history flag");
+  const std::uint64_t n = r.u64();
+  if (n > (std::uint64_t{1} << 20)) r.fail("compiled update count " + std::to_string(n) + " is implausible");
+  updates_.clear();
+  ids_.clear();
+  for (std::uint64_t i = 0; i < n; ++i) {
+    UpdateKey key;
+    key.action = static_cast<std::uint32_t>(r.u64());
+    key.count = static_cast<std::uint32_t>(r.u64());
+    key.phase = r.u64() != 0;
+    key.phi_level = static_cast<int>(r.i64());
+    key.varphi_level = static_cast<int>(r.i64());
+    if (update_id(key) != i) r.fail("compiled update " + std::to_string(i) + " repeats an earlier one");
+  }
+  for (Amp& a : bank_) {
+    const double re = r.f64();
+    const double im = r.f64();
+    a = Amp(re, im);
+  }
+  for (RegisterInfo& inf : info_) {
+    inf.updates = r.u64();
+    inf.iterations = r.u64();
+    inf.gates = r.u64();
+    inf.depth = r.u64();
+  }
+  if (keep_history_)
+    for (auto& h : history_) {
+      const std::uint64_t len = r.u64();
+      if (len > (std::uint64_t{1} << 40)) r.fail("a register history of " + std::to_string(len) + " updates is implausible");
+      h.clear();
+      h.reserve(static_cast<std::size_t>(len));
+      for (std::uint64_t i = 0; i < len; ++i) {
+        const std::uint64_t id = r.u64();
+        if (id >= updates_.size()) r.fail("register history names update " + std::to_string(id) + " of " +
+                                          std::to_string(updates_.size()));
+        h.push_back(static_cast<std::uint32_t>(id));
+      }
+    }
 }
 
 }  // namespace qlasim::qla

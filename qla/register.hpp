@@ -27,6 +27,9 @@
 
 namespace qlasim::qla {
 
+class StateWriter;
+class StateReader;
+
 // Phases are quantised to multiples of pi / kPhaseLevels, so compiled updates can be cached.
 inline constexpr int kPhaseLevels = 64;
 double phase_of_level(int level) noexcept;
@@ -99,6 +102,12 @@ class RegisterBank {
   // The accumulated circuit: preparation then every update. Throws InvalidArgument without history.
   Circuit accumulated_circuit(int s) const;
   const Circuit& preparation_circuit() const noexcept { return prep_; }
+
+  // Checkpoints (qla/checkpoint.hpp): the compiled update keys in id order, every amplitude (exact
+  // bits), every RegisterInfo and, with history, every update sequence. load_state needs a bank of
+  // the same shape and history setting and recompiles the updates in the same order, so ids match.
+  void save_state(StateWriter& w) const;
+  void load_state(StateReader& r);
 
  private:
   int num_states_, num_actions_, num_qubits_;

@@ -2,10 +2,13 @@
 // is in qla/experiment.hpp.
 #include <unistd.h>
 
+#include <atomic>
+#include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "qla/experiment.hpp"
@@ -22,7 +25,44 @@ struct LearnOptions {
   std::string dump;
   bool json = false;
   bool quiet = false;
+  std::string checkpoint, resume;
+  int checkpoint_every = 100;
 };
+
+// Set by SIGINT / SIGTERM while a checkpointed run is going: the run saves and stops at the next
+// episode boundary. The handler only stores the signal number (a lock-free atomic).
+std::atomic<int> g_stop{0};
+static_assert(std::atomic<int>::is_always_lock_free);
+extern "C" void on_stop_signal(int sig) { g_stop.store(sig); }
+
+// Installs the handler for the lifetime of a run, restores the previous ones after.
+class StopSignals {
+ public:
+  StopSignals() {
+    g_stop.store(0);
+    old_int_ = std::signal(SIGINT, on_stop_signal);
+    old_term_ = std::signal(SIGTERM, on_stop_signal);
+  }
+  ~StopSignals() {
+    std::signal(SIGINT, old_int_);
+    std::signal(SIGTERM, old_term_);
+  }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+ private:
+  void (*old_int_)(int) = SIG_DFL;
+  void (*old_term_)(int) = SIG_DFL;
+};
+
+// Option combinations CLI11 cannot check by itself; one clear line each.
+void check_learn_options(const LearnOptions& o, const CLI::App& cmd) {
+  if (!o.checkpoint.empty() && !o.resume.empty() && o.checkpoint != o.resume)
+    throw CLI::ValidationError("--checkpoint " + o.checkpoint + " and --resume " + o.resume +
+                               " name different folders; --resume DIR keeps checkpointing into DIR");
+  if (cmd.count("--checkpoint-every") && o.checkpoint.empty() && o.resume.empty())
+    throw CLI::ValidationError("--checkpoint-every needs --checkpoint DIR or --resume DIR");
+}
 
 // A bar on a terminal; on a pipe or file, a line at every 10% for runs of 20000 episodes or more.
 class ProgressPrinter {
@@ -50,15 +90,26 @@ class ProgressPrinter {
 };
 
 void run_learn(const LearnOptions& o, const CLI::App& cmd) {
+  check_learn_options(o, cmd);
   qla::ExperimentConfig cfg = o.cfg;
   if (cmd.count("--k")) cfg.k = o.k;
   if (cmd.count("--alpha")) cfg.alpha = o.alpha;
   if (cmd.count("--epsilon")) cfg.epsilon = o.epsilon;
   if (cmd.count("--max-phase")) cfg.max_phase = o.max_phase;
   cfg.measure = o.measure == "shots" ? qla::MeasureMode::Shots : qla::MeasureMode::Probabilities;
+  qla::CheckpointOptions ck;
+  ck.dir = o.resume.empty() ? o.checkpoint : o.resume;
+  ck.resume = !o.resume.empty();
+  ck.every = o.checkpoint_every;
   ProgressPrinter printer(o.quiet);
+  std::optional<StopSignals> signals;
+  if (!ck.dir.empty()) {
+    signals.emplace();
+    ck.stop = &g_stop;
+  }
   const qla::ExperimentResult res =
-      qla::run_experiment(cfg, [&](std::uint64_t d, std::uint64_t t) { printer(d, t); }, o.dump);
+      qla::run_experiment(cfg, [&](std::uint64_t d, std::uint64_t t) { printer(d, t); }, o.dump, ck);
+  signals.reset();
   const std::string csv = o.out + "/learn.csv";
   const std::string json = qla::to_json(res);
   const std::string table = qla::to_table(res);
@@ -126,6 +177,15 @@ void add_qla_commands(CLI::App& app) {
                   "Write every state's accumulated register circuit as OpenQASM 2 to "
                   "DIR/<agent>/seed-<seed>/r<row>-c<col>.qasm at the end of each run");
   cmd->add_flag("--quiet", opts->quiet, "No progress output on stderr");
+  cmd->add_option("--checkpoint", opts->checkpoint,
+                  "Save the run's full state to DIR every --checkpoint-every episodes of each run and on "
+                  "SIGINT/SIGTERM (then exit 130/143); DIR must not hold a checkpoint yet");
+  cmd->add_option("--checkpoint-every", opts->checkpoint_every, "Episodes between checkpoints of one (agent, seed) run")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 10'000'000));
+  cmd->add_option("--resume", opts->resume,
+                  "Continue the checkpointed run in DIR (same map and options; refused otherwise) and keep "
+                  "checkpointing into DIR; the results equal those of the run left alone");
   cmd->callback([opts, cmd] { run_learn(*opts, *cmd); });
 }
 

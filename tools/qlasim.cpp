@@ -1,11 +1,13 @@
 // qlasim: the command-line front end. Thin: parses options, calls the libraries, prints.
 // Exit codes: 0 success, 1 bad input or failed run (qlasim::Error), 2 usage error,
-// 3 resource limit, 4 internal error.
+// 3 resource limit, 4 internal error; 128 + signal (130 SIGINT, 143 SIGTERM) when a checkpointed
+// `learn` run was stopped by a signal after saving its checkpoint.
 #include <CLI/CLI.hpp>
 #include <exception>
 #include <iostream>
 
 #include "circuit/error.hpp"
+#include "qla/experiment.hpp"
 #include "qlasim_version.hpp"
 #include "tools/commands.hpp"
 
@@ -28,6 +30,9 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     app.exit(e);
     return 2;
+  } catch (const qlasim::qla::Interrupted& e) {
+    std::cerr << "qlasim: " << e.what() << '\n';
+    return e.exit_code();
   } catch (const qlasim::ResourceLimit& e) {
     std::cerr << "qlasim: error: " << e.what() << '\n';
     return 3;
