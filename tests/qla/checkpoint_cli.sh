@@ -28,10 +28,10 @@ same_outputs() {  # reference dir, candidate dir, label
 
 "$Q" $ARGS --out "$W/ref/out" --dump-circuits "$W/ref/dump" > /dev/null || fail "reference run"
 
-# A pseudo-random delay of 0.2 .. 0.9 s from the shell's PID and the clock (GNU sleep takes fractions).
+# A pseudo-random delay of 0.1 .. 0.6 s from the shell's PID and the clock (GNU sleep takes fractions).
 delay() {
-  n=$(( ( $$ * 7919 + $(date +%N | sed 's/^0*//;s/^$/0/') / 1000 + $1 * 131 ) % 8 ))
-  echo "0.$(( n + 2 ))"
+  n=$(( ( $$ * 7919 + $(date +%N | sed 's/^0*//;s/^$/0/') / 1000 + $1 * 131 ) % 6 ))
+  echo "0.$(( n + 1 ))"
 }
 
 # interrupted SIGNAL LABEL EXPECTED_RC: run with --checkpoint, signal it, resume until done.

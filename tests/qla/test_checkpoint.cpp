@@ -96,6 +96,20 @@ TEST(Checkpoint, RunsInSlicesEqualTheRunLeftAloneForEveryAgent) {
   }
 }
 
+TEST(Checkpoint, ShotsAndKeptHistoriesResumeToo) {
+  // --measure shots re-runs each register's history, and --dump-circuits keeps it: both must
+  // survive a checkpoint (the histories are part of it).
+  ExperimentConfig cfg = config({"qla-phase", "qla"}, 6);
+  cfg.measure = MeasureMode::Shots;
+  cfg.keep_history = true;
+  const ExperimentResult straight = run_experiment(cfg);
+  const fs::path dir = fresh_dir("shots");
+  int stops = 0;
+  expect_same(straight, run_in_slices(cfg, dir, 2, 100, stops));
+  EXPECT_EQ(stops, 2);
+  fs::remove_all(dir);
+}
+
 TEST(Checkpoint, StopFlagSavesAndReportsTheSignal) {
   const ExperimentConfig cfg = config({"qla-parallel", "sarsa"}, 8);
   const ExperimentResult straight = run_experiment(cfg);
