@@ -133,7 +133,7 @@ TEST(Checkpoint, StopFlagSavesAndReportsTheSignal) {
   fs::remove_all(dir);
 }
 
-TEST(Checkpoint, EveryAgentTogetherResumesFromAnyEarlierCheckpointFile) {
+TEST(Checkpoint, AllAgentsTogetherOverTwoThreads) {
   // All agents in one run over two threads, checkpointing as it goes, equal the plain run.
   ExperimentConfig cfg = config(kAgents, 10);
   const ExperimentResult straight = run_experiment(cfg);
