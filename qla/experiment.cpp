@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -74,10 +75,11 @@ struct RunCheckpoint {
 
 bool stop_requested(const std::atomic<int>* stop) { return stop && stop->load(std::memory_order_relaxed) != 0; }
 
+// The shortest text that reads back as exactly v.
 std::string g17(double v) {
   char b[64];
-  std::snprintf(b, sizeof b, "%.17g", v);
-  return b;
+  const auto r = std::to_chars(b, b + sizeof b, v);
+  return std::string(b, r.ptr);
 }
 
 // The configuration of a run as key=value lines: everything the results depend on.
@@ -449,7 +451,8 @@ ExperimentResult run_experiment(const ExperimentConfig& cfg, const Progress& pro
     std::string msg = "learn: stopped by " + (sig ? signal_name(sig) : std::string("stop_after")) + " after " + std::to_string(finished_runs.load()) + " of " +
                       std::to_string(tasks) + " runs";
     if (!cko.dir.empty())
-      msg += "; checkpoint saved in '" + cko.dir + "', continue with the same options and --resume " + cko.dir;
+      msg += "; checkpoint saved in '" + cko.dir + "'; continue with the same options and --resume " + cko.dir +
+             " (in place of --checkpoint)";
     else
       msg += "; no checkpoint (no --checkpoint folder)";
     throw Interrupted(sig, msg);

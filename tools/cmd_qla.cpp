@@ -30,10 +30,17 @@ struct LearnOptions {
 };
 
 // Set by SIGINT / SIGTERM while a checkpointed run is going: the run saves and stops at the next
-// episode boundary. The handler only stores the signal number (a lock-free atomic).
+// episode boundary. The handler only stores the signal number (a lock-free atomic); a second
+// signal while stopping restores the default action and re-raises it (both async-signal-safe), so
+// a second Ctrl-C ends the process at once (the resume then uses the last periodic checkpoints).
 std::atomic<int> g_stop{0};
 static_assert(std::atomic<int>::is_always_lock_free);
-extern "C" void on_stop_signal(int sig) { g_stop.store(sig); }
+extern "C" void on_stop_signal(int sig) {
+  if (g_stop.exchange(sig) != 0) {
+    std::signal(sig, SIG_DFL);
+    std::raise(sig);
+  }
+}
 
 // Installs the handler for the lifetime of a run, restores the previous ones after.
 class StopSignals {
