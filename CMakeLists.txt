@@ -33,13 +33,13 @@ target_compile_options(qlasim_options INTERFACE
   $<$<CONFIG:Release>:-O3>
   $<$<BOOL:${QLASIM_NATIVE}>:-march=native>
   $<$<BOOL:${QLASIM_WARNINGS_AS_ERRORS}>:-Werror>)
-# GCC 12 false positives that -Werror must not stop the build on (they stay visible as warnings):
-# -Wuninitialized / -Wmaybe-uninitialized inside GCC's own avx512*intrin.h (the self-initialised
-# `__Y = __Y` of _mm512_undefined_*, inlined from Eigen's AVX-512 packets under -march=native) and
-# -Wrestrict inside libstdc++'s char_traits.h for std::string code at -O3. See docs/hardening.md.
+# GCC 12 false positives, silenced: -Wuninitialized / -Wmaybe-uninitialized fire thousands of
+# times inside GCC's own avx512*intrin.h (the self-initialised `__Y = __Y` of _mm512_undefined_*,
+# inlined from Eigen's AVX-512 packets under -march=native), and -Wrestrict inside libstdc++'s
+# char_traits.h for std::string code at -O3. None is in qlasim code, and their flood would hide real
+# warnings. The clang-14 fuzz build keeps its own -Wuninitialized. See docs/hardening.md.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-  target_compile_options(qlasim_options INTERFACE
-    $<$<BOOL:${QLASIM_WARNINGS_AS_ERRORS}>:-Wno-error=uninitialized -Wno-error=maybe-uninitialized -Wno-error=restrict>)
+  target_compile_options(qlasim_options INTERFACE -Wno-uninitialized -Wno-maybe-uninitialized -Wno-restrict)
 endif()
 if(QLASIM_SANITIZE)
   target_compile_options(qlasim_options INTERFACE -fsanitize=${QLASIM_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)

@@ -35,7 +35,20 @@ struct RunOptions {
   bool json = false;
   std::size_t top = 0;  // 0 = default
   double threshold = 1e-10;
+  qasm::Limits limits;
 };
+
+// --max-ops / --max-file-mib: the reader's limits that a user may legitimately need to raise.
+void add_limit_options(CLI::App* cmd, qasm::Limits& limits) {
+  static const qasm::Limits defaults;
+  cmd->add_option("--max-ops", limits.max_operations,
+                  "Refuse circuits with more operations than N (default " + std::to_string(defaults.max_operations) + ")")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{1} << 32));
+  cmd->add_option_function<std::size_t>(
+         "--max-file-mib", [&limits](std::size_t mib) { limits.max_file_bytes = mib << 20; },
+         "Refuse input files larger than N MiB (default " + std::to_string(defaults.max_file_bytes >> 20) + ")")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{1} << 14));
+}
 
 // The circuit split into the part that runs before its final measurements and those measurements.
 struct Split {
@@ -166,7 +179,7 @@ std::vector<Entry> select_states(const StateVector& st, double threshold, std::s
 nlohmann::json amp_json(const Amp& a) { return nlohmann::json::array({a.real(), a.imag()}); }
 
 void run_command(const RunOptions& o) {
-  const qasm::Limits limits;
+  const qasm::Limits& limits = o.limits;
   const std::string text = qasm::read_source(o.file, limits.max_file_bytes);
   const Circuit c = qasm::parse(text, o.file == "-" ? std::string("<stdin>") : o.file, limits);
   const int n = c.num_qubits();
@@ -274,8 +287,9 @@ void run_command(const RunOptions& o) {
               << " not shown (--top K to list more)\n";
 }
 
-void convert_command(const std::string& in, const std::string& to, const std::string& out) {
-  const Circuit c = qasm::parse_file(in);
+void convert_command(const std::string& in, const std::string& to, const std::string& out,
+                     const qasm::Limits& limits) {
+  const Circuit c = qasm::parse_file(in, limits);
   const std::string text = to == "qasm2" ? qasm::to_qasm2(c) : qasm::to_qasm3(c);
   if (out.empty() || out == "-") {
     std::cout << text;
@@ -304,6 +318,7 @@ void add_qasm_commands(CLI::App& app) {
       ->check(CLI::Range(std::size_t{1}, std::size_t{1} << 20));
   run->add_option("--threshold", opts->threshold, "Hide states with probability at or below P (default 1e-10)")
       ->check(CLI::Range(0.0, 1.0));
+  add_limit_options(run, opts->limits);
   run->footer(
       "Bitstrings are written q[n-1]..q[0] (qubit 0 is the least significant bit of a basis index).\n"
       "Probabilities are those of the state just before the final measurements. Mid-circuit measure,\n"
@@ -320,7 +335,9 @@ void add_qasm_commands(CLI::App& app) {
   convert->add_option("input", *in, "OpenQASM file ('-' reads standard input)")->required();
   convert->add_option("--to", *to, "Output language: qasm2 or qasm3")->required()->check(CLI::IsMember({"qasm2", "qasm3"}));
   convert->add_option("-o,--output", *out, "Output file (default: standard output)");
-  convert->callback([in, to, out] { convert_command(*in, *to, *out); });
+  auto limits = std::make_shared<qasm::Limits>();
+  add_limit_options(convert, *limits);
+  convert->callback([in, to, out, limits] { convert_command(*in, *to, *out, *limits); });
 }
 
 }  // namespace qlasim::cli

@@ -281,8 +281,13 @@ class Parser {
     fs::path base = fs::path(file_).parent_path();
     if (file_.empty() || file_[0] == '<') base = fs::path();
     const fs::path path = base / name.text;
+    // Only regular files: opening a FIFO or a device (/dev/stdin, /dev/zero) would block or never end.
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec))
+      fail(name, "cannot open include file '" + path.string() + "': " +
+                     (fs::exists(path, ec) ? "not a regular file" : "no such file"));
     std::ifstream in(path, std::ios::binary);
-    if (!in || fs::is_directory(path)) fail(name, "cannot open include file '" + path.string() + "'");
+    if (!in) fail(name, "cannot open include file '" + path.string() + "'");
     const std::string text = read_source(path.string(), limits_.max_file_bytes);
     ++include_depth_;
     run_file(text, path.string(), false);
