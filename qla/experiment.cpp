@@ -18,6 +18,7 @@
 #include "circuit/error.hpp"
 #include "circuit/qasm/qasm.hpp"
 #include "qla/checkpoint.hpp"
+#include "simulator/state_vector.hpp"
 
 namespace qlasim::qla {
 namespace {
@@ -350,6 +351,18 @@ ExperimentResult run_experiment(const ExperimentConfig& cfg, const Progress& pro
     throw InvalidArgument("learn: max-steps is " + std::to_string(cfg.max_steps) + ", allowed 1..100000000");
   if (cfg.threads < 0 || cfg.threads > 1024)
     throw InvalidArgument("learn: threads is " + std::to_string(cfg.threads) + ", allowed 0..1024 (0 = all cores)");
+  {
+    // Every (agent, seed) run keeps one record per episode until the results are written.
+    const double records = static_cast<double>(cfg.agents.size()) * cfg.seeds * cfg.episodes;
+    const double need = records * static_cast<double>(sizeof(EpisodeRecord));
+    const auto avail = static_cast<double>(StateVector::bytes_available());
+    if (avail > 0 && need > avail / 2)
+      throw ResourceLimit("learn: " + std::to_string(cfg.agents.size()) + " agents x " + std::to_string(cfg.seeds) +
+                          " seeds x " + std::to_string(cfg.episodes) + " episodes need " +
+                          std::to_string(static_cast<std::uint64_t>(need / (1 << 20))) +
+                          " MiB of episode records; allowed at most half of the " +
+                          std::to_string(static_cast<std::uint64_t>(avail / (1 << 20))) + " MiB available");
+  }
   const Gridworld world = Gridworld::load(cfg.map, cfg.actions);
   std::vector<AgentSettings> settings;
   for (const auto& name : cfg.agents) {
