@@ -21,6 +21,7 @@
 
 #include "circuit/circuit.hpp"
 #include "qla/compiler.hpp"
+#include "qla/experiment.hpp"
 #include "qla/register.hpp"
 #include "simulator/compiled.hpp"
 #include "simulator/executor.hpp"
@@ -338,6 +339,39 @@ void register_tiny() {
   }
 }
 
+// Learning throughput: `agent` on paper13 through the gate path, as `qlasim learn` runs it.
+// 4 seeds (so 2 threads have work each), QLASIM_BENCH_LEARN_EPISODES episodes (default 300).
+// Reported: env_steps_per_s (all threads together) and per_thread (divided by the thread count).
+void learn_throughput(benchmark::State& st, const std::string& agent, int threads) {
+  qla::ExperimentConfig cfg;
+  cfg.map = "paper13";
+  cfg.agents = {agent};
+  cfg.episodes = env_int("QLASIM_BENCH_LEARN_EPISODES", 300);
+  cfg.seeds = 4;
+  cfg.threads = threads;
+  std::uint64_t steps = 0;
+  for (auto _ : st) {
+    const qla::ExperimentResult r = qla::run_experiment(cfg);
+    for (const auto& a : r.agents) steps += a.env_steps;
+    benchmark::DoNotOptimize(steps);
+  }
+  const auto total = static_cast<double>(steps);
+  st.counters["env_steps_per_s"] = benchmark::Counter(total, benchmark::Counter::kIsRate);
+  st.counters["per_thread"] = benchmark::Counter(total / threads, benchmark::Counter::kIsRate);
+}
+
+void register_learning() {
+  for (const char* agent : {"qla", "qla-phase"})
+    for (int t : {1, 2}) {
+      const std::string name = std::string("learn ") + agent + " paper13/n:2/threads:" + std::to_string(t);
+      benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& st) { learn_throughput(st, agent, t); })
+          ->Unit(benchmark::kMillisecond)
+          ->Iterations(1)
+          ->Repetitions(env_int("QLASIM_BENCH_LEARN_REPS", 3))
+          ->UseRealTime();
+    }
+}
+
 std::vector<int> env_list(const char* var, std::vector<int> fallback) {
   const char* v = std::getenv(var);
   if (!v || !*v) return fallback;
@@ -366,6 +400,7 @@ int main(int argc, char** argv) {
     }
   const auto threads = env_list("QLASIM_BENCH_THREADS", {1, 2});
   register_tiny();
+  register_learning();
   for (int n : sizes)
     for (int t : threads) register_big(n, t, n == 24);
   benchmark::AddCustomContext("simd", kernels::simd_name());

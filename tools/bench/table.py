@@ -78,6 +78,9 @@ def main(argv):
             if "items_per_second" in b:
                 extra = "%.1f M registers/s" % (b["items_per_second"] / 1e6)
                 t = 1.0 / b["items_per_second"]
+            if "env_steps_per_s" in b:
+                extra = "%.1f M env steps/s (%.1f M per thread)" % (b["env_steps_per_s"] / 1e6,
+                                                                    b.get("per_thread", 0.0) / 1e6)
             rows.append((fig, n, threads, fmt_time(t), "", "", extra))
     head = ("figure", "n", "threads", "time", "sweeps", "% bandwidth", "notes")
     if markdown:
