@@ -8,7 +8,9 @@
 #if defined(__AVX512F__)
 // GCC 12 reports the intrinsics' own _mm512_undefined_pd() placeholders as "may be used
 // uninitialized" (a known false positive inside immintrin.h, not about this file).
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include <immintrin.h>
 #define QLASIM_AVX512 1
 #endif
