@@ -85,7 +85,7 @@ inline void store(Amp* p, V v) noexcept { _mm512_storeu_pd(reinterpret_cast<doub
 inline V swap_ri(V v) noexcept { return _mm512_permute_pd(v, 0x55); }
 // Partner of each lane for a target on qubit 0 (lanes 0<->1, 2<->3) or qubit 1 (0<->2, 1<->3).
 inline V partner(V v, int t) noexcept {
-  return t == 0 ? _mm512_permutex_pd(v, 0x4E) : _mm512_permutexvar_pd(_mm512_set_epi64(3, 2, 1, 0, 7, 6, 5, 4), v);
+  return t == 0 ? _mm512_permutex_pd(v, 0x4E) : _mm512_shuffle_f64x2(v, v, 0x4E);
 }
 // Lanes 1 and 2 trade places (SWAP of qubits 0 and 1).
 inline V swap_lanes12(V v) noexcept { return _mm512_permutexvar_pd(_mm512_set_epi64(7, 6, 3, 2, 5, 4, 1, 0), v); }
@@ -123,11 +123,54 @@ bool is_real(const Amp m[4]) noexcept {
   return m[0].imag() == 0.0 && m[1].imag() == 0.0 && m[2].imag() == 0.0 && m[3].imag() == 0.0;
 }
 
+// Pair blocks of targets 5..11 sit 512 B..32 KiB apart: the hardware prefetchers lose track of the
+// two interleaved streams and a gate there ran at 60-75% of the sweep bandwidth. Prefetching the
+// next block in memory order (two lines per pair of lines processed) keeps the stream sequential.
+// Only for vectors far larger than L2, where the gate is bandwidth-bound.
+bool prefetch_pays(int n, int t, std::uint64_t hmask) noexcept {
+  return n >= 18 && t >= 5 && t <= 11 && (hmask & (bit(t + 1) - 1)) == 0;
+}
+// The address is computed as an integer: the next block may lie past the end of the vector (a
+// prefetch there is a no-op, a pointer there would not be valid C++).
+inline std::uintptr_t address_of(const Amp* base, std::uint64_t offset) noexcept {
+  return reinterpret_cast<std::uintptr_t>(base) + offset * sizeof(Amp);
+}
+inline void prefetch_lines(std::uintptr_t next, std::uint64_t j) noexcept {
+  _mm_prefetch(reinterpret_cast<const char*>(next + 2 * j * sizeof(Amp)), _MM_HINT_T0);
+  _mm_prefetch(reinterpret_cast<const char*>(next + (2 * j + 4) * sizeof(Amp)), _MM_HINT_T0);
+}
+
+// Calls body(p0, p1, len, next) over every pair block of target t >= 2 under the high controls
+// (hmask, hvals): p0[j] and p1[j] for j < len are the |0> and |1> members. When no control sits
+// at or below t + 1, runs hold whole blocks [2^t clear][2^t set] and are walked directly (no index
+// computation per block). `next` is the address to prefetch from (0: none); a body prefetches two
+// lines of it per pair of lines it processes (prefetch_lines).
+template <class Body>
+inline void for_pairs(Amp* a, int n, int t, std::uint64_t hmask, std::uint64_t hvals, const Parallel& par,
+                      Body body) {
+  const std::uint64_t tb = bit(t);
+  const bool ahead = prefetch_pays(n, t, hmask);
+  // Blocks up to 4096 amplitudes: for_runs never splits them between threads.
+  if (t <= 11 && n > t + 1 && (hmask & (bit(t + 2) - 1)) == 0) {
+    const std::uint64_t lead = 2 * tb > 256 ? 2 * tb : 256;  // at least 4 KiB ahead
+    for_runs(n, hmask, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
+      Amp* p = a + s;
+      for (std::uint64_t j = 0; j < len; j += 2 * tb) body(p + j, p + j + tb, tb, ahead ? address_of(p, j + lead) : 0);
+    });
+    return;
+  }
+  for_runs(n, hmask | tb, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
+    body(a + s, a + (s | tb), len, ahead ? address_of(a, s + 2 * tb) : 0);
+  });
+}
+
 // The loops take their coefficients as by-value arguments: locals the compiler keeps in
 // registers (read through the closure they would be reloaded after every store).
 template <bool Real>
-inline void pairs_1q(Amp* p0, Amp* p1, std::uint64_t len, __mmask8 k, CV c00, CV c01, CV c10, CV c11) noexcept {
+inline void pairs_1q(Amp* p0, Amp* p1, std::uint64_t len, std::uintptr_t next, __mmask8 k, CV c00, CV c01, CV c10,
+                     CV c11) noexcept {
   for (std::uint64_t j = 0; j < len; j += 4) {
+    if (next) prefetch_lines(next, j);
     const V x0 = load(p0 + j), x1 = load(p1 + j);
     if constexpr (Real) {
       store(p0 + j, _mm512_mask_blend_pd(k, x0, rmul2(c00.re, x0, c01.re, x1)));
@@ -137,15 +180,6 @@ inline void pairs_1q(Amp* p0, Amp* p1, std::uint64_t len, __mmask8 k, CV c00, CV
       store(p1 + j, _mm512_mask_blend_pd(k, x1, cmul2(c10, x0, c11, x1)));
     }
   }
-}
-
-// Targets 2..7 without other fixed qubits up to t + 1: runs of at least 2^(t+2) amplitudes hold whole
-// pair blocks ([2^T with the bit clear][2^T with it set]); walking them directly avoids one short
-// run (and its index computation) per 2^T pairs.
-template <bool Real, int T>
-inline void blocks_1q(Amp* p, std::uint64_t len, __mmask8 k, CV c00, CV c01, CV c10, CV c11) noexcept {
-  constexpr std::uint64_t h = std::uint64_t{1} << T;
-  for (std::uint64_t j = 0; j < len; j += 2 * h) pairs_1q<Real>(p + j, p + j + h, h, k, c00, c01, c10, c11);
 }
 
 template <bool Real, int T>
@@ -164,27 +198,9 @@ void avx_1q_impl(Amp* a, int n, int t, const Amp m[4], ControlSet cs, const Para
   const std::uint64_t hmask = cs.mask & ~std::uint64_t{3}, hvals = cs.values & ~std::uint64_t{3};
   const __mmask8 k = lane_mask(cs.mask & 3, cs.values & 3);
   if (t >= 2) {
-    const std::uint64_t tb = bit(t);
     const CV c00 = splat(m[0]), c01 = splat(m[1]), c10 = splat(m[2]), c11 = splat(m[3]);
-    if (t <= 7 && n > t + 1 && (hmask & (bit(t + 2) - 1)) == 0) {
-      auto blocks = [&](auto tc) {
-        constexpr int T = decltype(tc)::value;
-        for_runs(n, hmask, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
-          blocks_1q<Real, T>(a + s, len, k, c00, c01, c10, c11);
-        });
-      };
-      switch (t) {
-        case 2: blocks(std::integral_constant<int, 2>{}); break;
-        case 3: blocks(std::integral_constant<int, 3>{}); break;
-        case 4: blocks(std::integral_constant<int, 4>{}); break;
-        case 5: blocks(std::integral_constant<int, 5>{}); break;
-        case 6: blocks(std::integral_constant<int, 6>{}); break;
-        default: blocks(std::integral_constant<int, 7>{}); break;
-      }
-      return;
-    }
-    for_runs(n, hmask | tb, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
-      pairs_1q<Real>(a + s, a + (s | tb), len, k, c00, c01, c10, c11);
+    for_pairs(a, n, t, hmask, hvals, par, [=](Amp* p0, Amp* p1, std::uint64_t len, std::uintptr_t next) {
+      pairs_1q<Real>(p0, p1, len, next, k, c00, c01, c10, c11);
     });
     return;
   }
@@ -215,12 +231,10 @@ void avx_diagonal(Amp* a, int n, int t, Amp d0, Amp d1, ControlSet cs, const Par
   const std::uint64_t hmask = cs.mask & ~std::uint64_t{3}, hvals = cs.values & ~std::uint64_t{3};
   const __mmask8 k = lane_mask(cs.mask & 3, cs.values & 3);
   if (t >= 2) {
-    const std::uint64_t tb = bit(t);
     const CV c0 = splat(d0), c1 = splat(d1);
-    for_runs(n, hmask | tb, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
-      Amp* p0 = a + s;
-      Amp* p1 = a + (s | tb);
+    for_pairs(a, n, t, hmask, hvals, par, [=](Amp* p0, Amp* p1, std::uint64_t len, std::uintptr_t next) {
       for (std::uint64_t j = 0; j < len; j += 4) {
+        if (next) prefetch_lines(next, j);
         const V x0 = load(p0 + j), x1 = load(p1 + j);
         store(p0 + j, _mm512_mask_blend_pd(k, x0, cmul(c0, x0)));
         store(p1 + j, _mm512_mask_blend_pd(k, x1, cmul(c1, x1)));
@@ -256,11 +270,9 @@ void avx_x(Amp* a, int n, int t, ControlSet cs, const Parallel& par) {
   const std::uint64_t hmask = cs.mask & ~std::uint64_t{3}, hvals = cs.values & ~std::uint64_t{3};
   const __mmask8 k = lane_mask(cs.mask & 3, cs.values & 3);
   if (t >= 2) {
-    const std::uint64_t tb = bit(t);
-    for_runs(n, hmask | tb, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
-      Amp* p0 = a + s;
-      Amp* p1 = a + (s | tb);
+    for_pairs(a, n, t, hmask, hvals, par, [=](Amp* p0, Amp* p1, std::uint64_t len, std::uintptr_t next) {
       for (std::uint64_t j = 0; j < len; j += 4) {
+        if (next) prefetch_lines(next, j);
         const V x0 = load(p0 + j), x1 = load(p1 + j);
         store(p0 + j, _mm512_mask_blend_pd(k, x0, x1));
         store(p1 + j, _mm512_mask_blend_pd(k, x1, x0));

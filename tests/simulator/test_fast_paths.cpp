@@ -129,6 +129,39 @@ TEST(FastKernels, RandomGatesOnSevenQubitsMatchReference) {
   }
 }
 
+// Big states take paths small ones never reach: mid targets walk whole pair blocks and prefetch
+// the next block (n >= 18, targets 5..11). Every target of an 18-qubit state, uncontrolled and
+// with a control below, just above and far above the target, for a real and a complex 2x2, X, a
+// diagonal and a one-sided phase: the vector kernels (serial and 2 threads) against the scalar
+// path, which the placement tests above check against the dense reference.
+TEST(FastKernels, EveryTargetOfAnEighteenQubitStateMatchesScalarPath) {
+  ref::RefRng rng(18);
+  const int n = 18;
+  const ref::Vec v = ref::random_state(n, rng);
+  const std::vector<GateKind> kinds = {GateKind::H, GateKind::U, GateKind::X, GateKind::RZ, GateKind::T};
+  int checked = 0;
+  for (int t = 0; t < n; ++t) {
+    std::vector<std::vector<Control>> control_sets = {{}};
+    if (t > 0) control_sets.push_back({{0, true}});
+    if (t + 2 < n) control_sets.push_back({{t + 2, false}});
+    if (t + 1 < n - 1) control_sets.push_back({{n - 1, true}});
+    for (GateKind kind : kinds)
+      for (const auto& controls : control_sets) {
+        const Gate g = ref::make_gate(kind, {t}, controls, rng);
+        StateVector expected = to_state(v, n);
+        Executor(with_simd(Parallel::serial(), false)).apply(expected, g);
+        for (const Parallel& p : {with_simd(Parallel::serial(), true), with_simd(Parallel::forced(2), true)}) {
+          StateVector s = to_state(v, n);
+          Executor(p).apply(s, g);
+          ASSERT_LE(max_diff(s, expected), kTol) << ref::describe(g) << " threads " << p.threads;
+          ++checked;
+        }
+      }
+  }
+  // 3 control sets for t = 0, 4 for t = 1..15, 2 for t = 16 and 17; 5 kinds, 2 policies.
+  EXPECT_EQ(checked, 2 * 5 * (3 + 4 * 15 + 2 + 2));
+}
+
 TEST(FastKernels, MultiControlledPhaseOnAllQubitsTouchesOneAmplitude) {
   const int n = 9;
   ref::RefRng rng(3);

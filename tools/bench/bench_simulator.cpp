@@ -2,14 +2,18 @@
 // binary, writes JSON and prints the table (tools/bench/table.py).
 //
 // Names: "<figure>/n:<qubits>/threads:<t>". Every big-register size and thread count has a
-// "probe" entry measured in the same run: an in-place read-modify-write sweep over 16 * 2^n bytes
-// (the traffic of a one-qubit gate). The table reports each figure as sweeps = time / probe time
-// and % of bandwidth = probe time / time (both computed from the JSON).
+// "probe" entry: an in-place read-modify-write sweep over 16 * 2^n bytes (the traffic of a one-qubit
+// gate). Besides, every big-register figure (except the constant-time mcz) runs that sweep right
+// before each timed iteration and reports its time in the "probe_s" counter, so each repetition
+// carries its own bandwidth reference measured within milliseconds of the figure: the machine is
+// shared and its bandwidth drifts by 10-30% between benchmarks. The table reports each figure as
+// sweeps = time / probe time and % of bandwidth = probe time / time (computed from the JSON).
 //
 // Tiny registers: "tiny/..." entries time one whole register update per iteration: set |0..0>,
 // run H^n and one Grover iteration gate by gate, read the 2^n probabilities.
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <cmath>
 #include <complex>
 #include <cstdio>
@@ -59,22 +63,52 @@ std::string name(const std::string& figure, int n, int threads) {
   return figure + "/n:" + std::to_string(n) + "/threads:" + std::to_string(threads);
 }
 
-// The in-place sweep: every double read, scaled, written back (one read and one write of the vector).
-void probe(benchmark::State& st, int n, int threads) {
-  StateVector& s = state(n, threads);
+// The in-place sweep: every double read, scaled by 1.0, written back (one read and one write of
+// the vector; the state does not change).
+void sweep(StateVector& s, int threads) {
   double* d = reinterpret_cast<double*>(s.data());
   const std::int64_t len = static_cast<std::int64_t>(2 * s.size());
   double c = 1.0;
   benchmark::DoNotOptimize(c);
-  for (auto _ : st) {
 #pragma omp parallel for simd schedule(static) num_threads(threads)
-    for (std::int64_t i = 0; i < len; ++i) d[i] *= c;
-    benchmark::ClobberMemory();
-  }
+  for (std::int64_t i = 0; i < len; ++i) d[i] *= c;
+  benchmark::ClobberMemory();
+}
+
+void probe(benchmark::State& st, int n, int threads) {
+  StateVector& s = state(n, threads);
+  for (auto _ : st) sweep(s, threads);
   st.SetBytesProcessed(static_cast<std::int64_t>(st.iterations()) * 2 * 16 * static_cast<std::int64_t>(s.size()));
 }
 
+// Times work() (manual time) with a sweep right before every iteration; the sweep's mean time goes
+// to the "probe_s" counter. Both see the same machine state, so their ratio is robust to drift.
+template <class Work>
+void against_probe(benchmark::State& st, StateVector& s, int threads, Work&& work) {
+  using clock = std::chrono::steady_clock;
+  double probe_total = 0.0;
+  for (auto _ : st) {
+    const auto t0 = clock::now();
+    sweep(s, threads);
+    const auto t1 = clock::now();
+    work();
+    benchmark::ClobberMemory();
+    const auto t2 = clock::now();
+    probe_total += std::chrono::duration<double>(t1 - t0).count();
+    st.SetIterationTime(std::chrono::duration<double>(t2 - t1).count());
+  }
+  st.counters["probe_s"] = benchmark::Counter(probe_total, benchmark::Counter::kAvgIterations);
+}
+
 void gate(benchmark::State& st, int n, int threads, Gate g) {
+  StateVector& s = state(n, threads);
+  const Executor ex(par(threads));
+  against_probe(st, s, threads, [&] { ex.apply(s, g); });
+}
+
+// The constant-time gates (a fraction of a microsecond): no sweep per iteration, the table uses
+// the "probe" entry of the same n and threads.
+void gate_alone(benchmark::State& st, int n, int threads, Gate g) {
   StateVector& s = state(n, threads);
   const Executor ex(par(threads));
   for (auto _ : st) {
@@ -140,10 +174,7 @@ Circuit random_circuit(int n) {
 void circuit_gate_by_gate(benchmark::State& st, int n, int threads, Circuit c) {
   StateVector& s = state(n, threads);
   const Executor ex(par(threads));
-  for (auto _ : st) {
-    ex.run(c, s);
-    benchmark::ClobberMemory();
-  }
+  against_probe(st, s, threads, [&] { ex.run(c, s); });
   st.counters["gates"] = static_cast<double>(c.size());
 }
 
@@ -164,10 +195,7 @@ void circuit_plan(benchmark::State& st, int n, int threads, Circuit c) {
   StateVector& s = state(n, threads);
   const Plan plan(c, n, plan_options());
   if (std::getenv("QLASIM_BENCH_DESCRIBE")) std::fprintf(stderr, "%s", plan.describe().c_str());
-  for (auto _ : st) {
-    plan.run(s, par(threads));
-    benchmark::ClobberMemory();
-  }
+  against_probe(st, s, threads, [&] { plan.run(s, par(threads)); });
   st.counters["gates"] = static_cast<double>(c.size());
   st.counters["passes"] = static_cast<double>(plan.num_passes());
 }
@@ -177,14 +205,14 @@ int env_int(const char* var, int fallback) {
   return v && *v ? std::stoi(v) : fallback;
 }
 
-// Repetitions of every big-register figure (QLASIM_BENCH_REPS, default 3); the table uses the
-// fastest repetition, which is the least disturbed by other work on a shared machine.
+// Repetitions of every big-register figure (QLASIM_BENCH_REPS, default 3); the table reports the
+// repetition with the median sweeps.
 int big_reps() { return env_int("QLASIM_BENCH_REPS", 3); }
 
 void register_big(int n, int threads, bool all_targets) {
   auto reg = [&](const std::string& fig, auto fn) {
     benchmark::RegisterBenchmark(name(fig, n, threads).c_str(), fn)
-        ->UseRealTime()
+        ->UseManualTime()
         ->Unit(benchmark::kMillisecond)
         ->Repetitions(big_reps())
         ->MinTime(0.02);
@@ -193,12 +221,16 @@ void register_big(int n, int threads, bool all_targets) {
   auto reg_slow = [&](const std::string& fig, auto fn) {
     if (n >= 28) return;
     benchmark::RegisterBenchmark(name(fig, n, threads).c_str(), fn)
-        ->UseRealTime()
+        ->UseManualTime()
         ->Unit(benchmark::kMillisecond)
         ->Repetitions(n >= 26 ? 1 : big_reps())
         ->Iterations(1);
   };
-  reg("probe", [=](benchmark::State& st) { probe(st, n, threads); });
+  benchmark::RegisterBenchmark(name("probe", n, threads).c_str(), [=](benchmark::State& st) { probe(st, n, threads); })
+      ->UseRealTime()
+      ->Unit(benchmark::kMillisecond)
+      ->Repetitions(big_reps())
+      ->MinTime(0.02);
   std::vector<int> targets;
   if (all_targets) {
     for (int q = 0; q < n; ++q) targets.push_back(q);
@@ -227,7 +259,7 @@ void register_big(int n, int threads, bool all_targets) {
     for (int q = 0; q < n - 1; ++q) controls.push_back(q);
     const Gate mcz = gates::mcz(controls, n - 1);
     benchmark::RegisterBenchmark(name("mcz all", n, threads).c_str(),
-                                 [=](benchmark::State& st) { gate(st, n, threads, mcz); })
+                                 [=](benchmark::State& st) { gate_alone(st, n, threads, mcz); })
         ->UseRealTime()
         ->Unit(benchmark::kMicrosecond)
         ->Repetitions(big_reps());

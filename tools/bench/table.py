@@ -3,11 +3,13 @@
 
 Usage: tools/bench/table.py BENCH.json [--markdown]
 
-For every figure, n and thread count it takes the fastest repetition (the one least disturbed by
-other work on a shared machine) and reports time, sweeps = time / probe time and % of bandwidth =
-probe time / time, the probe being the in-place sweep over 16 * 2^n bytes measured in the same run
-with the same n and threads. A one-qubit gate costs one sweep at best (100%); gates that touch
-only part of the vector can beat it (fewer than 1 sweep, more than 100%).
+For every figure, n and thread count it reports time, sweeps = time / probe time and % of
+bandwidth = probe time / time. The probe is the in-place sweep over 16 * 2^n bytes: big-register
+figures time one right before each of their own iterations (counter probe_s), so every repetition
+has its own ratio; the table shows the repetition with the median ratio (figures without probe_s,
+such as mcz, use the median of the "probe" entry of the same n and threads). Other rows show the
+median repetition. A one-qubit gate costs one sweep at best (100%); gates that touch only part of
+the vector can beat it (fewer than 1 sweep, more than 100%).
 """
 import json
 import sys
@@ -15,10 +17,16 @@ import sys
 UNIT = {"ns": 1e-9, "us": 1e-6, "ms": 1e-3, "s": 1.0}
 
 
+def median_rep(reps):
+    """The repetition with the median key (the lower middle one for an even count)."""
+    reps = sorted(reps, key=lambda r: r[0])
+    return reps[(len(reps) - 1) // 2]
+
+
 def parse(path):
     with open(path) as f:
         data = json.load(f)
-    best = {}
+    reps = {}
     order = []
     for b in data.get("benchmarks", []):
         if b.get("run_type", "iteration") != "iteration" or b.get("error_occurred"):
@@ -29,12 +37,20 @@ def parse(path):
         fields = dict(p.split(":", 1) for p in parts[1:] if ":" in p)
         key = (fig, int(fields.get("n", 0)), int(fields.get("threads", 1)))
         t = b["real_time"] * UNIT[b.get("time_unit", "ns")]
-        if key not in best:
+        if key not in reps:
             order.append(key)
-            best[key] = (t, b)
-        elif t < best[key][0]:
-            best[key] = (t, b)
-    return data.get("context", {}), order, best
+            reps[key] = []
+        reps[key].append((t, b))
+    chosen = {}
+    for key, rs in reps.items():
+        if all("probe_s" in b for _, b in rs):
+            # (sweeps, time, entry) per repetition, then the median sweeps
+            ratio, t, b = median_rep([(t / b["probe_s"], t, b) for t, b in rs])
+            chosen[key] = (t, b, ratio)
+        else:
+            t, b = median_rep(rs)
+            chosen[key] = (t, b, None)
+    return data.get("context", {}), order, chosen
 
 
 def fmt_time(t):
@@ -52,17 +68,17 @@ def main(argv):
         print(__doc__.strip())
         return 0 if len(argv) >= 2 else 2
     markdown = "--markdown" in argv[2:]
-    context, order, best = parse(argv[1])
+    context, order, chosen = parse(argv[1])
     rows = []
     for key in order:
         fig, n, threads = key
-        t, b = best[key]
-        probe = best.get(("probe", n, threads))
+        t, b, ratio = chosen[key]
+        probe = chosen.get(("probe", n, threads))
         if fig == "probe":
             gbs = 2 * 16 * (2 ** n) / t / 1e9
             rows.append((fig, n, threads, fmt_time(t), "1.00", "100%", "%.1f GB/s" % gbs))
-        elif probe and not fig.startswith(("tiny", "qla")):
-            sweeps = t / probe[0]
+        elif ratio is not None or (probe and not fig.startswith(("tiny", "qla", "learn"))):
+            sweeps = ratio if ratio is not None else t / probe[0]
             extra = []
             if "passes" in b:
                 extra.append("%d passes" % b["passes"])
