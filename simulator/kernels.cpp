@@ -108,7 +108,10 @@ inline V cmul2(CV c, V x, CV d, V y) noexcept {
   const V im = _mm512_fmadd_pd(c.im, swap_ri(x), _mm512_mul_pd(d.im, swap_ri(y)));
   return _mm512_fmaddsub_pd(_mm512_set1_pd(1.0), re, im);
 }
-inline V cmul(CV c, V x) noexcept { return _mm512_fmaddsub_pd(c.re, x, _mm512_mul_pd(c.im, swap_ri(x))); }
+// c * x in the lanes of k, x elsewhere (the merge is part of the last FMA, not a separate blend).
+inline V cmul_masked(__mmask8 k, CV c, V x) noexcept {
+  return _mm512_mask_fmaddsub_pd(x, k, c.re, _mm512_mul_pd(c.im, swap_ri(x)));
+}
 inline V rmul2(V c, V x, V d, V y) noexcept { return _mm512_fmadd_pd(c, x, _mm512_mul_pd(d, y)); }
 
 // Double-lane mask (8 bits) of the complex lanes l = 0..3 with (l & mask) == values.
@@ -173,8 +176,9 @@ inline void pairs_1q(Amp* p0, Amp* p1, std::uint64_t len, std::uintptr_t next, _
     if (next) prefetch_lines(next, j);
     const V x0 = load(p0 + j), x1 = load(p1 + j);
     if constexpr (Real) {
-      store(p0 + j, _mm512_mask_blend_pd(k, x0, rmul2(c00.re, x0, c01.re, x1)));
-      store(p1 + j, _mm512_mask_blend_pd(k, x1, rmul2(c10.re, x0, c11.re, x1)));
+      // x0' = m00 x0 + m01 x1 and x1' = m11 x1 + m10 x0 in the lanes of k, merged by the FMA.
+      store(p0 + j, _mm512_mask_fmadd_pd(x0, k, c00.re, _mm512_mul_pd(c01.re, x1)));
+      store(p1 + j, _mm512_mask_fmadd_pd(x1, k, c11.re, _mm512_mul_pd(c10.re, x0)));
     } else {
       store(p0 + j, _mm512_mask_blend_pd(k, x0, cmul2(c00, x0, c01, x1)));
       store(p1 + j, _mm512_mask_blend_pd(k, x1, cmul2(c10, x0, c11, x1)));
@@ -236,8 +240,8 @@ void avx_diagonal(Amp* a, int n, int t, Amp d0, Amp d1, ControlSet cs, const Par
       for (std::uint64_t j = 0; j < len; j += 4) {
         if (next) prefetch_lines(next, j);
         const V x0 = load(p0 + j), x1 = load(p1 + j);
-        store(p0 + j, _mm512_mask_blend_pd(k, x0, cmul(c0, x0)));
-        store(p1 + j, _mm512_mask_blend_pd(k, x1, cmul(c1, x1)));
+        store(p0 + j, cmul_masked(k, c0, x0));
+        store(p1 + j, cmul_masked(k, c1, x1));
       }
     });
     return;
@@ -249,7 +253,7 @@ void avx_diagonal(Amp* a, int n, int t, Amp d0, Amp d1, ControlSet cs, const Par
     Amp* p = a + s;
     for (std::uint64_t j = 0; j < len; j += 4) {
       const V x = load(p + j);
-      store(p + j, _mm512_mask_blend_pd(k, x, cmul(c, x)));
+      store(p + j, cmul_masked(k, c, x));
     }
   });
 }
@@ -261,7 +265,7 @@ void avx_phase(Amp* a, int n, std::uint64_t mask, std::uint64_t values, Amp phas
     Amp* p = a + s;
     for (std::uint64_t j = 0; j < len; j += 4) {
       const V x = load(p + j);
-      store(p + j, _mm512_mask_blend_pd(k, x, cmul(c, x)));
+      store(p + j, cmul_masked(k, c, x));
     }
   });
 }
@@ -362,7 +366,7 @@ struct SeqGate {
 // constant and the group stays in registers.
 template <int R, int H>
 inline void seq_row(V* v, const SeqGate& q) noexcept {
-#pragma GCC unroll 8
+#pragma GCC unroll 16
   for (int r = 0; r < R; ++r) {
     if (r & H) continue;
     const V x = v[r], y = v[r | H];
@@ -381,7 +385,7 @@ inline void seq_row(V* v, const SeqGate& q) noexcept {
 
 template <int R, int T>
 inline void seq_lane(V* v, const SeqGate& q) noexcept {
-#pragma GCC unroll 8
+#pragma GCC unroll 16
   for (int r = 0; r < R; ++r) {
     const V x = v[r], y = partner(x, T);
     v[r] = q.type == 0 ? cmul2(q.c[0], x, q.c[1], y) : rmul2(q.c[0].re, x, q.c[1].re, y);
@@ -394,7 +398,7 @@ void seq_groups(Amp* p, std::uint64_t len, const std::uint64_t* off, const SeqGa
   constexpr int R = 1 << K;
   for (std::uint64_t j = 0; j < len; j += 4) {
     V v[R];
-#pragma GCC unroll 8
+#pragma GCC unroll 16
     for (int r = 0; r < R; ++r) v[r] = load(p + j + off[r]);
     for (int gi = 0; gi < ng; ++gi) {
       const SeqGate& q = g[gi];
@@ -403,10 +407,11 @@ void seq_groups(Amp* p, std::uint64_t len, const std::uint64_t* off, const SeqGa
         case 1: seq_lane<R, 1>(v, q); break;
         case 2: if constexpr (K >= 1) seq_row<R, 1>(v, q); break;
         case 3: if constexpr (K >= 2) seq_row<R, 2>(v, q); break;
-        default: if constexpr (K >= 3) seq_row<R, 4>(v, q); break;
+        case 4: if constexpr (K >= 3) seq_row<R, 4>(v, q); break;
+        default: if constexpr (K >= 4) seq_row<R, 8>(v, q); break;
       }
     }
-#pragma GCC unroll 8
+#pragma GCC unroll 16
     for (int r = 0; r < R; ++r) store(p + j + off[r], scaled ? _mm512_mul_pd(v[r], scale) : v[r]);
   }
 }
@@ -445,8 +450,17 @@ void avx_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* m, cons
     }
     for (int e = 0; e < 4; ++e) sg.c[e] = splat(mm[e]);
   }
+  // The butterflies' 1/sqrt(2) factors: folded into the coefficients of a gate that multiplies
+  // anyway (the sequence is linear, a scalar commutes with every gate), else one multiply per
+  // vector at the store.
+  for (auto& sg : g) {
+    if (scale == 1.0) break;
+    if (sg.type == 2) continue;
+    for (auto& c : sg.c) c = {_mm512_mul_pd(c.re, _mm512_set1_pd(scale)), _mm512_mul_pd(c.im, _mm512_set1_pd(scale))};
+    scale = 1.0;
+  }
   const int K = static_cast<int>(rows.size());
-  std::uint64_t rowmask = 0, off[8] = {};
+  std::uint64_t rowmask = 0, off[16] = {};
   for (int q : rows) rowmask |= bit(q);
   for (int r = 0; r < (1 << K); ++r)
     for (int h = 0; h < K; ++h)
@@ -464,7 +478,8 @@ void avx_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* m, cons
     case 0: run(std::integral_constant<int, 0>{}); break;
     case 1: run(std::integral_constant<int, 1>{}); break;
     case 2: run(std::integral_constant<int, 2>{}); break;
-    default: run(std::integral_constant<int, 3>{}); break;
+    case 3: run(std::integral_constant<int, 3>{}); break;
+    default: run(std::integral_constant<int, 4>{}); break;
   }
 }
 #endif
@@ -597,7 +612,7 @@ void apply_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* matri
     std::uint64_t high = 0;
     for (int q : qubits)
       if (q >= 2) high |= bit(q);
-    if (std::popcount(high) <= 3) return avx_sequence(a, n, qubits, matrices, par);
+    if (std::popcount(high) <= kMaxSequenceRows) return avx_sequence(a, n, qubits, matrices, par);
   }
 #endif
   for (std::size_t i = 0; i < qubits.size(); ++i) apply_1q(a, n, qubits[i], matrices + 4 * i, ControlSet{}, par);

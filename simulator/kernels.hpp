@@ -65,9 +65,11 @@ void apply_swap(Amp* a, int n, int q0, int q1, ControlSet controls, const Parall
 // index), k = targets.size() <= 10.
 void apply_dense(Amp* a, int n, std::span<const int> targets, const Amp* matrix, ControlSet controls,
                  const Parallel& par);
+// Most distinct qubits >= 2 one sequence pass handles (2^4 vectors of amplitudes in registers).
+inline constexpr int kMaxSequenceRows = 4;
 // The uncontrolled one-qubit gates matrices[4i .. 4i+3] on qubits[i], in order, in one pass over
-// the state when they involve at most three qubits >= 2 (any number on qubits 0 and 1); otherwise
-// one pass per gate. Used by fused plans.
+// the state when they involve at most kMaxSequenceRows qubits >= 2 (any number on qubits 0 and 1);
+// otherwise one pass per gate. Used by fused plans.
 void apply_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* matrices, const Parallel& par);
 // Multiplies every amplitude by `factor` (global phase).
 void scale(Amp* a, int n, Amp factor, const Parallel& par);

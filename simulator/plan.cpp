@@ -400,8 +400,8 @@ std::vector<Step> schedule(const std::vector<Op>& ops, int n, const std::vector<
 }
 
 // Replaces each run of two or more consecutive uncontrolled, unconditioned one-qubit ops touching
-// at most three qubits >= 2 by one Sequence op (one pass instead of one per gate).
-void merge_sequences(std::vector<Step>& steps) {
+// at most PlanOptions::sequence_rows qubits >= 2 by one Sequence op (one pass instead of one per gate).
+void merge_sequences(std::vector<Step>& steps, int max_rows) {
   std::vector<Step> out;
   out.reserve(steps.size());
   std::size_t i = 0;
@@ -409,7 +409,7 @@ void merge_sequences(std::vector<Step>& steps) {
     int q = 0;
     M2 m;
     if (!steps[i].qubits.empty()) {
-      merge_sequences(steps[i].inner);
+      merge_sequences(steps[i].inner, max_rows);
       out.push_back(std::move(steps[i++]));
       continue;
     }
@@ -419,7 +419,7 @@ void merge_sequences(std::vector<Step>& steps) {
     seq.kind = Kind::Sequence;
     while (j < steps.size() && steps[j].qubits.empty() && steps[j].op.gmask == 0 && as_one_qubit(steps[j].op, q, m)) {
       const std::uint64_t h = q >= 2 ? high | bit(q) : high;
-      if (std::popcount(h) > 3) break;
+      if (std::popcount(h) > max_rows) break;
       high = h;
       seq.targets.push_back(q);
       seq.matrix.insert(seq.matrix.end(), m.begin(), m.end());
@@ -563,6 +563,9 @@ Plan::Plan(const Circuit& circuit, int num_qubits, PlanOptions options) : num_qu
   if (num_qubits < circuit.num_qubits() || num_qubits > StateVector::kMaxQubits)
     throw InvalidArgument("Plan: num_qubits is " + std::to_string(num_qubits) + ", allowed " +
                           std::to_string(circuit.num_qubits()) + ".." + std::to_string(StateVector::kMaxQubits));
+  if (options.sequence_rows < 1 || options.sequence_rows > kernels::kMaxSequenceRows)
+    throw InvalidArgument("Plan: sequence_rows is " + std::to_string(options.sequence_rows) + ", allowed 1.." +
+                          std::to_string(kernels::kMaxSequenceRows));
   if (options.block && (options.block_qubits < kMinLowQubits + 1 || options.block_qubits > 30))
     throw InvalidArgument("Plan: block_qubits is " + std::to_string(options.block_qubits) + ", allowed " +
                           std::to_string(kMinLowQubits + 1) + "..30");
@@ -576,7 +579,7 @@ Plan::Plan(const Circuit& circuit, int num_qubits, PlanOptions options) : num_qu
   std::vector<int> gmap(static_cast<std::size_t>(num_qubits));
   for (int q = 0; q < num_qubits; ++q) gmap[static_cast<std::size_t>(q)] = q;
   steps_ = schedule(ops, num_qubits, levels, 0, gmap);
-  if (options.fuse && options.sequences) merge_sequences(steps_);
+  if (options.fuse && options.sequences) merge_sequences(steps_, options.sequence_rows);
   num_ops_ = count_ops(steps_);
 }
 

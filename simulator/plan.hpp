@@ -5,8 +5,8 @@
 //  1. decodes every gate into a kernel operation (matrix, diagonal, X, basis phase, swap, dense);
 //  2. fuses (PlanOptions::fuse) each run of uncontrolled one-qubit gates on one qubit into a single
 //     2x2 operation, the circuit's global phase included;
-//  3. (fuse) merges consecutive uncontrolled one-qubit operations on qubits 0, 1 and at most three
-//     others into one pass that keeps the touched amplitudes in registers (kernels::apply_sequence);
+//  3. (fuse) merges consecutive uncontrolled one-qubit operations on qubits 0, 1 and at most
+//     PlanOptions::sequence_rows others into one pass that keeps the touched amplitudes in registers (kernels::apply_sequence);
 //  4. groups (PlanOptions::block) operations into cache-blocked stages. A stage has a set S of at
 //     most b qubits; the state splits into tiles of 2^|S| amplitudes (the bits outside S fixed);
 //     each tile is copied into a buffer (or used in place when S is the low qubits 0..b-1), all the
@@ -35,8 +35,10 @@ struct PlanOptions {
   // 48 KiB L1); 0 = one level only. Measured on this machine one level was faster (Grover n=24:
   // 14.9 sweeps with 15/0, 20.2 with 15/11), so it is off by default.
   int inner_block_qubits = 0;
-  // Step 3 above (only with fuse).
+  // Step 3 above (only with fuse), with at most this many qubits >= 2 per sequence
+  // (1..kernels::kMaxSequenceRows).
   bool sequences = true;
+  int sequence_rows = 3;
 };
 
 namespace plan_detail {

@@ -39,12 +39,19 @@ Amp* allocate(int n, const Parallel& parallel) {
   if (avail != 0 && need > avail)
     throw ResourceLimit("StateVector: " + std::to_string(n) + " qubits need " + human_bytes(need) + ", only " +
                         human_bytes(avail) + " available");
-  const std::size_t bytes = std::max<std::size_t>(need, StateVector::kAlignment);
-  void* p = std::aligned_alloc(StateVector::kAlignment, bytes);
+  // Vectors of 2 MiB and more are aligned to (and padded to) 2 MiB, so that the kernel can back
+  // them with transparent huge pages (madvise needs page-aligned ranges; a 64-byte aligned block
+  // got none). Kernels on high qubits and the tiled stages of Plan touch runs far apart; with 4 KiB
+  // pages each run is a TLB miss.
+  constexpr std::size_t kHuge = std::size_t{1} << 21;
+  const bool huge = need >= kHuge;
+  const std::size_t align = huge ? kHuge : StateVector::kAlignment;
+  const std::size_t bytes = huge ? (need + kHuge - 1) / kHuge * kHuge : std::max<std::size_t>(need, align);
+  void* p = std::aligned_alloc(align, bytes);
   if (!p)
     throw ResourceLimit("StateVector: allocating " + human_bytes(need) + " for " + std::to_string(n) +
                         " qubits failed");
-  if (bytes >= (std::size_t{1} << 21)) madvise(p, bytes, MADV_HUGEPAGE);
+  if (huge) madvise(p, bytes, MADV_HUGEPAGE);
   auto* amps = static_cast<Amp*>(p);
   // First touch with the kernels' schedule, so pages land near the threads that use them.
   for_each_index(std::uint64_t{1} << n, parallel, [amps](std::uint64_t i) { new (amps + i) Amp(0.0, 0.0); });

@@ -290,7 +290,34 @@ TEST(Plan, OneQubitHeavyCircuitsMatchGateByGate) {
     }
     expect_plan_matches(c, n, {true, true, 6, 5}, rng, "1q-heavy");
     expect_plan_matches(c, n, {true, false, 15, 11}, rng, "1q-heavy");
+    for (int rows = 1; rows <= kernels::kMaxSequenceRows; ++rows) {
+      PlanOptions o{true, true, 7, 0};
+      o.sequence_rows = rows;
+      expect_plan_matches(c, n, o, rng, "1q-heavy rows=" + std::to_string(rows));
+    }
   }
+}
+
+// Hadamard layers become butterflies whose 1/sqrt(2) factors are folded into another gate of the
+// sequence or applied at its store: whole layers, layers with a lane gate (qubit 0 or 1) and
+// row-only runs, with every sequence width.
+TEST(Plan, HadamardLayersMatchGateByGate) {
+  ref::RefRng rng(13);
+  const int n = 9;
+  Circuit c(n);
+  for (int layer = 0; layer < 3; ++layer) {
+    for (int q = 0; q < n; ++q) c.append(gates::h(q));
+    c.append(gates::rz(0.3 + layer, 4));
+    for (int q = 2; q < n; ++q) c.append(gates::h(q));
+    c.append(gates::cz(1, 7));
+    c.append(gates::ry(0.2, 1)).append(gates::h(5)).append(gates::h(6));
+  }
+  for (int rows = 1; rows <= kernels::kMaxSequenceRows; ++rows)
+    for (bool block : {false, true}) {
+      PlanOptions o{true, block, 6, 0};
+      o.sequence_rows = rows;
+      expect_plan_matches(c, n, o, rng, "hadamard rows=" + std::to_string(rows));
+    }
 }
 
 TEST(Plan, GroverIterationMatchesAndIsBlocked) {
@@ -315,6 +342,17 @@ TEST(Plan, RejectsNonUnitaryAndWrongSizes) {
   const Plan p(u, 4);
   StateVector s(3);
   EXPECT_THROW(p.run(s), InvalidArgument);
+  for (int rows : {0, kernels::kMaxSequenceRows + 1}) {
+    PlanOptions o;
+    o.sequence_rows = rows;
+    try {
+      Plan bad(u, 3, o);
+      ADD_FAILURE() << "sequence_rows " << rows << " accepted";
+    } catch (const InvalidArgument& e) {
+      EXPECT_EQ(std::string(e.what()), "Plan: sequence_rows is " + std::to_string(rows) + ", allowed 1.." +
+                                           std::to_string(kernels::kMaxSequenceRows));
+    }
+  }
 }
 
 TEST(CompiledCircuit, RandomCircuitsMatchGateByGate) {

@@ -52,6 +52,19 @@ TEST(StateVector, AmplitudesAre64ByteAligned) {
   EXPECT_EQ(threaded[threaded.size() - 1], Amp(0.0));
 }
 
+// From 2 MiB (17 qubits) on, vectors start on a 2 MiB boundary so that madvise can give them
+// transparent huge pages (an unaligned range gets none); copies too.
+TEST(StateVector, BigVectorsAreHugePageAligned) {
+  constexpr std::uintptr_t kHuge = std::uintptr_t{1} << 21;
+  for (int n : {17, 18}) {
+    StateVector s(n);
+    EXPECT_EQ(reinterpret_cast<std::uintptr_t>(s.data()) % kHuge, 0u) << "n=" << n;
+    const StateVector copy = s;
+    EXPECT_EQ(reinterpret_cast<std::uintptr_t>(copy.data()) % kHuge, 0u) << "copy, n=" << n;
+    EXPECT_EQ(copy[0], Amp(1.0));
+  }
+}
+
 TEST(StateVector, BytesNeeded) {
   EXPECT_EQ(StateVector::bytes_needed(0), 16u);
   EXPECT_EQ(StateVector::bytes_needed(10), 16384u);
