@@ -6,6 +6,9 @@
 
 #include "circuit/error.hpp"
 #include "simulator/plan.hpp"
+#if defined(__AVX512F__)
+#include "simulator/avx512.hpp"
+#endif
 #include "simulator/state_vector.hpp"
 
 namespace qlasim {
@@ -62,21 +65,21 @@ inline void x_1q(const Op& op, double* a) noexcept {
     default: if constexpr (N > 4) F<N, 4>(op, a); break; \
   }
 
+// One op of the program on the 2^N amplitudes at `amps` (the portable path).
 template <int N>
-void run_program(const Op* ops, std::size_t count, const std::complex<double>* dense, std::complex<double>* amps) {
+inline void apply_one(const Op& op, const std::complex<double>* dense, std::complex<double>* amps) noexcept {
   constexpr std::uint32_t D = 1U << N;
   double* a = reinterpret_cast<double*>(amps);
-  for (std::size_t k = 0; k < count; ++k) {
-    const Op& op = ops[k];
+  {
     const std::uint32_t cm = op.cmask, cv = op.cvals;
     if constexpr (N >= 1 && N <= 5) {
       if (op.kind == kReal) {
         QLASIM_BY_TARGET(real_1q)
-        continue;
+        return;
       }
       if (op.kind == kX) {
         QLASIM_BY_TARGET(x_1q)
-        continue;
+        return;
       }
     }
     switch (op.kind) {
@@ -195,7 +198,78 @@ void run_program(const Op* ops, std::size_t count, const std::complex<double>* d
 }
 
 template <int N>
-constexpr auto runner_for() {
+void run_program(const Op* ops, std::size_t count, const std::complex<double>* dense, std::complex<double>* amps) {
+  for (std::size_t k = 0; k < count; ++k) apply_one<N>(ops[k], dense, amps);
+}
+
+#if defined(__AVX512F__)
+// Two qubits: the whole register is one vector (4 complex lanes), held in a register for the
+// whole program. Each gate is a few in-register instructions (a lane permute for the partner
+// amplitude, per-lane coefficients, the control test as a lane mask merged into the last FMA);
+// a dense gate goes through memory and the portable code.
+void run_register2(const Op* ops, std::size_t count, const std::complex<double>* dense, std::complex<double>* amps) {
+  using namespace avx512;
+  // Double-lane masks: of the lanes where (l & cm) == cv, indexed [cm][cv]; of the lanes with bit t set.
+  static constexpr __mmask8 kControl[4][4] = {
+      {0xFF, 0, 0, 0}, {0x33, 0xCC, 0, 0}, {0x0F, 0, 0xF0, 0}, {0x03, 0x0C, 0x30, 0xC0}};
+  static constexpr __mmask8 kBitSet[2] = {0xCC, 0xF0};
+  V v = load(amps);
+  for (std::size_t k = 0; k < count; ++k) {
+    const Op& op = ops[k];
+    const __mmask8 cmask = kControl[op.cmask & 3][op.cvals & 3];
+    const int t = op.t0 & 1;
+    const __mmask8 one = kBitSet[t];
+    // Per lane: the entry for the amplitude itself (a where bit t is clear, b where set).
+    auto by_bit = [one](double a, double b) { return _mm512_mask_blend_pd(one, _mm512_set1_pd(a), _mm512_set1_pd(b)); };
+    switch (op.kind) {
+      case kReal: {
+        const V self = by_bit(op.m[0], op.m[3]), other = by_bit(op.m[1], op.m[2]);
+        v = _mm512_mask_fmadd_pd(v, cmask, self, _mm512_mul_pd(other, partner(v, t)));
+        break;
+      }
+      case kMatrix: {
+        const CV self{by_bit(op.m[0], op.m[6]), by_bit(op.m[1], op.m[7])};
+        const CV other{by_bit(op.m[2], op.m[4]), by_bit(op.m[3], op.m[5])};
+        v = _mm512_mask_blend_pd(cmask, v, cmul2(self, v, other, partner(v, t)));
+        break;
+      }
+      case kDiagonal:
+        v = cmul_masked(cmask, CV{by_bit(op.m[0], op.m[2]), by_bit(op.m[1], op.m[3])}, v);
+        break;
+      case kPhase:
+      case kPhaseOne:
+        v = cmul_masked(cmask, CV{_mm512_set1_pd(op.m[0]), _mm512_set1_pd(op.m[1])}, v);
+        break;
+      case kNegateOne:
+        v = _mm512_mask_sub_pd(v, cmask, _mm512_setzero_pd(), v);
+        break;
+      case kX:
+        v = _mm512_mask_blend_pd(cmask, v, partner(v, t));
+        break;
+      case kSwap:  // qubits 0 and 1, no controls left
+        v = swap_lanes12(v);
+        break;
+      default:
+        store(amps, v);
+        apply_one<2>(op, dense, amps);
+        v = load(amps);
+        break;
+    }
+  }
+  store(amps, v);
+}
+#endif
+
+template <int N>
+constexpr CompiledCircuit::Runner runner_for() {
+#if defined(__AVX512F__)
+  if constexpr (N == 2) return &run_register2;
+#endif
+  return &run_program<N>;
+}
+
+template <int N>
+constexpr CompiledCircuit::Runner portable_runner_for() {
   return &run_program<N>;
 }
 
@@ -277,6 +351,13 @@ CompiledCircuit::CompiledCircuit(const Circuit& circuit, bool fuse) : num_qubits
                                        runner_for<16>()};
   static_assert(sizeof(runners) / sizeof(runners[0]) == kMaxQubits + 1);
   runner_ = runners[num_qubits_];
+  static constexpr Runner portable[] = {
+      portable_runner_for<0>(),  portable_runner_for<1>(),  portable_runner_for<2>(),  portable_runner_for<3>(),
+      portable_runner_for<4>(),  portable_runner_for<5>(),  portable_runner_for<6>(),  portable_runner_for<7>(),
+      portable_runner_for<8>(),  portable_runner_for<9>(),  portable_runner_for<10>(), portable_runner_for<11>(),
+      portable_runner_for<12>(), portable_runner_for<13>(), portable_runner_for<14>(), portable_runner_for<15>(),
+      portable_runner_for<16>()};
+  portable_runner_ = portable[num_qubits_];
 }
 
 void CompiledCircuit::run(std::span<std::complex<double>> amps) const {

@@ -32,8 +32,13 @@ class CompiledCircuit {
   std::size_t dimension() const noexcept { return std::size_t{1} << num_qubits_; }
   std::size_t num_ops() const noexcept { return ops_.size(); }
 
-  // Applies the circuit in place to 2^num_qubits() amplitudes at `amps`.
+  // Applies the circuit in place to 2^num_qubits() amplitudes at `amps`. With AVX-512, two-qubit
+  // programs keep the register in one vector register from the first gate to the last.
   void run(std::complex<double>* amps) const noexcept { runner_(ops_.data(), ops_.size(), dense_.data(), amps); }
+  // The same through the portable loops only (tests compare the two).
+  void run_portable(std::complex<double>* amps) const noexcept {
+    portable_runner_(ops_.data(), ops_.size(), dense_.data(), amps);
+  }
   // Checked form: throws InvalidArgument if the span's size is not 2^num_qubits().
   void run(std::span<std::complex<double>> amps) const;
   // Applies the circuit to `count` registers stored one after another from `amps`.
@@ -48,12 +53,15 @@ class CompiledCircuit {
     double m[8] = {};                // matrix entries as re, im pairs (Real ops: 4 reals)
   };
 
- private:
+ public:
   using Runner = void (*)(const Op*, std::size_t, const std::complex<double>*, std::complex<double>*);
+
+ private:
   int num_qubits_ = 0;
   std::vector<Op> ops_;
   std::vector<std::complex<double>> dense_;
   Runner runner_ = nullptr;
+  Runner portable_runner_ = nullptr;
 };
 
 // |a_i|^2 for the 2^n amplitudes at `amps`, into out[0 .. 2^n).

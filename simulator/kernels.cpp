@@ -13,6 +13,7 @@
 #endif
 #include <immintrin.h>
 #define QLASIM_AVX512 1
+#include "simulator/avx512.hpp"
 #endif
 
 namespace qlasim::kernels {
@@ -78,49 +79,7 @@ void scalar_swap(Amp* a, int n, int q0, int q1, ControlSet cs, const Parallel& p
 // permute and each lane gets its own matrix entries. Controls on qubits 0 and 1 become a lane
 // mask (lanes that fail keep their old value); controls on qubits >= 2 shape the runs.
 
-using V = __m512d;
-
-inline V load(const Amp* p) noexcept { return _mm512_loadu_pd(reinterpret_cast<const double*>(p)); }
-inline void store(Amp* p, V v) noexcept { _mm512_storeu_pd(reinterpret_cast<double*>(p), v); }
-inline V swap_ri(V v) noexcept { return _mm512_permute_pd(v, 0x55); }
-// Partner of each lane for a target on qubit 0 (lanes 0<->1, 2<->3) or qubit 1 (0<->2, 1<->3).
-inline V partner(V v, int t) noexcept {
-  return t == 0 ? _mm512_permutex_pd(v, 0x4E) : _mm512_shuffle_f64x2(v, v, 0x4E);
-}
-// Lanes 1 and 2 trade places (SWAP of qubits 0 and 1).
-inline V swap_lanes12(V v) noexcept { return _mm512_permutexvar_pd(_mm512_set_epi64(7, 6, 3, 2, 5, 4, 1, 0), v); }
-
-// Complex coefficients per lane, as separate real and imaginary broadcasts.
-struct CV {
-  V re, im;
-};
-inline CV splat(Amp c) noexcept { return {_mm512_set1_pd(c.real()), _mm512_set1_pd(c.imag())}; }
-// c[l] for lane l = 0..3.
-inline CV lanes(const Amp c[4]) noexcept {
-  return {_mm512_set_pd(c[3].real(), c[3].real(), c[2].real(), c[2].real(), c[1].real(), c[1].real(), c[0].real(),
-                        c[0].real()),
-          _mm512_set_pd(c[3].imag(), c[3].imag(), c[2].imag(), c[2].imag(), c[1].imag(), c[1].imag(), c[0].imag(),
-                        c[0].imag())};
-}
-// c * x + d * y
-inline V cmul2(CV c, V x, CV d, V y) noexcept {
-  const V re = _mm512_fmadd_pd(c.re, x, _mm512_mul_pd(d.re, y));
-  const V im = _mm512_fmadd_pd(c.im, swap_ri(x), _mm512_mul_pd(d.im, swap_ri(y)));
-  return _mm512_fmaddsub_pd(_mm512_set1_pd(1.0), re, im);
-}
-// c * x in the lanes of k, x elsewhere (the merge is part of the last FMA, not a separate blend).
-inline V cmul_masked(__mmask8 k, CV c, V x) noexcept {
-  return _mm512_mask_fmaddsub_pd(x, k, c.re, _mm512_mul_pd(c.im, swap_ri(x)));
-}
-inline V rmul2(V c, V x, V d, V y) noexcept { return _mm512_fmadd_pd(c, x, _mm512_mul_pd(d, y)); }
-
-// Double-lane mask (8 bits) of the complex lanes l = 0..3 with (l & mask) == values.
-inline __mmask8 lane_mask(std::uint64_t mask, std::uint64_t values) noexcept {
-  unsigned m = 0;
-  for (unsigned l = 0; l < 4; ++l)
-    if ((l & mask) == values) m |= 3U << (2 * l);
-  return static_cast<__mmask8>(m);
-}
+using namespace avx512;
 
 bool is_real(const Amp m[4]) noexcept {
   return m[0].imag() == 0.0 && m[1].imag() == 0.0 && m[2].imag() == 0.0 && m[3].imag() == 0.0;

@@ -358,19 +358,25 @@ TEST(Plan, RejectsNonUnitaryAndWrongSizes) {
 TEST(CompiledCircuit, RandomCircuitsMatchGateByGate) {
   ref::RefRng rng(21);
   for (int n : {1, 2, 3, 4, 5, 6, 7, 8, 11, CompiledCircuit::kMaxQubits}) {
-    for (int rep = 0; rep < (n <= 8 ? 20 : 2); ++rep) {
+    // Two qubits get more circuits: with AVX-512 they run on the one-vector register path, which
+    // has its own code for every op kind (run_portable is the loop every other size uses).
+    for (int rep = 0; rep < (n == 2 ? 200 : n <= 8 ? 20 : 2); ++rep) {
       Circuit c = ref::random_circuit(n, 40, rng, 3);
       c.add_global_phase(0.1 * rep);
       const ref::Vec v = ref::random_state(n, rng);
       const StateVector want = plain_run(c, v, n);
-      for (bool fuse : {false, true}) {
-        const CompiledCircuit cc(c, fuse);
-        std::vector<Amp> a(v.data(), v.data() + v.size());
-        cc.run(std::span<Amp>(a));
-        double d = 0.0;
-        for (std::size_t i = 0; i < a.size(); ++i) d = std::max(d, std::abs(a[i] - want[i]));
-        ASSERT_LE(d, kTol) << "n=" << n << " rep=" << rep << " fuse=" << fuse;
-      }
+      for (bool fuse : {false, true})
+        for (bool portable : {false, true}) {
+          const CompiledCircuit cc(c, fuse);
+          std::vector<Amp> a(v.data(), v.data() + v.size());
+          if (portable)
+            cc.run_portable(a.data());
+          else
+            cc.run(std::span<Amp>(a));
+          double d = 0.0;
+          for (std::size_t i = 0; i < a.size(); ++i) d = std::max(d, std::abs(a[i] - want[i]));
+          ASSERT_LE(d, kTol) << "n=" << n << " rep=" << rep << " fuse=" << fuse << " portable=" << portable;
+        }
     }
   }
 }
