@@ -203,67 +203,146 @@ void run_program(const Op* ops, std::size_t count, const std::complex<double>* d
 }
 
 #if defined(__AVX512F__)
-// Two qubits: the whole register is one vector (4 complex lanes), held in a register for the
-// whole program. Each gate is a few in-register instructions (a lane permute for the partner
-// amplitude, per-lane coefficients, the control test as a lane mask merged into the last FMA);
-// a dense gate goes through memory and the portable code.
-void run_register2(const Op* ops, std::size_t count, const std::complex<double>* dense, std::complex<double>* amps) {
+// Two to five qubits: the register is R = 2^(N-2) vectors of 4 complex lanes (row r holds the
+// amplitudes whose index bits >= 2 equal r), kept in vector registers from the first gate to the
+// last. A gate on qubit 0 or 1 is an in-lane permute with per-lane coefficients; a gate on qubit
+// t >= 2 combines rows r and r | 2^(t-2). Controls on qubits 0 and 1 are a lane mask merged into
+// the last FMA, controls on qubits >= 2 select rows. A dense gate goes through memory and the
+// portable code.
+template <int N>
+void run_registers(const Op* ops, std::size_t count, const std::complex<double>* dense, std::complex<double>* amps) {
   using namespace avx512;
+  constexpr int R = 1 << (N - 2);
   // Double-lane masks: of the lanes where (l & cm) == cv, indexed [cm][cv]; of the lanes with bit t set.
   static constexpr __mmask8 kControl[4][4] = {
       {0xFF, 0, 0, 0}, {0x33, 0xCC, 0, 0}, {0x0F, 0, 0xF0, 0}, {0x03, 0x0C, 0x30, 0xC0}};
   static constexpr __mmask8 kBitSet[2] = {0xCC, 0xF0};
-  V v = load(amps);
+  V v[R];
+#pragma GCC unroll 8
+  for (int r = 0; r < R; ++r) v[r] = load(amps + 4 * r);
   for (std::size_t k = 0; k < count; ++k) {
     const Op& op = ops[k];
-    const __mmask8 cmask = kControl[op.cmask & 3][op.cvals & 3];
-    const int t = op.t0 & 1;
-    const __mmask8 one = kBitSet[t];
-    // Per lane: the entry for the amplitude itself (a where bit t is clear, b where set).
+    const __mmask8 lmask = kControl[op.cmask & 3][op.cvals & 3];
+    const std::uint32_t hm = op.cmask >> 2, hv = op.cvals >> 2;  // row conditions
+    const int t = op.t0;
+    const __mmask8 one = kBitSet[t & 1];
+    // Per lane: a where bit t (0 or 1) is clear, b where it is set.
     auto by_bit = [one](double a, double b) { return _mm512_mask_blend_pd(one, _mm512_set1_pd(a), _mm512_set1_pd(b)); };
+    // body(r) for the rows r that pass the row conditions (and, with pairs, have bit H clear).
+    auto rows = [&](std::uint32_t H, auto&& body) {
+#pragma GCC unroll 8
+      for (int r = 0; r < R; ++r)
+        if (!(static_cast<std::uint32_t>(r) & H) && (static_cast<std::uint32_t>(r) & hm) == hv) body(r);
+    };
     switch (op.kind) {
-      case kReal: {
-        const V self = by_bit(op.m[0], op.m[3]), other = by_bit(op.m[1], op.m[2]);
-        v = _mm512_mask_fmadd_pd(v, cmask, self, _mm512_mul_pd(other, partner(v, t)));
+      case kReal:
+        if (t < 2) {
+          const V self = by_bit(op.m[0], op.m[3]), other = by_bit(op.m[1], op.m[2]);
+          rows(0, [&](int r) { v[r] = _mm512_mask_fmadd_pd(v[r], lmask, self, _mm512_mul_pd(other, partner(v[r], t))); });
+        } else if constexpr (N > 2) {
+          const std::uint32_t H = 1U << (t - 2);
+          const V m0 = _mm512_set1_pd(op.m[0]), m1 = _mm512_set1_pd(op.m[1]), m2 = _mm512_set1_pd(op.m[2]),
+                  m3 = _mm512_set1_pd(op.m[3]);
+          rows(H, [&](int r) {
+            const V x = v[r], y = v[r | H];
+            v[r] = _mm512_mask_fmadd_pd(x, lmask, m0, _mm512_mul_pd(m1, y));
+            v[r | H] = _mm512_mask_fmadd_pd(y, lmask, m3, _mm512_mul_pd(m2, x));
+          });
+        }
         break;
-      }
-      case kMatrix: {
-        const CV self{by_bit(op.m[0], op.m[6]), by_bit(op.m[1], op.m[7])};
-        const CV other{by_bit(op.m[2], op.m[4]), by_bit(op.m[3], op.m[5])};
-        v = _mm512_mask_blend_pd(cmask, v, cmul2(self, v, other, partner(v, t)));
+      case kMatrix:
+        if (t < 2) {
+          const CV self{by_bit(op.m[0], op.m[6]), by_bit(op.m[1], op.m[7])};
+          const CV other{by_bit(op.m[2], op.m[4]), by_bit(op.m[3], op.m[5])};
+          rows(0, [&](int r) { v[r] = _mm512_mask_blend_pd(lmask, v[r], cmul2(self, v[r], other, partner(v[r], t))); });
+        } else if constexpr (N > 2) {
+          const std::uint32_t H = 1U << (t - 2);
+          const CV m0{_mm512_set1_pd(op.m[0]), _mm512_set1_pd(op.m[1])}, m1{_mm512_set1_pd(op.m[2]), _mm512_set1_pd(op.m[3])};
+          const CV m2{_mm512_set1_pd(op.m[4]), _mm512_set1_pd(op.m[5])}, m3{_mm512_set1_pd(op.m[6]), _mm512_set1_pd(op.m[7])};
+          rows(H, [&](int r) {
+            const V x = v[r], y = v[r | H];
+            v[r] = _mm512_mask_blend_pd(lmask, x, cmul2(m0, x, m1, y));
+            v[r | H] = _mm512_mask_blend_pd(lmask, y, cmul2(m2, x, m3, y));
+          });
+        }
         break;
-      }
       case kDiagonal:
-        v = cmul_masked(cmask, CV{by_bit(op.m[0], op.m[2]), by_bit(op.m[1], op.m[3])}, v);
+        if (t < 2) {
+          const CV d{by_bit(op.m[0], op.m[2]), by_bit(op.m[1], op.m[3])};
+          rows(0, [&](int r) { v[r] = cmul_masked(lmask, d, v[r]); });
+        } else {
+          const CV d0{_mm512_set1_pd(op.m[0]), _mm512_set1_pd(op.m[1])}, d1{_mm512_set1_pd(op.m[2]), _mm512_set1_pd(op.m[3])};
+          const std::uint32_t H = 1U << (t - 2);
+          rows(0, [&](int r) { v[r] = cmul_masked(lmask, (static_cast<std::uint32_t>(r) & H) ? d1 : d0, v[r]); });
+        }
         break;
       case kPhase:
-      case kPhaseOne:
-        v = cmul_masked(cmask, CV{_mm512_set1_pd(op.m[0]), _mm512_set1_pd(op.m[1])}, v);
+      case kPhaseOne: {
+        const CV ph{_mm512_set1_pd(op.m[0]), _mm512_set1_pd(op.m[1])};
+        rows(0, [&](int r) { v[r] = cmul_masked(lmask, ph, v[r]); });
         break;
+      }
       case kNegateOne:
-        v = _mm512_mask_sub_pd(v, cmask, _mm512_setzero_pd(), v);
+        rows(0, [&](int r) { v[r] = _mm512_mask_sub_pd(v[r], lmask, _mm512_setzero_pd(), v[r]); });
         break;
       case kX:
-        v = _mm512_mask_blend_pd(cmask, v, partner(v, t));
+        if (t < 2) {
+          rows(0, [&](int r) { v[r] = _mm512_mask_blend_pd(lmask, v[r], partner(v[r], t)); });
+        } else if constexpr (N > 2) {
+          const std::uint32_t H = 1U << (t - 2);
+          rows(H, [&](int r) {
+            const V x = v[r], y = v[r | H];
+            v[r] = _mm512_mask_blend_pd(lmask, x, y);
+            v[r | H] = _mm512_mask_blend_pd(lmask, y, x);
+          });
+        }
         break;
-      case kSwap:  // qubits 0 and 1, no controls left
-        v = swap_lanes12(v);
+      case kSwap: {
+        const int q0 = t < op.t1 ? t : op.t1, q1 = t < op.t1 ? op.t1 : t;
+        if (q1 < 2) {  // qubits 0 and 1: lanes 1 and 2 trade places
+          rows(0, [&](int r) { v[r] = swap_lanes12(v[r]); });
+        } else if (q0 < 2) {
+          if constexpr (N > 2) {
+          // Lanes with bit q0 set in the row with q1 clear trade with lanes with bit q0 clear in the
+          // row with q1 set.
+          const std::uint32_t H = 1U << (q1 - 2);
+          const std::uint32_t b0 = 1U << q0;
+          const __mmask8 k0 = kControl[(op.cmask & 3) | b0][(op.cvals & 3) | b0];
+          const __mmask8 k1 = kControl[(op.cmask & 3) | b0][op.cvals & 3];
+          rows(H, [&](int r) {
+            const V x = v[r], y = v[r | H];
+            v[r] = _mm512_mask_blend_pd(k0, x, partner(y, q0));
+            v[r | H] = _mm512_mask_blend_pd(k1, y, partner(x, q0));
+          });
+          }
+        } else if constexpr (N > 3) {
+          const std::uint32_t H0 = 1U << (q0 - 2), H1 = 1U << (q1 - 2);
+          rows(H0 | H1, [&](int r) {
+            const V x = v[r | H0], y = v[r | H1];
+            v[r | H0] = _mm512_mask_blend_pd(lmask, x, y);
+            v[r | H1] = _mm512_mask_blend_pd(lmask, y, x);
+          });
+        }
         break;
+      }
       default:
-        store(amps, v);
-        apply_one<2>(op, dense, amps);
-        v = load(amps);
+#pragma GCC unroll 8
+        for (int r = 0; r < R; ++r) store(amps + 4 * r, v[r]);
+        apply_one<N>(op, dense, amps);
+#pragma GCC unroll 8
+        for (int r = 0; r < R; ++r) v[r] = load(amps + 4 * r);
         break;
     }
   }
-  store(amps, v);
+#pragma GCC unroll 8
+  for (int r = 0; r < R; ++r) store(amps + 4 * r, v[r]);
 }
 #endif
 
 template <int N>
 constexpr CompiledCircuit::Runner runner_for() {
 #if defined(__AVX512F__)
-  if constexpr (N == 2) return &run_register2;
+  if constexpr (N >= 2 && N <= 5) return &run_registers<N>;
 #endif
   return &run_program<N>;
 }

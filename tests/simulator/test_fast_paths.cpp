@@ -358,9 +358,10 @@ TEST(Plan, RejectsNonUnitaryAndWrongSizes) {
 TEST(CompiledCircuit, RandomCircuitsMatchGateByGate) {
   ref::RefRng rng(21);
   for (int n : {1, 2, 3, 4, 5, 6, 7, 8, 11, CompiledCircuit::kMaxQubits}) {
-    // Two qubits get more circuits: with AVX-512 they run on the one-vector register path, which
-    // has its own code for every op kind (run_portable is the loop every other size uses).
-    for (int rep = 0; rep < (n == 2 ? 200 : n <= 8 ? 20 : 2); ++rep) {
+    // Two to five qubits get more circuits: with AVX-512 they run on the register-resident path,
+    // which has its own code for every op kind and placement (run_portable is the loop every other
+    // size uses).
+    for (int rep = 0; rep < (n >= 2 && n <= 5 ? 150 : n <= 8 ? 20 : 2); ++rep) {
       Circuit c = ref::random_circuit(n, 40, rng, 3);
       c.add_global_phase(0.1 * rep);
       const ref::Vec v = ref::random_state(n, rng);
