@@ -303,17 +303,17 @@ void run_registers(const Op* ops, std::size_t count, const std::complex<double>*
           rows(0, [&](int r) { v[r] = swap_lanes12(v[r]); });
         } else if (q0 < 2) {
           if constexpr (N > 2) {
-          // Lanes with bit q0 set in the row with q1 clear trade with lanes with bit q0 clear in the
-          // row with q1 set.
-          const std::uint32_t H = 1U << (q1 - 2);
-          const std::uint32_t b0 = 1U << q0;
-          const __mmask8 k0 = kControl[(op.cmask & 3) | b0][(op.cvals & 3) | b0];
-          const __mmask8 k1 = kControl[(op.cmask & 3) | b0][op.cvals & 3];
-          rows(H, [&](int r) {
-            const V x = v[r], y = v[r | H];
-            v[r] = _mm512_mask_blend_pd(k0, x, partner(y, q0));
-            v[r | H] = _mm512_mask_blend_pd(k1, y, partner(x, q0));
-          });
+            // Lanes with bit q0 set in the row with q1 clear trade with lanes with bit q0 clear in the
+            // row with q1 set.
+            const std::uint32_t H = 1U << (q1 - 2);
+            const std::uint32_t b0 = 1U << q0;
+            const __mmask8 k0 = kControl[(op.cmask & 3) | b0][(op.cvals & 3) | b0];
+            const __mmask8 k1 = kControl[(op.cmask & 3) | b0][op.cvals & 3];
+            rows(H, [&](int r) {
+              const V x = v[r], y = v[r | H];
+              v[r] = _mm512_mask_blend_pd(k0, x, partner(y, q0));
+              v[r | H] = _mm512_mask_blend_pd(k1, y, partner(x, q0));
+            });
           }
         } else if constexpr (N > 3) {
           const std::uint32_t H0 = 1U << (q0 - 2), H1 = 1U << (q1 - 2);
