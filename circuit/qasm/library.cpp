@@ -40,7 +40,7 @@ constexpr std::array<LibraryGate, 2> kBuiltin2All{{
 }};
 constexpr std::array<LibraryGate, 1> kBuiltin3{{kU}};
 
-constexpr std::array<LibraryGate, 42> kQelib1{{
+constexpr std::array<LibraryGate, 43> kQelib1{{
     {"u3", 3, 1, [](P p, Q q, Sequence& s) { add(s, gates::u(p[0], p[1], p[2], q[0])); }},
     {"u2", 2, 1, [](P p, Q q, Sequence& s) { add(s, gates::u2(p[0], p[1], q[0])); }},
     QLASIM_ROT("u1", p),
@@ -99,6 +99,32 @@ constexpr std::array<LibraryGate, 42> kQelib1{{
        add(s, gates::cx(q[1], q[2]));
        add(s, gates::p(-pi / 4, q[2]));
        add(s, gates::u2(0, pi, q[2]));
+     }},
+    // Three-control Toffoli up to a relative phase (qelib1.inc's rc3x: H and T-conjugated cx
+    // ladders on the target, 6 cx instead of the 14 of c3x).
+    {"rc3x", 0, 4, [](P, Q q, Sequence& s) {
+       const Qubit a = q[0], b = q[1], c = q[2], t = q[3];
+       auto h = [&] { add(s, gates::u2(0, pi, t)); };
+       auto phase = [&](double angle) { add(s, gates::p(angle, t)); };
+       auto cx = [&](Qubit control) { add(s, gates::cx(control, t)); };
+       h();
+       phase(pi / 4);
+       cx(c);
+       phase(-pi / 4);
+       h();
+       cx(a);
+       phase(pi / 4);
+       cx(b);
+       phase(-pi / 4);
+       cx(a);
+       phase(pi / 4);
+       cx(b);
+       phase(-pi / 4);
+       h();
+       phase(pi / 4);
+       cx(c);
+       phase(-pi / 4);
+       h();
      }},
     {"c3x", 0, 4, [](P, Q q, Sequence& s) { add(s, gates::mcx({q[0], q[1], q[2]}, q[3])); }},
     {"c3sqrtx", 0, 4, [](P, Q q, Sequence& s) { add(s, with_controls(gates::sx(q[3]), {q[0], q[1], q[2]})); }},

@@ -202,6 +202,16 @@ TEST(QasmParse, EveryQelib1GateMatchesItsDefinition) {
   // rccx is a Toffoli up to relative phases: the same permutation, entries of modulus 1.
   const Mat r = unitary_of(header2() + "qreg q[3];\nrccx q[0],q[1],q[2];\n");
   EXPECT_LT(diff(r.cwiseAbs().cast<cplx>(), op(3, {0, 1}, {2}, X())), 1e-12);
+  // rc3x likewise for three controls: rc3x * c3x^dagger is diagonal with entries of modulus 1,
+  // and not all equal (it is not c3x itself up to a global phase).
+  const Mat r3 = unitary_of(header2() + "qreg q[4];\nrc3x q[0],q[1],q[2],q[3];\n");
+  const Mat rel = r3 * op(4, {0, 1, 2}, {3}, X()).adjoint();
+  const Mat phases = rel.diagonal().asDiagonal();
+  EXPECT_LT(diff(phases, rel), 1e-12);
+  EXPECT_LT(diff(rel.diagonal().cwiseAbs().cast<cplx>(), Mat::Ones(16, 1)), 1e-12);
+  double spread = 0.0;
+  for (int i = 1; i < 16; ++i) spread = std::max(spread, std::abs(rel(i, i) - rel(0, 0)));
+  EXPECT_GT(spread, 0.5);
 }
 
 TEST(QasmParse, ThreeQubitLibraryGatesStayOneOperation) {
