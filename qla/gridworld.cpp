@@ -146,12 +146,14 @@ Gridworld Gridworld::load(const std::string& name_or_path, int actions) {
     throw InvalidArgument("map '" + name_or_path + "' is neither a built-in map (" + names +
                           ") nor a readable file");
   }
-  std::ostringstream text;
-  text << in.rdbuf();
-  const std::string s = text.str();
-  if (s.size() > std::size_t{4} << 20)
-    throw ResourceLimit("map file '" + name_or_path + "' is " + std::to_string(s.size()) +
-                        " bytes, allowed at most 4 MiB");
+  // Read at most one byte past the limit: a huge file or an endless device (/dev/zero) is
+  // refused without being read into memory.
+  constexpr std::size_t kMaxBytes = std::size_t{4} << 20;
+  std::string s(kMaxBytes + 1, '\0');
+  in.read(s.data(), static_cast<std::streamsize>(s.size()));
+  s.resize(static_cast<std::size_t>(in.gcount()));
+  if (s.size() > kMaxBytes)
+    throw ResourceLimit("map file '" + name_or_path + "' is larger than 4 MiB, the most allowed");
   return parse(s, name_or_path, actions);
 }
 

@@ -147,6 +147,29 @@ TEST(GridworldMaps, UnknownNameAndFiles) {
   std::filesystem::remove(path);
 }
 
+// Files over 4 MiB are refused by size, read no further than one byte past the limit (so an
+// endless device is refused too, instead of being read into memory).
+TEST(GridworldMaps, OversizedFilesAndEndlessDevicesAreRefused) {
+  const auto path = std::filesystem::temp_directory_path() / "qlasim_test_big.map";
+  {
+    std::ofstream out(path);
+    out << "######\n#S...#\n#...G#\n######\n";
+    const std::string comment(1023, ';');
+    for (int i = 0; i < 4 * 1024 + 1; ++i) out << comment << '\n';
+  }
+  auto expect_refused = [](const std::string& file) {
+    try {
+      (void)Gridworld::load(file);
+      ADD_FAILURE() << file << " was accepted";
+    } catch (const ResourceLimit& e) {
+      EXPECT_EQ(std::string(e.what()), "map file '" + file + "' is larger than 4 MiB, the most allowed");
+    }
+  };
+  expect_refused(path.string());
+  std::filesystem::remove(path);
+  if (std::filesystem::exists("/dev/zero")) expect_refused("/dev/zero");
+}
+
 TEST(GridworldEnvironment, WallsRewardsAndGoal) {
   const Gridworld g = Gridworld::parse("#####\n#S.G#\n#...#\n#####\n", "m");
   const int s = g.start();
