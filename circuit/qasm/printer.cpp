@@ -115,6 +115,19 @@ std::string params(std::initializer_list<double> ps) {
 // ---------------------------------------------------------------------------------------------
 // OpenQASM 2.0
 
+// The gate alone (its condition dropped: the writer puts it on every emitted line) through the
+// cx-u decompose pass. depth > 0 means the pass returned a gate the writer cannot say either.
+DecomposeResult decompose_alone(const Gate& g, int num_qubits, const char* writer, int depth) {
+  if (depth > 0)
+    throw InvalidArgument(std::string(writer) + ": the decompose pass returned gate '" + g.name() +
+                          "', which is not in its basis");
+  Gate bare = g;
+  bare.condition.reset();
+  Circuit one_gate(num_qubits);
+  one_gate.append(bare);
+  return decompose(one_gate, Basis::CxU);
+}
+
 class Writer2 {
  public:
   explicit Writer2(const Circuit& c) : c_(c), layout_(c, "to_qasm2") {}
@@ -260,13 +273,7 @@ class Writer2 {
   // Everything qelib1.inc cannot say in one or two gates: decomposed into cx + u3 by the
   // decompose pass, written in place.
   void general(const Gate& g, int depth) {
-    if (depth > 0)
-      throw InvalidArgument("to_qasm2: the decompose pass returned gate '" + g.name() + "', which is not in its basis");
-    Gate bare = g;
-    bare.condition.reset();
-    Circuit one_gate(c_.num_qubits());
-    one_gate.append(bare);
-    const DecomposeResult r = decompose(one_gate, Basis::CxU);
+    const DecomposeResult r = decompose_alone(g, c_.num_qubits(), "to_qasm2", depth);
     ancillas_ = std::max(ancillas_, r.ancillas);
     for (const auto& d : r.circuit.ops()) {
       if (!d.is_unitary()) continue;  // barriers
@@ -435,13 +442,7 @@ class Writer3 {
   }
 
   void general(const Gate& g, int depth) {
-    if (depth > 0)
-      throw InvalidArgument("to_qasm3: the decompose pass returned gate '" + g.name() + "', which is not in its basis");
-    Gate bare = g;
-    bare.condition.reset();
-    Circuit one_gate(c_.num_qubits());
-    one_gate.append(bare);
-    const DecomposeResult r = decompose(one_gate, Basis::CxU);
+    const DecomposeResult r = decompose_alone(g, c_.num_qubits(), "to_qasm3", depth);
     ancillas_ = std::max(ancillas_, r.ancillas);
     phase_ += r.circuit.global_phase();
     for (const auto& d : r.circuit.ops())
