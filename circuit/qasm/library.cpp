@@ -40,12 +40,9 @@ constexpr std::array<LibraryGate, 2> kBuiltin2All{{
 }};
 constexpr std::array<LibraryGate, 1> kBuiltin3{{kU}};
 
-constexpr std::array<LibraryGate, 43> kQelib1{{
-    {"u3", 3, 1, [](P p, Q q, Sequence& s) { add(s, gates::u(p[0], p[1], p[2], q[0])); }},
-    {"u2", 2, 1, [](P p, Q q, Sequence& s) { add(s, gates::u2(p[0], p[1], q[0])); }},
+// Gates both libraries define with the same meaning.
+constexpr std::array<LibraryGate, 27> kShared{{
     QLASIM_ROT("u1", p),
-    {"u0", 1, 1, [](P, Q q, Sequence& s) { add(s, gates::id(q[0])); }},
-    {"u", 3, 1, [](P p, Q q, Sequence& s) { add(s, gates::u(p[0], p[1], p[2], q[0])); }},
     QLASIM_ROT("p", p),
     {"cx", 0, 2, [](P, Q q, Sequence& s) { add(s, gates::cx(q[0], q[1])); }},
     QLASIM_SIMPLE("id", id),
@@ -58,28 +55,36 @@ constexpr std::array<LibraryGate, 43> kQelib1{{
     QLASIM_SIMPLE("t", t),
     QLASIM_SIMPLE("tdg", tdg),
     QLASIM_SIMPLE("sx", sx),
-    QLASIM_SIMPLE("sxdg", sxdg),
     QLASIM_ROT("rx", rx),
     QLASIM_ROT("ry", ry),
     QLASIM_ROT("rz", rz),
     {"cz", 0, 2, [](P, Q q, Sequence& s) { add(s, gates::cz(q[0], q[1])); }},
     {"cy", 0, 2, [](P, Q q, Sequence& s) { add(s, gates::cy(q[0], q[1])); }},
     {"ch", 0, 2, [](P, Q q, Sequence& s) { add(s, gates::ch(q[0], q[1])); }},
-    {"csx", 0, 2, [](P, Q q, Sequence& s) { add(s, with_controls(gates::sx(q[1]), {q[0]})); }},
     {"swap", 0, 2, [](P, Q q, Sequence& s) { add(s, gates::swap(q[0], q[1])); }},
     {"ccx", 0, 3, [](P, Q q, Sequence& s) { add(s, gates::ccx(q[0], q[1], q[2])); }},
     {"cswap", 0, 3, [](P, Q q, Sequence& s) { add(s, gates::cswap(q[0], q[1], q[2])); }},
     {"crx", 1, 2, [](P p, Q q, Sequence& s) { add(s, gates::crx(p[0], q[0], q[1])); }},
     {"cry", 1, 2, [](P p, Q q, Sequence& s) { add(s, gates::cry(p[0], q[0], q[1])); }},
     {"crz", 1, 2, [](P p, Q q, Sequence& s) { add(s, gates::crz(p[0], q[0], q[1])); }},
-    {"cu1", 1, 2, [](P p, Q q, Sequence& s) { add(s, gates::cp(p[0], q[0], q[1])); }},
     {"cp", 1, 2, [](P p, Q q, Sequence& s) { add(s, gates::cp(p[0], q[0], q[1])); }},
-    // cu3 is read as the controlled u3 matrix (Qiskit's meaning; see docs/openqasm.md).
-    {"cu3", 3, 2, [](P p, Q q, Sequence& s) { add(s, gates::cu3(p[0], p[1], p[2], q[0], q[1])); }},
     {"cu", 4, 2, [](P p, Q q, Sequence& s) {
        add(s, gates::p(p[3], q[0]));
        add(s, gates::cu3(p[0], p[1], p[2], q[0], q[1]));
      }},
+}};
+
+// qelib1.inc beyond the shared gates.
+constexpr std::array<LibraryGate, 16> kQelib1Only{{
+    {"u3", 3, 1, [](P p, Q q, Sequence& s) { add(s, gates::u(p[0], p[1], p[2], q[0])); }},
+    {"u2", 2, 1, [](P p, Q q, Sequence& s) { add(s, gates::u2(p[0], p[1], q[0])); }},
+    {"u0", 1, 1, [](P, Q q, Sequence& s) { add(s, gates::id(q[0])); }},
+    {"u", 3, 1, [](P p, Q q, Sequence& s) { add(s, gates::u(p[0], p[1], p[2], q[0])); }},
+    QLASIM_SIMPLE("sxdg", sxdg),
+    {"csx", 0, 2, [](P, Q q, Sequence& s) { add(s, with_controls(gates::sx(q[1]), {q[0]})); }},
+    {"cu1", 1, 2, [](P p, Q q, Sequence& s) { add(s, gates::cp(p[0], q[0], q[1])); }},
+    // cu3 is read as the controlled u3 matrix (Qiskit's meaning; see docs/openqasm.md).
+    {"cu3", 3, 2, [](P p, Q q, Sequence& s) { add(s, gates::cu3(p[0], p[1], p[2], q[0], q[1])); }},
     {"rzz", 1, 2, [](P p, Q q, Sequence& s) { rzz(p[0], q[0], q[1], s); }},
     {"rxx", 1, 2, [](P p, Q q, Sequence& s) {
        add(s, gates::h(q[0]));
@@ -100,8 +105,8 @@ constexpr std::array<LibraryGate, 43> kQelib1{{
        add(s, gates::p(-pi / 4, q[2]));
        add(s, gates::u2(0, pi, q[2]));
      }},
-    // Three-control Toffoli up to a relative phase (qelib1.inc's rc3x: H and T-conjugated cx
-    // ladders on the target, 6 cx instead of the 14 of c3x).
+    // Three-control Toffoli up to a relative phase (qelib1.inc's rc3x: 6 cx with H and pi/4
+    // phases on the target).
     {"rc3x", 0, 4, [](P, Q q, Sequence& s) {
        const Qubit a = q[0], b = q[1], c = q[2], t = q[3];
        auto h = [&] { add(s, gates::u2(0, pi, t)); };
@@ -132,40 +137,11 @@ constexpr std::array<LibraryGate, 43> kQelib1{{
     {"ccz", 0, 3, [](P, Q q, Sequence& s) { add(s, gates::ccz(q[0], q[1], q[2])); }},
 }};
 
-constexpr std::array<LibraryGate, 32> kStdgates{{
-    QLASIM_ROT("p", p),
-    QLASIM_SIMPLE("x", x),
-    QLASIM_SIMPLE("y", y),
-    QLASIM_SIMPLE("z", z),
-    QLASIM_SIMPLE("h", h),
-    QLASIM_SIMPLE("s", s),
-    QLASIM_SIMPLE("sdg", sdg),
-    QLASIM_SIMPLE("t", t),
-    QLASIM_SIMPLE("tdg", tdg),
-    QLASIM_SIMPLE("sx", sx),
-    QLASIM_ROT("rx", rx),
-    QLASIM_ROT("ry", ry),
-    QLASIM_ROT("rz", rz),
-    {"cx", 0, 2, [](P, Q q, Sequence& s) { add(s, gates::cx(q[0], q[1])); }},
-    {"cy", 0, 2, [](P, Q q, Sequence& s) { add(s, gates::cy(q[0], q[1])); }},
-    {"cz", 0, 2, [](P, Q q, Sequence& s) { add(s, gates::cz(q[0], q[1])); }},
-    {"cp", 1, 2, [](P p, Q q, Sequence& s) { add(s, gates::cp(p[0], q[0], q[1])); }},
-    {"crx", 1, 2, [](P p, Q q, Sequence& s) { add(s, gates::crx(p[0], q[0], q[1])); }},
-    {"cry", 1, 2, [](P p, Q q, Sequence& s) { add(s, gates::cry(p[0], q[0], q[1])); }},
-    {"crz", 1, 2, [](P p, Q q, Sequence& s) { add(s, gates::crz(p[0], q[0], q[1])); }},
-    {"ch", 0, 2, [](P, Q q, Sequence& s) { add(s, gates::ch(q[0], q[1])); }},
-    {"swap", 0, 2, [](P, Q q, Sequence& s) { add(s, gates::swap(q[0], q[1])); }},
-    {"ccx", 0, 3, [](P, Q q, Sequence& s) { add(s, gates::ccx(q[0], q[1], q[2])); }},
-    {"cswap", 0, 3, [](P, Q q, Sequence& s) { add(s, gates::cswap(q[0], q[1], q[2])); }},
-    {"cu", 4, 2, [](P p, Q q, Sequence& s) {
-       add(s, gates::p(p[3], q[0]));
-       add(s, gates::cu3(p[0], p[1], p[2], q[0], q[1]));
-     }},
+// stdgates.inc beyond the shared gates (and its aliases).
+constexpr std::array<LibraryGate, 5> kStdgatesOnly{{
     {"CX", 0, 2, [](P, Q q, Sequence& s) { add(s, gates::cx(q[0], q[1])); }},
     QLASIM_ROT("phase", p),
     {"cphase", 1, 2, [](P p, Q q, Sequence& s) { add(s, gates::cp(p[0], q[0], q[1])); }},
-    QLASIM_SIMPLE("id", id),
-    QLASIM_ROT("u1", p),
     // In 3.0, u2 and u3 carry a global phase -(phi+lambda)/2 relative to U.
     {"u2", 2, 1, [](P p, Q q, Sequence& s) {
        add(s, gates::u2(p[0], p[1], q[0]));
@@ -176,6 +152,18 @@ constexpr std::array<LibraryGate, 32> kStdgates{{
        s.phase -= (p[1] + p[2]) / 2;
      }},
 }};
+
+template <std::size_t A, std::size_t B>
+constexpr std::array<LibraryGate, A + B> concat(const std::array<LibraryGate, A>& a, const std::array<LibraryGate, B>& b) {
+  std::array<LibraryGate, A + B> r{};
+  for (std::size_t i = 0; i < A; ++i) r[i] = a[i];
+  for (std::size_t i = 0; i < B; ++i) r[A + i] = b[i];
+  return r;
+}
+
+constexpr auto kQelib1 = concat(kShared, kQelib1Only);
+constexpr auto kStdgates = concat(kShared, kStdgatesOnly);
+static_assert(kQelib1.size() == 43 && kStdgates.size() == 32);
 
 #undef QLASIM_SIMPLE
 #undef QLASIM_ROT
