@@ -149,9 +149,13 @@ Gridworld Gridworld::load(const std::string& name_or_path, int actions) {
   // Read at most one byte past the limit: a huge file or an endless device (/dev/zero) is
   // refused without being read into memory.
   constexpr std::size_t kMaxBytes = std::size_t{4} << 20;
-  std::string s(kMaxBytes + 1, '\0');
-  in.read(s.data(), static_cast<std::streamsize>(s.size()));
-  s.resize(static_cast<std::size_t>(in.gcount()));
+  std::string s;
+  char buf[1 << 16];
+  while (in && s.size() <= kMaxBytes) {
+    in.read(buf, sizeof buf);
+    s.append(buf, static_cast<std::size_t>(in.gcount()));
+  }
+  if (in.bad()) throw InvalidArgument("map file '" + name_or_path + "': read error");
   if (s.size() > kMaxBytes)
     throw ResourceLimit("map file '" + name_or_path + "' is larger than 4 MiB, the most allowed");
   return parse(s, name_or_path, actions);

@@ -32,8 +32,8 @@ class CompiledCircuit {
   std::size_t dimension() const noexcept { return std::size_t{1} << num_qubits_; }
   std::size_t num_ops() const noexcept { return ops_.size(); }
 
-  // Applies the circuit in place to 2^num_qubits() amplitudes at `amps`. With AVX-512, two-qubit
-  // programs keep the register in one vector register from the first gate to the last.
+  // Applies the circuit in place to 2^num_qubits() amplitudes at `amps`. With AVX-512, programs
+  // on 2 to 5 qubits keep the register in 2^(n-2) vector registers from the first gate to the last.
   void run(std::complex<double>* amps) const noexcept { runner_(ops_.data(), ops_.size(), dense_.data(), amps); }
   // The same through the portable loops only (tests compare the two).
   void run_portable(std::complex<double>* amps) const noexcept {

@@ -90,7 +90,7 @@ bool is_real(const Amp m[4]) noexcept {
 // next block in memory order (two lines per pair of lines processed) keeps the stream sequential.
 // Only for vectors far larger than L2, where the gate is bandwidth-bound.
 bool prefetch_pays(int n, int t, std::uint64_t hmask) noexcept {
-  return n >= 18 && t >= 5 && t <= 11 && (hmask & (bit(t + 1) - 1)) == 0;
+  return n >= 18 && t >= 5 && t <= 11 && (hmask & (bit(t + 2) - 1)) == 0;
 }
 // The address is computed as an integer: the next block may lie past the end of the vector (a
 // prefetch there is a no-op, a pointer there would not be valid C++).
@@ -105,25 +105,25 @@ inline void prefetch_lines(std::uintptr_t next, std::uint64_t j) noexcept {
 // Calls body(p0, p1, len, next) over every pair block of target t >= 2 under the high controls
 // (hmask, hvals): p0[j] and p1[j] for j < len are the |0> and |1> members. When no control sits
 // at or below t + 1, runs hold whole blocks [2^t clear][2^t set] and are walked directly (no index
-// computation per block). `next` is the address to prefetch from (0: none); a body prefetches two
-// lines of it per pair of lines it processes (prefetch_lines).
+// computation per block), prefetching ahead when prefetch_pays. `next` is the address to prefetch
+// from (0: none); a body prefetches two lines of it per pair of lines it processes.
 template <class Body>
 inline void for_pairs(Amp* a, int n, int t, std::uint64_t hmask, std::uint64_t hvals, const Parallel& par,
                       Body body) {
   const std::uint64_t tb = bit(t);
-  const bool ahead = prefetch_pays(n, t, hmask);
   // Blocks up to 4096 amplitudes: for_runs never splits them between threads.
   if (t <= 11 && n > t + 1 && (hmask & (bit(t + 2) - 1)) == 0) {
+    const bool ahead = prefetch_pays(n, t, hmask);
     const std::uint64_t lead = 2 * tb > 256 ? 2 * tb : 256;  // at least 4 KiB ahead
     for_runs(n, hmask, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
       Amp* p = a + s;
-      for (std::uint64_t j = 0; j < len; j += 2 * tb) body(p + j, p + j + tb, tb, ahead ? address_of(p, j + lead) : 0);
+      // Within the run only: past its end lie amplitudes the controls skip (or another thread's).
+      for (std::uint64_t j = 0; j < len; j += 2 * tb)
+        body(p + j, p + j + tb, tb, ahead && j + lead < len ? address_of(p, j + lead) : 0);
     });
     return;
   }
-  for_runs(n, hmask | tb, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
-    body(a + s, a + (s | tb), len, ahead ? address_of(a, s + 2 * tb) : 0);
-  });
+  for_runs(n, hmask | tb, hvals, par, [=](std::uint64_t s, std::uint64_t len) { body(a + s, a + (s | tb), len, 0); });
 }
 
 // The loops take their coefficients as by-value arguments: locals the compiler keeps in

@@ -131,9 +131,9 @@ TEST(FastKernels, RandomGatesOnSevenQubitsMatchReference) {
 
 // Big states take paths small ones never reach: mid targets walk whole pair blocks and prefetch
 // the next block (n >= 18, targets 5..11). Every target of an 18-qubit state, uncontrolled and
-// with a control below, just above and far above the target, for a real and a complex 2x2, X, a
-// diagonal and a one-sided phase: the vector kernels (serial and 2 threads) against the scalar
-// path, which the placement tests above check against the dense reference.
+// with a control below, on t + 1, on t + 2 and far above the target, for a real and a complex 2x2,
+// X, a diagonal and a one-sided phase: the vector kernels (serial, 2 and 3 threads) against the
+// scalar path, which the placement tests above check against the dense reference.
 TEST(FastKernels, EveryTargetOfAnEighteenQubitStateMatchesScalarPath) {
   ref::RefRng rng(18);
   const int n = 18;
@@ -143,6 +143,7 @@ TEST(FastKernels, EveryTargetOfAnEighteenQubitStateMatchesScalarPath) {
   for (int t = 0; t < n; ++t) {
     std::vector<std::vector<Control>> control_sets = {{}};
     if (t > 0) control_sets.push_back({{0, true}});
+    if (t + 1 < n) control_sets.push_back({{t + 1, true}});
     if (t + 2 < n) control_sets.push_back({{t + 2, false}});
     if (t + 1 < n - 1) control_sets.push_back({{n - 1, true}});
     for (GateKind kind : kinds)
@@ -150,7 +151,9 @@ TEST(FastKernels, EveryTargetOfAnEighteenQubitStateMatchesScalarPath) {
         const Gate g = ref::make_gate(kind, {t}, controls, rng);
         StateVector expected = to_state(v, n);
         Executor(with_simd(Parallel::serial(), false)).apply(expected, g);
-        for (const Parallel& p : {with_simd(Parallel::serial(), true), with_simd(Parallel::forced(2), true)}) {
+        // Three threads split the work at boundaries that depend on the alignment rounding.
+        for (const Parallel& p : {with_simd(Parallel::serial(), true), with_simd(Parallel::forced(2), true),
+                                  with_simd(Parallel::forced(3), true)}) {
           StateVector s = to_state(v, n);
           Executor(p).apply(s, g);
           ASSERT_LE(max_diff(s, expected), kTol) << ref::describe(g) << " threads " << p.threads;
@@ -158,8 +161,8 @@ TEST(FastKernels, EveryTargetOfAnEighteenQubitStateMatchesScalarPath) {
         }
       }
   }
-  // 3 control sets for t = 0, 4 for t = 1..15, 2 for t = 16 and 17; 5 kinds, 2 policies.
-  EXPECT_EQ(checked, 2 * 5 * (3 + 4 * 15 + 2 + 2));
+  // Control sets: 4 for t = 0, 5 for t = 1..15, 3 for t = 16, 2 for t = 17; 5 kinds, 3 policies.
+  EXPECT_EQ(checked, 3 * 5 * (4 + 5 * 15 + 3 + 2));
 }
 
 TEST(FastKernels, MultiControlledPhaseOnAllQubitsTouchesOneAmplitude) {
@@ -300,17 +303,23 @@ TEST(Plan, OneQubitHeavyCircuitsMatchGateByGate) {
 
 // Hadamard layers become butterflies whose 1/sqrt(2) factors are folded into another gate of the
 // sequence or applied at its store: whole layers, layers with a lane gate (qubit 0 or 1) and
-// row-only runs, with every sequence width.
+// row-only runs, with every sequence width. A CZ ladder between layers keeps the Hadamards of
+// one qubit from fusing with each other (H H would fuse to the identity, not a butterfly).
 TEST(Plan, HadamardLayersMatchGateByGate) {
   ref::RefRng rng(13);
   const int n = 9;
   Circuit c(n);
+  auto ladder = [&] {
+    for (int q = 0; q + 1 < n; ++q) c.append(gates::cz(q, q + 1));
+  };
   for (int layer = 0; layer < 3; ++layer) {
     for (int q = 0; q < n; ++q) c.append(gates::h(q));
+    ladder();
     c.append(gates::rz(0.3 + layer, 4));
     for (int q = 2; q < n; ++q) c.append(gates::h(q));
-    c.append(gates::cz(1, 7));
+    ladder();
     c.append(gates::ry(0.2, 1)).append(gates::h(5)).append(gates::h(6));
+    ladder();
   }
   for (int rows = 1; rows <= kernels::kMaxSequenceRows; ++rows)
     for (bool block : {false, true}) {
@@ -362,7 +371,8 @@ TEST(CompiledCircuit, RandomCircuitsMatchGateByGate) {
     // which has its own code for every op kind and placement (run_portable is the loop every other
     // size uses).
     for (int rep = 0; rep < (n >= 2 && n <= 5 ? 150 : n <= 8 ? 20 : 2); ++rep) {
-      Circuit c = ref::random_circuit(n, 40, rng, 3);
+      // Up to n - 1 controls on the small sizes, so phases over all qubits (one amplitude) occur.
+      Circuit c = ref::random_circuit(n, 40, rng, n <= 5 ? std::max(1, n - 1) : 3);
       c.add_global_phase(0.1 * rep);
       const ref::Vec v = ref::random_state(n, rng);
       const StateVector want = plain_run(c, v, n);
