@@ -11,7 +11,7 @@ W=$2
 rm -rf "$W"
 mkdir -p "$W"
 fail() { echo "FAIL: $*"; exit 1; }
-ARGS="learn --map paper20 --agent qla-parallel --agent qla --agent sarsa --episodes 150 --seeds 2 --threads 2 --quiet"
+ARGS="learn --map paper20 --agent qla-parallel --agent qla --agent sarsa --episodes 3000 --seeds 2 --threads 2 --quiet"
 
 # Timing fields differ between any two runs (even uninterrupted ones): drop them before comparing.
 untimed() {
@@ -34,18 +34,25 @@ delay() {
   echo "0.$(( n + 1 ))"
 }
 
+# signalled SIGNAL SECONDS ARGS...: runs qlasim with $ARGS $opts ARGS in the background (output in
+# $D/log, $D/err), sends SIGNAL after SECONDS and sets rc to its exit code.
+signalled() {
+  s=$1; t=$2; shift 2
+  "$Q" $ARGS $opts "$@" > "$D/log" 2> "$D/err" &
+  pid=$!
+  sleep "$t"
+  kill -s "$s" "$pid" 2> /dev/null
+  wait "$pid"
+  rc=$?
+}
+
 # interrupted SIGNAL LABEL EXPECTED_RC: run with --checkpoint, signal it, resume until done.
 interrupted() {
   sig=$1; label=$2; want=$3
   D="$W/$label"
   mkdir -p "$D"
-  opts="--out $D/out --dump-circuits $D/dump --checkpoint-every 7"
-  "$Q" $ARGS $opts --checkpoint "$D/ck" > "$D/log" 2> "$D/err" &
-  pid=$!
-  sleep "$(delay 1)"
-  kill -s "$sig" "$pid" 2> /dev/null
-  wait "$pid"
-  rc=$?
+  opts="--out $D/out --dump-circuits $D/dump --checkpoint-every 47"
+  signalled "$sig" "$(delay 1)" --checkpoint "$D/ck"
   stops=0
   if [ "$rc" -eq 0 ]; then
     echo "note: $label: the run finished before the signal"
@@ -56,12 +63,7 @@ interrupted() {
       grep -q "checkpoint saved in" "$D/err" || fail "$label: no checkpoint message: $(cat "$D/err")"
     fi
     # A second interruption of the resumed run, then a resume to the end.
-    "$Q" $ARGS $opts --resume "$D/ck" > "$D/log" 2> "$D/err" &
-    pid=$!
-    sleep "$(delay 2)"
-    kill -s "$sig" "$pid" 2> /dev/null
-    wait "$pid"
-    rc=$?
+    signalled "$sig" "$(delay 2)" --resume "$D/ck"
     [ "$rc" -eq 0 ] || [ "$rc" -eq "$want" ] || fail "$label: resumed run: exit code $rc; stderr: $(cat "$D/err")"
     [ "$rc" -eq 0 ] || stops=2
     if [ "$rc" -ne 0 ]; then
