@@ -25,6 +25,12 @@ class ResourceLimit : public Error {
   using Error::Error;
 };
 
+// A long run was stopped on request (a cancel check returned true); nothing it computed is kept.
+class Cancelled : public Error {
+ public:
+  using Error::Error;
+};
+
 // Malformed input text; the message starts with "file:line:col: ".
 class ParseError : public Error {
  public:

@@ -117,6 +117,29 @@ int register_qubits(std::uint64_t actions) {
   return n;
 }
 
+IterationSpec register_spec(std::uint64_t actions, std::uint64_t mark, int iterations, std::optional<double> phi,
+                            std::optional<double> varphi, OracleForm form) {
+  constexpr std::uint64_t kMaxActions = std::uint64_t{1} << kMaxRegisterQubits;
+  if (actions < 2 || actions > kMaxActions)
+    throw InvalidArgument("actions is " + std::to_string(actions) + ", allowed 2.." + std::to_string(kMaxActions));
+  if (mark >= actions)
+    throw InvalidArgument("mark is " + std::to_string(mark) + ", allowed 0.." + std::to_string(actions - 1) + " for " +
+                          std::to_string(actions) + " actions");
+  if (iterations < 0) throw InvalidArgument("iterations is " + std::to_string(iterations) + ", allowed 0 or more");
+  IterationSpec spec;
+  spec.num_qubits = register_qubits(actions);
+  spec.action = mark;
+  if (phi) {
+    spec.phase = true;
+    spec.phi = *phi;
+    spec.varphi = varphi ? *varphi : *phi;
+  } else if (varphi) {
+    throw InvalidArgument("varphi is given without phi; a phase-generalised update needs phi");
+  }
+  spec.form = form;
+  return spec;
+}
+
 Circuit preparation(int num_qubits) {
   check_qubits("preparation", num_qubits);
   Circuit c(num_qubits);

@@ -39,6 +39,12 @@ inline constexpr std::size_t kMaxCompiledOps = std::size_t{1} << 22;
 // Qubits needed for `actions` actions: ceil(log2(actions)), at least 1. Throws InvalidArgument for
 // actions < 2 or more than 2^kMaxRegisterQubits.
 int register_qubits(std::uint64_t actions);
+// The spec of an update of an `actions`-action register marking `mark` (plain Grover without phi;
+// varphi defaults to phi), as `qlasim compile`/`stats` and the Python module take it. Throws
+// InvalidArgument naming the bad value for actions outside 2..2^kMaxRegisterQubits, mark >= actions
+// and iterations < 0.
+IterationSpec register_spec(std::uint64_t actions, std::uint64_t mark, int iterations, std::optional<double> phi = {},
+                            std::optional<double> varphi = {}, OracleForm form = OracleForm::ExplicitX);
 // H on every qubit of an n-qubit register.
 Circuit preparation(int num_qubits);
 // Appends one Grover iteration (oracle then diffusion) to `out` on qubits 0..n-1.

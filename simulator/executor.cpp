@@ -85,6 +85,7 @@ void Executor::run(const Circuit& c, StateVector& s, Rng& rng, std::vector<std::
   check_fits(c, s);
   clbits.assign(static_cast<std::size_t>(c.num_clbits()), 0);  // every run starts with all bits 0
   for (const auto& g : c.ops()) {
+    if (cancel_ && cancel_()) throw Cancelled("run: cancelled");
     if (!condition_holds(g, clbits)) continue;
     if (g.kind == GateKind::Measure) {
       for (std::size_t i = 0; i < g.targets.size(); ++i)

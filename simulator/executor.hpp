@@ -3,6 +3,8 @@
 // (fused and cache-blocked execution, a distributed state) slot in: circuit/ and qla/ call only
 // this interface.
 #include <cstdint>
+#include <functional>
+#include <utility>
 #include <vector>
 
 #include "circuit/circuit.hpp"
@@ -13,9 +15,13 @@
 
 namespace qlasim {
 
+// Called between gates and between shots of long runs; returning true stops the run with Cancelled
+// (circuit/error.hpp). It must be cheap: throttle any expensive check inside it.
+using CancelCheck = std::function<bool()>;
+
 class Executor {
  public:
-  explicit Executor(Parallel parallel = {}) : parallel_(parallel) {}
+  explicit Executor(Parallel parallel = {}, CancelCheck cancel = {}) : parallel_(parallel), cancel_(std::move(cancel)) {}
   const Parallel& parallel() const noexcept { return parallel_; }
 
   // Applies one unitary gate (barriers are no-ops). The gate must come from a Circuit with at
@@ -23,7 +29,8 @@ class Executor {
   // generator: use run) and for qubits beyond the state.
   void apply(StateVector& state, const Gate& gate) const;
   // Runs a whole circuit. Measurements write `clbits` (resized to the circuit's clbit count),
-  // conditions read them, `rng` drives measurement and reset. The global phase is applied.
+  // conditions read them, `rng` drives measurement and reset. The global phase is applied. With a
+  // cancel check, it is asked before every op; the state is left part-way on Cancelled.
   void run(const Circuit& circuit, StateVector& state, Rng& rng, std::vector<std::uint8_t>& clbits) const;
   // Runs a unitary circuit (throws InvalidArgument if it measures, resets or is conditioned).
   void run(const Circuit& circuit, StateVector& state) const;
@@ -33,6 +40,7 @@ class Executor {
 
  private:
   Parallel parallel_;
+  CancelCheck cancel_;
 };
 
 }  // namespace qlasim

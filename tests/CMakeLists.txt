@@ -19,3 +19,11 @@ add_subdirectory(qla)
 add_subdirectory(passes)
 add_subdirectory(fuzz)
 add_subdirectory(qasm)
+# Not under sanitizers: the installed package does not pass -fsanitize on (it is for qlasim's own
+# build only), so a consumer could not link the instrumented libraries.
+if(NOT QLASIM_SANITIZE)
+  add_subdirectory(cmake)
+endif()
+if(QLASIM_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()

@@ -9,6 +9,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -49,24 +50,11 @@ void add_register_options(CLI::App* cmd, CompileOptions& o) {
 }
 
 qla::IterationSpec spec_from(const CompileOptions& o) {
-  qla::IterationSpec spec;
-  constexpr std::uint64_t kMaxActions = std::uint64_t{1} << qla::kMaxRegisterQubits;
-  if (o.actions < 2 || o.actions > kMaxActions)
-    throw InvalidArgument("--actions is " + std::to_string(o.actions) + ", allowed 2.." + std::to_string(kMaxActions));
-  spec.num_qubits = qla::register_qubits(o.actions);
-  if (o.mark >= o.actions)
-    throw InvalidArgument("--mark is " + std::to_string(o.mark) + ", allowed 0.." + std::to_string(o.actions - 1) +
-                          " for " + std::to_string(o.actions) + " actions");
-  spec.action = o.mark;
-  if (!o.phase.empty()) {
-    spec.phase = true;
-    spec.phi = qla::parse_angle(o.phase);
-    spec.varphi = o.varphi.empty() ? spec.phi : qla::parse_angle(o.varphi);
-  }
-  spec.form = o.form == "negctrl" ? qla::OracleForm::NegatedControls : qla::OracleForm::ExplicitX;
-  if (o.iterations < 0)
-    throw InvalidArgument("--iterations is " + std::to_string(o.iterations) + ", allowed 0 or more");
-  return spec;
+  std::optional<double> phi, varphi;
+  if (!o.phase.empty()) phi = qla::parse_angle(o.phase);
+  if (!o.varphi.empty()) varphi = qla::parse_angle(o.varphi);
+  return qla::register_spec(o.actions, o.mark, o.iterations, phi, varphi,
+                            o.form == "negctrl" ? qla::OracleForm::NegatedControls : qla::OracleForm::ExplicitX);
 }
 
 // A readable angle: a small pi fraction when it is one, else 12 significant digits.

@@ -17,6 +17,7 @@
 #include "circuit/error.hpp"
 #include "circuit/qasm/qasm.hpp"
 #include "simulator/executor.hpp"
+#include "simulator/run.hpp"
 #include "simulator/measure.hpp"
 #include "simulator/state_vector.hpp"
 #include "tools/commands.hpp"
@@ -48,95 +49,6 @@ void add_limit_options(CLI::App* cmd, qasm::Limits& limits) {
          "--max-file-mib", [&limits](std::size_t mib) { limits.max_file_bytes = mib << 20; },
          "Refuse input files larger than N MiB (default " + std::to_string(defaults.max_file_bytes >> 20) + ")")
       ->check(CLI::Range(std::size_t{1}, std::size_t{1} << 14));
-}
-
-// The circuit split into the part that runs before its final measurements and those measurements.
-struct Split {
-  Circuit body;
-  std::vector<std::pair<Qubit, int>> final_measures;  // qubit -> clbit, in order
-  bool dynamic = false;                               // body measures, resets or is conditioned
-  bool measures = false;                              // the circuit measures anywhere
-};
-
-Split split_final_measurements(const Circuit& c) {
-  std::size_t end = c.size();
-  while (end > 0) {
-    const Gate& g = c.ops()[end - 1];
-    if (g.condition) break;
-    if (g.kind != GateKind::Measure && g.kind != GateKind::Barrier) break;
-    --end;
-  }
-  Split s{Circuit(c.num_qubits(), c.num_clbits()), {}, false, false};
-  s.body.reserve(end);
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    const Gate& g = c.ops()[i];
-    if (g.kind == GateKind::Measure) s.measures = true;
-    if (i < end) {
-      s.body.append(g);
-      if (g.kind == GateKind::Measure || g.kind == GateKind::Reset || g.condition) s.dynamic = true;
-    } else if (g.kind == GateKind::Measure) {
-      for (std::size_t k = 0; k < g.targets.size(); ++k) s.final_measures.emplace_back(g.targets[k], g.clbits[k]);
-    }
-  }
-  s.body.add_global_phase(c.global_phase());
-  return s;
-}
-
-std::string bitstring(std::uint64_t index, int n) {
-  std::string s(static_cast<std::size_t>(n), '0');
-  for (int i = 0; i < n; ++i)
-    if ((index >> i) & 1U) s[static_cast<std::size_t>(n - 1 - i)] = '1';
-  return s;
-}
-
-std::string clbit_string(const std::vector<std::uint8_t>& bits) {
-  std::string s(bits.size(), '0');
-  for (std::size_t i = 0; i < bits.size(); ++i)
-    if (bits[i]) s[bits.size() - 1 - i] = '1';
-  return s;
-}
-
-// Counts of outcomes over `shots` runs. A circuit that never measures is sampled in the
-// computational basis of its qubits (bitstrings q[n-1]..q[0]); otherwise the keys are the
-// classical bits c[m-1]..c[0].
-std::map<std::string, std::uint64_t> sample_counts(const Circuit& c, const Split& s, const StateVector* state,
-                                                   std::uint64_t shots, Rng& rng) {
-  std::map<std::string, std::uint64_t> counts;
-  if (!s.dynamic) {
-    const std::vector<std::uint64_t> draws = sample(*state, shots, rng);
-    std::vector<std::uint8_t> bits(static_cast<std::size_t>(c.num_clbits()));
-    for (std::uint64_t idx : draws) {
-      if (!s.measures) {
-        ++counts[bitstring(idx, c.num_qubits())];
-        continue;
-      }
-      std::fill(bits.begin(), bits.end(), 0);
-      for (const auto& [q, b] : s.final_measures) bits[static_cast<std::size_t>(b)] = (idx >> q) & 1U;
-      ++counts[clbit_string(bits)];
-    }
-    return counts;
-  }
-  // Mid-circuit measurement, reset or if: run the whole circuit once per shot, starting each shot
-  // from the state reached by the unitary prefix.
-  std::size_t first_dynamic = 0;
-  while (first_dynamic < c.size()) {
-    const Gate& g = c.ops()[first_dynamic];
-    if (g.kind == GateKind::Measure || g.kind == GateKind::Reset || g.condition) break;
-    ++first_dynamic;
-  }
-  Circuit prefix(c.num_qubits()), rest(c.num_qubits(), c.num_clbits());
-  for (std::size_t i = 0; i < c.size(); ++i) (i < first_dynamic ? prefix : rest).append(c.ops()[i]);
-  rest.add_global_phase(c.global_phase());
-  const Executor ex;
-  StateVector start(c.num_qubits());
-  ex.run(prefix, start);
-  for (std::uint64_t shot = 0; shot < shots; ++shot) {
-    StateVector st = start;
-    std::vector<std::uint8_t> bits;
-    ex.run(rest, st, rng, bits);
-    ++counts[s.measures ? clbit_string(bits) : bitstring(sample(st, 1, rng).front(), c.num_qubits())];
-  }
-  return counts;
 }
 
 struct Entry {
@@ -183,27 +95,20 @@ void run_command(const RunOptions& o) {
   const std::string text = qasm::read_source(o.file, limits.max_file_bytes);
   const Circuit c = qasm::parse(text, o.file == "-" ? std::string("<stdin>") : o.file, limits);
   const int n = c.num_qubits();
-  const Split s = split_final_measurements(c);
-  if (o.statevector && s.dynamic)
+  const bool dynamic = is_dynamic(c);
+  if (o.statevector && dynamic)
     throw InvalidArgument("run: --statevector needs a circuit without mid-circuit measurement, reset or if ('" + o.file +
                           "' has them); use --shots");
-  std::uint64_t shots = o.shots;
-  if (s.dynamic && shots == 0) {
-    shots = 1024;
-    std::cerr << "qlasim: note: the circuit has mid-circuit measurement, reset or if; sampling " << shots
+  if (dynamic && o.shots == 0)
+    std::cerr << "qlasim: note: the circuit has mid-circuit measurement, reset or if; sampling " << kDefaultDynamicShots
               << " shots (set the number with --shots)\n";
-  }
   std::uint64_t seed = o.seed;
   if (!o.seed_given) seed = (static_cast<std::uint64_t>(std::random_device{}()) << 32) ^ std::random_device{}();
   Rng rng(seed);
-
-  std::optional<StateVector> state;
-  if (!s.dynamic) {
-    state.emplace(n);
-    Executor().run(s.body, *state);
-  }
-  std::map<std::string, std::uint64_t> counts;
-  if (shots > 0) counts = sample_counts(c, s, state ? &*state : nullptr, shots, rng);
+  const CircuitRun r = run_circuit(c, o.shots, rng);
+  const std::optional<StateVector>& state = r.state;
+  const std::uint64_t shots = r.shots;
+  const std::map<std::string, std::uint64_t>& counts = r.counts;
 
   const bool list_all = n <= kListAllUpTo;
   const std::size_t top = o.top != 0 ? o.top : (list_all ? 0 : 20);
@@ -247,7 +152,7 @@ void run_command(const RunOptions& o) {
     std::vector<std::pair<std::string, std::uint64_t>> rows(counts.begin(), counts.end());
     std::stable_sort(rows.begin(), rows.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
     const std::size_t shown = (top == 0) ? rows.size() : std::min(rows.size(), top);
-    const bool clbits = s.measures;
+    const bool clbits = r.measures;
     std::cout << "# " << shots << " shots; bitstrings are "
               << (clbits ? "c[" + std::to_string(c.num_clbits() - 1) + "]..c[0]"
                          : "q[" + std::to_string(n - 1) + "]..q[0]")
@@ -264,7 +169,7 @@ void run_command(const RunOptions& o) {
   const auto entries = select_states(*state, o.threshold, top, above);
   std::cout << "# " << n << " qubit" << (n == 1 ? "" : "s");
   if (n > 0) std::cout << "; bitstrings are q[" << n - 1 << "]..q[0]";
-  if (!s.final_measures.empty()) std::cout << "; probabilities before the final measurements";
+  if (r.has_final_measures) std::cout << "; probabilities before the final measurements";
   std::cout << '\n';
   const int width = std::max(n, 9);
   std::cout << std::left << std::setw(width) << "bitstring" << "  probability";

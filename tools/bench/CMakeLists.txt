@@ -2,3 +2,6 @@
 add_executable(bench_simulator bench_simulator.cpp)
 target_link_libraries(bench_simulator PRIVATE qlasim::options qlasim::simulator qlasim::qla benchmark::benchmark
                       OpenMP::OpenMP_CXX)
+# The C++ half of tools/bench/python-overhead (per-call cost of simulate() from Python).
+add_executable(bench_run_call bench_run_call.cpp)
+target_link_libraries(bench_run_call PRIVATE qlasim::options qlasim::simulator benchmark::benchmark)
