@@ -16,7 +16,8 @@ endif()
 qlasim_require(pybind11 pybind11-dev CONFIG)
 
 set(QLASIM_PYTHON_DIR ${PROJECT_BINARY_DIR}/python CACHE INTERNAL "Importable qlasim package in the build tree")
-pybind11_add_module(qlasim_python MODULE src/module.cpp src/circuit.cpp src/simulator.cpp src/qla.cpp)
+# NO_EXTRAS: no LTO (its serial link took minutes here and gains nothing for conversion code).
+pybind11_add_module(qlasim_python MODULE NO_EXTRAS src/module.cpp src/circuit.cpp src/simulator.cpp src/qla.cpp)
 target_link_libraries(qlasim_python PRIVATE qlasim::options qlasim::circuit qlasim::simulator qlasim::qla)
 set_target_properties(qlasim_python PROPERTIES OUTPUT_NAME _core LIBRARY_OUTPUT_DIRECTORY ${QLASIM_PYTHON_DIR}/qlasim)
 

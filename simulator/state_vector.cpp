@@ -31,7 +31,10 @@ Amp* allocate(int n, const Parallel& parallel) {
   if (n < 0) throw InvalidArgument("StateVector: num_qubits is " + std::to_string(n) + ", allowed 0.." +
                                    std::to_string(StateVector::kMaxQubits));
   const std::uint64_t need = StateVector::bytes_needed(n);
-  const std::uint64_t avail = StateVector::bytes_available();
+  // Reading /proc/meminfo costs more than a small register's whole run: below 64 MiB the check is
+  // skipped (a failed allocation is still reported below).
+  constexpr std::uint64_t kCheckFrom = std::uint64_t{1} << 26;
+  const std::uint64_t avail = (need >= kCheckFrom || n > StateVector::kMaxQubits) ? StateVector::bytes_available() : 0;
   if (n > StateVector::kMaxQubits)
     throw ResourceLimit("StateVector: " + std::to_string(n) + " qubits need " + human_bytes(need) + ", " +
                         (avail != 0 ? human_bytes(avail) : std::string("an unknown amount")) +

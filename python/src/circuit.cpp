@@ -64,13 +64,6 @@ std::string gate_repr(const Gate& g) {
   return s + ")";
 }
 
-// Iterates over a circuit's gates by index, handing out copies (safe if the circuit grows meanwhile).
-struct GateIterator {
-  py::object owner;
-  const Circuit* circuit;
-  std::size_t next = 0;
-};
-
 Eigen::MatrixXcd to_matrix(const py::array_t<std::complex<double>, py::array::forcecast>& a) {
   if (a.ndim() != 2) throw InvalidArgument("unitary: matrix has " + std::to_string(a.ndim()) + " dimensions, allowed 2");
   Eigen::MatrixXcd m(a.shape(0), a.shape(1));
@@ -102,15 +95,8 @@ void bind_circuit(py::module_& m) {
       }, "None, or (first, size, value): runs only if clbits [first, first+size) read value")
       .def_property_readonly("matrix", &matrix_of, "The dense matrix of a 'unitary' gate (a copy), else None")
       .def_property_readonly("is_unitary", &Gate::is_unitary)
-      .def("__eq__", [](const Gate& a, const Gate& b) { return a == b; })
+      .def("__eq__", [](const Gate& a, const Gate& b) { return a == b; }, py::is_operator())
       .def("__repr__", &gate_repr);
-
-  py::class_<GateIterator>(m, "_GateIterator")
-      .def("__iter__", [](GateIterator& it) -> GateIterator& { return it; }, py::return_value_policy::reference_internal)
-      .def("__next__", [](GateIterator& it) {
-        if (it.next >= it.circuit->size()) throw py::stop_iteration();
-        return it.circuit->ops()[it.next++];
-      });
 
   Cls c(m, "Circuit",
         "A quantum circuit: a qubit count, a classical bit count, a global phase and ordered operations.\n"
@@ -127,14 +113,15 @@ void bind_circuit(py::module_& m) {
       .def("add_global_phase", [](Circuit& self, double phase) -> Circuit& { self.add_global_phase(phase); return self; },
            py::arg("phase"), kSelf)
       .def("__len__", &Circuit::size)
-      .def("__iter__", [](py::object self) { return GateIterator{self, &self.cast<const Circuit&>(), 0}; })
+      .def("__iter__", [](const Circuit& self) { return py::iter(py::cast(self.ops(), py::return_value_policy::copy)); },
+           "Iterates over copies of the gates as they are now (a snapshot)")
       .def("__getitem__", [](const Circuit& self, long long i) {
         const auto n = static_cast<long long>(self.size());
         if (i < 0) i += n;
         if (i < 0 || i >= n) throw py::index_error("gate index out of range");
         return self.ops()[static_cast<std::size_t>(i)];
       })
-      .def("__eq__", [](const Circuit& a, const Circuit& b) { return a == b; })
+      .def("__eq__", [](const Circuit& a, const Circuit& b) { return a == b; }, py::is_operator())
       .def("__copy__", [](const Circuit& self) { return Circuit(self); })
       .def("__deepcopy__", [](const Circuit& self, py::dict) { return Circuit(self); }, py::arg("memo"))
       .def("copy", [](const Circuit& self) { return Circuit(self); })

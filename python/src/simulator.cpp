@@ -2,6 +2,7 @@
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
+#include <climits>
 #include <random>
 #include <string>
 
@@ -52,13 +53,13 @@ struct SimResult {
 void bind_simulator(py::module_& m) {
   py::class_<StateVector, StatePtr>(m, "StateVector",
                                     "2^n complex amplitudes; qubit 0 is the least significant bit of a basis index.")
-      .def(py::init([](py::handle n) { return std::make_shared<StateVector>(to_int(n, "num_qubits", 0, StateVector::kMaxQubits)); }),
+      .def(py::init([](py::handle n) { return std::make_shared<StateVector>(to_int(n, "num_qubits", INT_MIN, INT_MAX)); }),
            py::arg("num_qubits"), "|0...0> on n qubits; ResourceLimit if it does not fit in memory")
       .def_property_readonly("num_qubits", &StateVector::num_qubits)
       .def("__len__", &StateVector::size)
       .def("amplitudes", [](py::object self, bool copy) -> py::array {
         const StatePtr& s = self.cast<const StatePtr&>();
-        if (copy) return amplitudes_view(s, py::none()).attr("copy")();
+        if (copy) return py::array_t<std::complex<double>>(static_cast<py::ssize_t>(s->size()), s->data());  // copies
         return amplitudes_view(s, self);
       }, py::arg("copy") = false,
            "complex128 array of the amplitudes: a writable view of the state's memory (no copy; it keeps the state\n"
@@ -104,11 +105,17 @@ void bind_simulator(py::module_& m) {
 
   m.def("simulate", [](const Circuit& c, py::object shots, py::object seed) {
     const std::uint64_t n_shots = shots.is_none() ? 0 : to_u64(shots, "shots", 1, kMaxShots);
-    Rng rng(seed_from(seed));
     const bool dynamic = is_dynamic(c);
     const std::uint64_t reruns = dynamic ? (n_shots ? n_shots : kDefaultDynamicShots) : 1;
-    CircuitRun run = call_interruptible(is_long(c.num_qubits(), c.size(), reruns),
-                                        [&](const CancelCheck& cancel) { return run_circuit(c, n_shots, rng, cancel); });
+    // A unitary run without shots draws nothing: skip seeding a generator (most of a tiny call's cost).
+    const bool draws = dynamic || n_shots > 0;
+    std::optional<Rng> rng;
+    if (draws) rng.emplace(seed_from(seed));
+    else if (!seed.is_none()) to_u64(seed, "seed", 0, UINT64_MAX);  // still validated
+    static thread_local Rng unused(0);
+    CircuitRun run = call_interruptible(is_long(c.num_qubits(), c.size(), reruns), [&](const CancelCheck& cancel) {
+      return run_circuit(c, n_shots, draws ? *rng : unused, cancel);
+    });
     SimResult r;
     r.num_qubits = run.num_qubits;
     r.num_clbits = run.num_clbits;

@@ -28,9 +28,14 @@ def test_gates_are_copies():
     it = iter(c)
     c.x(1)  # growing the circuit while a gate and an iterator are held
     assert g.name == "h" and g.targets == [0]
-    assert [x.name for x in it] == ["h", "x"]
+    assert [x.name for x in it] == ["h"]  # a snapshot of the gates when iteration began
     with pytest.raises(AttributeError):
         g.targets = [1]
+    listed = list(c)
+    for _ in range(1000):  # reallocates the circuit's storage many times over
+        c.z(0)
+    del c
+    assert [x.name for x in listed] == ["h", "x"] and listed[1].targets == [1]
 
 
 def test_qasm_round_trip_and_counts(tmp_path):
@@ -71,3 +76,9 @@ def test_unitary_gate_and_matrix_copy():
     got[0, 0] = 5  # a copy: the circuit is unchanged
     assert np.array_equal(c[0].matrix, m)
     assert np.allclose(qlasim.simulate(c).probabilities, [0, 1])
+
+
+def test_equality():
+    a, b = qlasim.Circuit(2).h(0).cx(0, 1), qlasim.Circuit(2).h(0).cx(0, 1)
+    assert a == b and a[0] == b[0] and a != qlasim.Circuit(2).h(0)
+    assert (a == 5) is False and (a[0] == "h") is False

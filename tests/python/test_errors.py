@@ -16,7 +16,7 @@ def test_bad_arguments_are_value_errors():
         qlasim.simulate(qlasim.Circuit(1), seed=-1)
     with pytest.raises(ValueError, match="basis"):
         qlasim.Circuit(1).decompose("nope")
-    with pytest.raises(ValueError, match="measures or resets"):
+    with pytest.raises(ValueError, match="inverse: the circuit measures, resets or is classically conditioned"):
         qlasim.Circuit(1, 1).measure(0, 0).inverse()
     with pytest.raises(TypeError):
         qlasim.simulate(qlasim.Circuit(1), shots="3")

@@ -11,12 +11,20 @@ import tracemalloc
 import qlasim
 
 
-def long_circuit(n=18, layers=60):
+def layers(n, count):
     c = qlasim.Circuit(n)
-    for _ in range(layers):
+    for _ in range(count):
         for q in range(n):
             c.h(q)
     return c
+
+
+def long_circuit(n=18, seconds=0.4):
+    """H layers on n qubits, as many as this machine runs in about `seconds` (it is shared and noisy)."""
+    t0 = time.perf_counter()
+    qlasim.simulate(layers(n, 4))
+    per_layer = (time.perf_counter() - t0) / 4
+    return layers(n, max(4, int(seconds / per_layer)))
 
 
 def test_simulate_releases_the_gil():
@@ -70,13 +78,13 @@ def test_ctrl_c_interrupts_simulate_and_learn():
             except KeyboardInterrupt:
                 print("interrupted after %.1f s" % (time.perf_counter() - t0))
         r = qlasim.simulate(qlasim.Circuit(2).h(0).cx(0, 1))
-        print("after", list(r.probabilities))
+        print("after", [round(float(x), 12) for x in r.probabilities])
     """)
     assert p.returncode == 0, p.stderr
     lines = p.stdout.splitlines()
     assert len(lines) == 3 and lines[0].startswith("interrupted") and lines[1].startswith("interrupted"), p.stdout
     assert all(float(line.split()[2]) < 5 for line in lines[:2]), p.stdout
-    assert lines[2] == "after [0.4999999999999999, 0.0, 0.0, 0.4999999999999999]" or lines[2].startswith("after [0.4999"), p.stdout
+    assert lines[2] == "after [0.5, 0.0, 0.0, 0.5]", p.stdout
 
 
 def rss_kib():
@@ -96,13 +104,16 @@ def test_no_leak_over_100k_calls():
             list(c)
 
     calls(10_000)  # warm up allocator pools
-    tracemalloc.start()
-    before_py = tracemalloc.get_traced_memory()[0]
     before = rss_kib()
     calls(100_000)
     grown = rss_kib() - before
+    # one leaked StateVector (64 bytes), Result, array or Gate per call would be over 6 MiB
+    assert grown < 2048, f"RSS grew by {grown} KiB over 1e5 calls"
+    # Python objects, traced (tracemalloc slows every allocation down, hence fewer calls)
+    tracemalloc.start()
+    calls(1_000)
+    before_py = tracemalloc.get_traced_memory()[0]
+    calls(10_000)
     grown_py = tracemalloc.get_traced_memory()[0] - before_py
     tracemalloc.stop()
-    # one leaked StateVector, Result or array per call would be over 10 MiB
-    assert grown < 2048, f"RSS grew by {grown} KiB over 1e5 calls"
-    assert grown_py < 100_000, f"Python heap grew by {grown_py} bytes over 1e5 calls"
+    assert grown_py < 10_000, f"Python heap grew by {grown_py} bytes over 1e4 calls"
