@@ -39,6 +39,25 @@ void Agent::load_state(StateReader& r) {
   counters_.update_depth = r.u64();
 }
 
+std::string_view reading_name(QlaReading r) noexcept {
+  switch (r) {
+    case QlaReading::Paper: return "paper";
+    case QlaReading::Freeze: return "freeze";
+    case QlaReading::Fresh: return "fresh";
+    case QlaReading::SkipReplay: return "skip-replay";
+  }
+  return "paper";
+}
+
+std::vector<std::string> reading_names() { return {"paper", "freeze", "fresh", "skip-replay"}; }
+
+QlaReading parse_reading(std::string_view name) {
+  const auto names = reading_names();
+  for (std::size_t i = 0; i < names.size(); ++i)
+    if (name == names[i]) return static_cast<QlaReading>(i);
+  throw InvalidArgument("qla reading is '" + std::string(name) + "', allowed paper, freeze, fresh, skip-replay");
+}
+
 namespace {
 
 void save_table(StateWriter& w, const std::vector<double>& t) {
@@ -114,22 +133,89 @@ class RegisterAgent : public Agent {
   RegisterBank bank_;
 };
 
-// The paper's QLA: TD(0) on V, then L = int(k (r + V(s'))) plain Grover iterations, capped at L_max.
+// The paper's QLA: TD(0) on V, then L = int(k (r + V(s'))) plain Grover iterations, capped at
+// L_max, under one of the readings of QlaReading (agents.hpp).
 class QlaAgent final : public RegisterAgent {
  public:
   QlaAgent(const Gridworld& w, const AgentSettings& st)
-      : RegisterAgent(w, st), lmax_(grover_lmax(static_cast<std::uint64_t>(w.num_actions()))) {}
+      : RegisterAgent(w, st), lmax_(grover_lmax(static_cast<std::uint64_t>(w.num_actions()))),
+        theta_(std::asin(1.0 / std::sqrt(static_cast<double>(w.num_actions())))),
+        given_(static_cast<std::size_t>(w.num_states() * w.num_actions()), 0),
+        frozen_(static_cast<std::size_t>(w.num_states()), 0) {}
   std::string_view name() const noexcept override { return "qla"; }
   int step(int s, int a, const Transition& t, Rng& rng) override {
-    double& vs = v_[static_cast<std::size_t>(s)];
-    vs += st_.alpha * (t.reward + st_.gamma * value(t) - vs);
-    const long long L = std::min<long long>(robust_floor(st_.k * (t.reward + value(t))), lmax_);
-    if (L >= 1) apply(s, UpdateKey{static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(L), false, 0, 0});
+    if (st_.reading == QlaReading::SkipReplay)
+      episode_.push_back(t.done ? Step{s, a, t.reward, -1} : Step{s, a, t.reward, t.next});
+    else
+      learn(s, a, t.reward, t.done ? -1 : t.next);
     return t.done ? 0 : select(t.next, rng);
+  }
+  void end_episode() override {
+    for (auto it = episode_.rbegin(); it != episode_.rend(); ++it)
+      learn(it->s, it->a, it->reward, it->next);
+    episode_.clear();
+  }
+  void save_state(StateWriter& w) const override {
+    RegisterAgent::save_state(w);
+    w.u64(static_cast<std::uint64_t>(st_.reading));
+    w.u64(given_.size());
+    for (std::uint64_t g : given_) w.u64(g);
+    for (std::uint8_t f : frozen_) w.u64(f);
+    w.u64(episode_.size());  // 0 at an episode boundary, where checkpoints are taken
+  }
+  void load_state(StateReader& r) override {
+    RegisterAgent::load_state(r);
+    r.expect(static_cast<std::uint64_t>(st_.reading), "qla reading");
+    r.expect(given_.size(), "qla iteration table size");
+    for (std::uint64_t& g : given_) g = r.u64();
+    for (std::uint8_t& f : frozen_) {
+      const std::uint64_t v = r.u64();
+      if (v > 1) r.fail("a frozen flag is " + std::to_string(v) + ", allowed 0 or 1");
+      f = static_cast<std::uint8_t>(v);
+    }
+    r.expect(0, "qla pending replay length");
   }
 
  private:
+  struct Step {
+    int s, a;
+    double reward;
+    int next;  // -1: the goal
+  };
+  // next < 0: the goal (V = 0). L reads V(s') after the TD update (for a blocked move s' = s).
+  void learn(int s, int a, double reward, int next) {
+    auto v_next = [&] { return next < 0 ? 0.0 : v_[static_cast<std::size_t>(next)]; };
+    double& vs = v_[static_cast<std::size_t>(s)];
+    vs += st_.alpha * (reward + st_.gamma * v_next() - vs);
+    const long long L = std::min<long long>(robust_floor(st_.k * (reward + v_next())), lmax_);
+    if (L < 1) return;
+    const UpdateKey key{static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(L), false, 0, 0};
+    switch (st_.reading) {
+      case QlaReading::Paper:
+        break;
+      case QlaReading::Freeze: {
+        if (frozen_[static_cast<std::size_t>(s)]) return;
+        std::uint64_t& g = given_[static_cast<std::size_t>(s * world_.num_actions() + a)];
+        g += static_cast<std::uint64_t>(L);
+        if (g >= static_cast<std::uint64_t>(lmax_)) frozen_[static_cast<std::size_t>(s)] = 1;
+        break;
+      }
+      case QlaReading::Fresh:
+        counters_.gates += bank_.reprepare(s);
+        break;
+      case QlaReading::SkipReplay:
+        // arccos |<a|psi>| <= theta / 2: already close enough to |a> (the modulus: a global phase is not observable)
+        if (std::acos(std::min(1.0, std::sqrt(bank_.probability(s, a)))) <= theta_ / 2 + 1e-9) return;
+        break;
+    }
+    apply(s, key);
+  }
+
   int lmax_;
+  double theta_;
+  std::vector<std::uint64_t> given_;   // freeze: iterations given to each (state, action)
+  std::vector<std::uint8_t> frozen_;   // freeze: 1 once the state's register is frozen
+  std::vector<Step> episode_;          // skip-replay: this episode's transitions
 };
 
 // qla-phase: at most one phase-generalised iteration per step, its phases set by the TD error

@@ -20,6 +20,23 @@ class StateReader;
 
 enum class MeasureMode { Probabilities, Shots };
 
+// How `qla` reads the paper's update rule (docs/qla.md, "Readings"). All of them run the same
+// compiled Grover iterations on the simulator; they differ in when an update runs and on what.
+//   paper:       as written: L = int(k (r + V(s'))) iterations, accumulating on the register;
+//   freeze:      as paper, but a register is frozen for good (no more updates) once any of its
+//                actions has received L_max iterations in all (LauraGentini/QRL);
+//   fresh:       every update re-prepares the register (H on |0..0>) and then applies the L
+//                iterations, so the register holds only the latest update (jiangzz-lab/GroverQLearning);
+//   skip-replay: no learning during an episode; after it ends its transitions are replayed
+//                backward (TD update, then L iterations), skipping an update when the register is
+//                already within theta/2 of |a>: arccos |<a|psi>| <= theta/2 (jordi1215/QRL).
+enum class QlaReading { Paper, Freeze, Fresh, SkipReplay };
+std::string_view reading_name(QlaReading r) noexcept;
+// The names --reading accepts, in enum order.
+std::vector<std::string> reading_names();
+// Throws InvalidArgument naming the value and the allowed names.
+QlaReading parse_reading(std::string_view name);
+
 // L_max = floor(pi / (4 theta) - 1/2) with sin(theta) = 1/sqrt(actions), computed with a
 // tolerance: in double precision the bracket is 0.9999999999999998 for 4 actions, and a plain
 // floor would give 0 (nothing would ever be learned).
@@ -34,6 +51,7 @@ struct AgentSettings {
   double k = 0.015;        // qla: L = int(k (r + V(s'))); qla-phase: phase = k delta (radians)
   double max_phase = 3.141592653589793;  // qla-phase: largest phase of one update (radians)
   MeasureMode measure = MeasureMode::Probabilities;
+  QlaReading reading = QlaReading::Paper;  // qla only
   bool keep_history = false;  // keep every register's update sequence (for --dump-circuits)
 };
 
@@ -54,6 +72,8 @@ class Agent {
   virtual int begin_episode(int s, Rng& rng) = 0;
   // Learns from (s, a, t) and returns the action to take in t.next (ignored when t.done).
   virtual int step(int s, int a, const Transition& t, Rng& rng) = 0;
+  // Called once after every episode (goal reached or step cap), before the greedy check.
+  virtual void end_episode() {}
   // The greedy policy used for convergence: most probable action (registers) or argmax Q.
   virtual int greedy(int s) const = 0;
   // The registers of a register-based agent, nullptr otherwise.

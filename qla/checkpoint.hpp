@@ -12,7 +12,7 @@
 
 namespace qlasim::qla {
 
-inline constexpr std::uint64_t kCheckpointVersion = 1;
+inline constexpr std::uint64_t kCheckpointVersion = 2;  // 2: qla readings (reading, iteration table, frozen flags)
 
 std::uint64_t fnv1a64(std::string_view bytes) noexcept;
 

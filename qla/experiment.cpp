@@ -46,6 +46,7 @@ AgentSettings settings_for(const std::string& name, const ExperimentConfig& cfg)
   if (cfg.max_phase) st.max_phase = *cfg.max_phase;
   st.gamma = cfg.gamma;
   st.measure = cfg.measure;
+  st.reading = cfg.reading;
   st.keep_history = cfg.keep_history;
   return st;
 }
@@ -101,6 +102,7 @@ std::string describe_run(const ExperimentConfig& cfg, const Gridworld& world, co
       << "max-phase=" << g17(st.max_phase) << "\n" << a
       << "measure=" << (st.measure == MeasureMode::Shots ? "shots" : "probabilities") << "\n" << a
       << "register history (--dump-circuits)=" << (st.keep_history ? "kept" : "not kept") << "\n";
+    if (cfg.agents[i] == "qla") d << a << "reading=" << reading_name(st.reading) << "\n";
   }
   return d.str();
 }
@@ -225,6 +227,7 @@ bool run_one(RunResult& r, const std::string& agent_name, const AgentSettings& s
       s = t.next;
       a = next;
     }
+    agent->end_episode();
     rec.iterations = agent->counters().iterations - before.iterations;
     rec.gates = agent->counters().gates - before.gates;
     r.episodes.push_back(rec);
@@ -497,15 +500,34 @@ std::string to_csv(const ExperimentResult& res) {
 
 std::string to_json(const ExperimentResult& res) {
   nlohmann::ordered_json j;
+  auto number = [](const auto& v) { return v ? nlohmann::ordered_json(*v) : nlohmann::ordered_json(); };
   j["map"] = res.map;
   j["optimal_steps"] = res.optimal_steps;
+  j["episodes"] = res.episodes;
+  j["first_seed"] = res.runs.empty() ? 0 : res.runs.front().seed;
+  j["seeds"] = res.agents.empty() ? 0 : res.agents.front().per_seed.size();
   j["agents"] = nlohmann::ordered_json::object();
   for (const auto& a : res.agents) {
     nlohmann::ordered_json per_seed = nlohmann::ordered_json::array();
     for (const auto& c : a.per_seed) per_seed.push_back(c ? nlohmann::ordered_json(*c) : nlohmann::ordered_json());
     nlohmann::ordered_json x;
-    x["episodes_to_converge"]["median"] = a.median ? nlohmann::ordered_json(*a.median) : nlohmann::ordered_json();
+    x["episodes_to_converge"]["median"] = number(a.median);
     x["episodes_to_converge"]["per_seed"] = per_seed;
+    x["episodes_to_converge"]["converged"] = a.converged_seeds;
+    x["episodes_to_converge"]["q1"] = number(a.q1);
+    x["episodes_to_converge"]["q3"] = number(a.q3);
+    x["episodes_to_converge"]["min"] = number(a.min);
+    x["episodes_to_converge"]["max"] = number(a.max);
+    auto& st = x["settings"];
+    st["alpha"] = a.settings.alpha;
+    st["gamma"] = a.settings.gamma;
+    if (is_register_agent(a.agent)) {
+      st["k"] = a.settings.k;
+      if (a.agent == "qla") st["reading"] = reading_name(a.settings.reading);
+      else st["max_phase"] = a.settings.max_phase;
+    } else {
+      st["epsilon"] = a.settings.epsilon;
+    }
     x["final_steps_mean"] = a.final_steps_mean;
     x["grover_iterations"] = a.grover_iterations;
     x["gates_executed"] = a.gates_executed;
@@ -545,6 +567,7 @@ std::string to_table(const ExperimentResult& res) {
     if (is_register_agent(a.agent)) {
       o << ", k " << a.settings.k;
       if (a.agent != "qla") o << ", max phase " << a.settings.max_phase;
+      else o << ", reading " << reading_name(a.settings.reading);
       o << "; " << a.updates << " updates";
       if (a.largest.state >= 0)
         o << "; largest register circuit: cell (" << a.largest.state / res.cols << "," << a.largest.state % res.cols

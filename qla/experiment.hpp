@@ -26,6 +26,7 @@ struct ExperimentConfig {
   double gamma = 0.99;
   int actions = 4;
   MeasureMode measure = MeasureMode::Probabilities;
+  QlaReading reading = QlaReading::Paper;   // qla only (agents.hpp)
   int max_steps = 10000;                    // step cap per episode
   int threads = 0;                          // 0: hardware concurrency
   bool keep_history = false;                // keep register histories (for dump_circuits)

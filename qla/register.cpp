@@ -32,6 +32,7 @@ RegisterBank::RegisterBank(int num_states, int num_actions, bool keep_history)
       work_(num_qubits_, Parallel::serial()) {
   if (num_states < 1)
     throw InvalidArgument("RegisterBank: num_states is " + std::to_string(num_states) + ", allowed at least 1");
+  prep_program_ = std::make_shared<const CompiledCircuit>(prep_);
   prep_gates_ = gate_count(prep_);
   prep_depth_ = depth(prep_);
   // Every register is prepared by running the preparation circuit; they are all equal, so it runs once.
@@ -82,6 +83,16 @@ std::uint64_t RegisterBank::apply(int s, std::uint32_t id) {
   inf.depth += u.depth;  // every update starts and ends with a full layer, so depths add
   if (keep_history_) history_[static_cast<std::size_t>(s)].push_back(id);
   return u.gates;
+}
+
+std::uint64_t RegisterBank::reprepare(int s) {
+  Amp* amps = bank_.data() + static_cast<std::size_t>(s) * dim_;
+  std::fill(amps, amps + dim_, Amp(0.0, 0.0));
+  amps[0] = Amp(1.0, 0.0);
+  prep_program_->run(amps);
+  info_[static_cast<std::size_t>(s)] = RegisterInfo{0, 0, prep_gates_, prep_depth_};
+  if (keep_history_) history_[static_cast<std::size_t>(s)].clear();
+  return prep_gates_;
 }
 
 double RegisterBank::probability(int s, int a) const noexcept {

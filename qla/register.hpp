@@ -83,6 +83,9 @@ class RegisterBank {
   // Runs the gates of update `id` on state s's register and appends it to its circuit. Returns the
   // number of gates executed.
   std::uint64_t apply(int s, std::uint32_t id);
+  // Re-prepares state s's register: |0..0>, then the preparation circuit's gates; its accumulated
+  // circuit becomes the preparation alone. Returns the number of gates executed.
+  std::uint64_t reprepare(int s);
 
   // Measurement probabilities |C_a|^2 of state s's register, for a < num_actions() (basis states
   // past num_actions, when actions is not a power of two, are never selected).
@@ -115,6 +118,7 @@ class RegisterBank {
   bool keep_history_;
   Executor exec_;
   Circuit prep_;
+  std::shared_ptr<const CompiledCircuit> prep_program_;
   std::uint64_t prep_gates_ = 0, prep_depth_ = 0;
   std::vector<Amp> bank_;
   std::vector<RegisterInfo> info_;

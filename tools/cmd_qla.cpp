@@ -21,6 +21,7 @@ struct LearnOptions {
   qla::ExperimentConfig cfg;
   double k = 0, alpha = 0, epsilon = 0, max_phase = 0;
   std::string measure = "probabilities";
+  std::string reading = "paper";
   std::string out = "out/learn";
   std::string dump;
   bool json = false;
@@ -104,6 +105,7 @@ void run_learn(const LearnOptions& o, const CLI::App& cmd) {
   if (cmd.count("--epsilon")) cfg.epsilon = o.epsilon;
   if (cmd.count("--max-phase")) cfg.max_phase = o.max_phase;
   cfg.measure = o.measure == "shots" ? qla::MeasureMode::Shots : qla::MeasureMode::Probabilities;
+  cfg.reading = qla::parse_reading(o.reading);
   qla::CheckpointOptions ck;
   ck.dir = o.resume.empty() ? o.checkpoint : o.resume;
   ck.resume = !o.resume.empty();
@@ -171,6 +173,13 @@ void add_qla_commands(CLI::App& app) {
                   "|0..0> and measure once; slower, same distribution)")
       ->capture_default_str()
       ->check(CLI::IsMember({"probabilities", "shots"}));
+  cmd->add_option("--reading", opts->reading,
+                  "qla: how the paper's rule is read: paper (as written), freeze (a register stops learning once "
+                  "an action has L_max iterations), fresh (each update re-prepares the register, then L "
+                  "iterations), skip-replay (updates replayed backward after each episode, skipped within "
+                  "theta/2 of the target). See docs/qla.md")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"paper", "freeze", "fresh", "skip-replay"}));
   cmd->add_option("--max-steps", opts->cfg.max_steps, "Step cap per episode")
       ->capture_default_str()
       ->check(CLI::Range(1, 100'000'000));

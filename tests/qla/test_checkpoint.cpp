@@ -96,6 +96,37 @@ TEST(Checkpoint, RunsInSlicesEqualTheRunLeftAloneForEveryAgent) {
   }
 }
 
+TEST(Checkpoint, EveryQlaReadingResumesToTheRunLeftAlone) {
+  // k 0.2 makes updates happen on open13 within a few episodes, so the frozen flags, the iteration
+  // table and the re-prepared registers are in the checkpoints.
+  for (const auto& name : reading_names()) {
+    SCOPED_TRACE(name);
+    ExperimentConfig cfg = config({"qla"}, 8);
+    cfg.reading = parse_reading(name);
+    cfg.k = 0.2;
+    cfg.max_steps = 400;
+    const ExperimentResult straight = run_experiment(cfg);
+    ASSERT_GT(straight.runs.front().totals.updates, 0u);
+    const fs::path dir = fresh_dir("reading-" + name);
+    int stops = 0;
+    expect_same(straight, run_in_slices(cfg, dir, 3, 2, stops));
+    EXPECT_EQ(stops, 2);
+    // The reading is part of the run: resuming under another one is refused, naming it.
+    ExperimentConfig other = cfg;
+    other.reading = cfg.reading == QlaReading::Paper ? QlaReading::Freeze : QlaReading::Paper;
+    CheckpointOptions ck;
+    ck.dir = dir.string();
+    ck.resume = true;
+    try {
+      run_experiment(other, {}, {}, ck);
+      ADD_FAILURE() << "resumed under another reading";
+    } catch (const InvalidArgument& e) {
+      EXPECT_NE(std::string(e.what()).find("qla reading is " + name + " there"), std::string::npos) << e.what();
+    }
+    fs::remove_all(dir);
+  }
+}
+
 TEST(Checkpoint, ShotsAndKeptHistoriesResumeToo) {
   // --measure shots re-runs each register's history, and --dump-circuits keeps it: both must
   // survive a checkpoint (the histories are part of it).

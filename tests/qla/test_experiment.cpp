@@ -121,21 +121,30 @@ TEST(Experiment, CsvShape) {
 TEST(Experiment, JsonShape) {
   const ExperimentResult r = run_experiment(small({"qla", "td"}, 10, 3));
   const auto j = nlohmann::json::parse(to_json(r));
-  EXPECT_EQ(j.size(), 3u);
+  EXPECT_EQ(j.size(), 6u);
   EXPECT_EQ(j.at("map"), "open13");
   EXPECT_EQ(j.at("optimal_steps"), 20);
+  EXPECT_EQ(j.at("episodes"), 10);
+  EXPECT_EQ(j.at("first_seed"), 7);
+  EXPECT_EQ(j.at("seeds"), 3);
   ASSERT_EQ(j.at("agents").size(), 2u);
   for (const char* name : {"qla", "td"}) {
     const auto& a = j.at("agents").at(name);
-    EXPECT_EQ(a.size(), 5u);
+    EXPECT_EQ(a.size(), 6u);
     const auto& e = a.at("episodes_to_converge");
-    EXPECT_EQ(e.size(), 2u);
-    EXPECT_TRUE(e.at("median").is_null() || e.at("median").is_number());
+    EXPECT_EQ(e.size(), 7u);
+    for (const char* k : {"median", "q1", "q3", "min", "max"})
+      EXPECT_TRUE(e.at(k).is_null() || e.at(k).is_number()) << k;
+    EXPECT_EQ(e.at("converged"), 0);
     ASSERT_EQ(e.at("per_seed").size(), 3u);
     for (const auto& v : e.at("per_seed")) EXPECT_TRUE(v.is_null() || v.is_number_integer());
     for (const char* k : {"final_steps_mean", "grover_iterations", "gates_executed", "wall_seconds"})
       EXPECT_TRUE(a.at(k).is_number()) << k;
+    EXPECT_EQ(a.at("settings").at("gamma"), 0.99);
   }
+  EXPECT_EQ(j["agents"]["qla"]["settings"]["alpha"], 0.06);
+  EXPECT_EQ(j["agents"]["qla"]["settings"]["reading"], "paper");
+  EXPECT_EQ(j["agents"]["td"]["settings"]["epsilon"], 0.01);
   // 10 episodes are far too few for anything to converge on open13: nulls, and a null median.
   EXPECT_TRUE(j["agents"]["td"]["episodes_to_converge"]["median"].is_null());
 }

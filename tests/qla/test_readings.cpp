@@ -1,0 +1,130 @@
+// The readings of the literal qla rule (--reading): each one's defining behaviour on a corridor
+// S . G small enough to follow by hand. With alpha 1 and k 1, the move 1 -> G sets V(1) = 100 and
+// L = min(int(100), L_max) = 1; the blocked move "up" in cell 1 then gives V(1) = -1 + 0.99 * 100
+// = 98 and L = int(-1 + 98) -> 1 on "up". Every register change runs compiled gates.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "circuit/error.hpp"
+#include "qla/agents.hpp"
+#include "qla/experiment.hpp"
+
+using namespace qlasim;
+using namespace qlasim::qla;
+
+namespace {
+
+constexpr int kUp = 0, kLeft = 2, kRight = 3;
+
+struct Corridor {
+  Gridworld world = Gridworld::parse("S.G\n", "corridor");
+  Rng rng{5};
+  std::unique_ptr<Agent> agent;
+  explicit Corridor(QlaReading reading) {
+    AgentSettings st = default_settings("qla");
+    st.alpha = 1.0;
+    st.k = 1.0;
+    st.reading = reading;
+    agent = make_agent("qla", world, st);
+  }
+  void move(int s, int a) { agent->step(s, a, world.step(s, a), rng); }
+  double p(int s, int a) const { return agent->registers()->probability(s, a); }
+  std::uint64_t updates() const { return agent->counters().updates; }
+};
+
+constexpr double kTol = 1e-12;
+
+}  // namespace
+
+TEST(Readings, NamesRoundTripAndBadNamesAreRefused) {
+  for (const auto& n : reading_names()) EXPECT_EQ(reading_name(parse_reading(n)), n);
+  try {
+    parse_reading("frozen");
+    ADD_FAILURE() << "no error";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("'frozen'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("skip-replay"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Readings, PaperAccumulatesSoASecondIterationUndoesTheFirst) {
+  Corridor c(QlaReading::Paper);
+  c.move(1, kRight);
+  EXPECT_NEAR(c.p(1, kRight), 1.0, kTol);
+  c.move(1, kRight);  // the same reinforcement again over-rotates: back to 1/4
+  EXPECT_NEAR(c.p(1, kRight), 0.25, kTol);
+  c.move(1, kUp);
+  EXPECT_EQ(c.updates(), 3u);
+  EXPECT_EQ(c.agent->registers()->info(1).iterations, 3u);
+}
+
+TEST(Readings, FreezeStopsARegisterOnceAnActionHasLmaxIterations) {
+  Corridor c(QlaReading::Freeze);
+  c.move(1, kRight);
+  EXPECT_NEAR(c.p(1, kRight), 1.0, kTol);
+  c.move(1, kRight);  // frozen: neither the same action ...
+  c.move(1, kUp);     // ... nor another one changes it
+  EXPECT_NEAR(c.p(1, kRight), 1.0, kTol);
+  EXPECT_EQ(c.updates(), 1u);
+  EXPECT_EQ(c.agent->greedy(1), kRight);
+}
+
+TEST(Readings, FreshReplacesTheRegisterByTheLatestUpdateAlone) {
+  Corridor c(QlaReading::Fresh);
+  c.move(1, kRight);
+  EXPECT_NEAR(c.p(1, kRight), 1.0, kTol);
+  c.move(1, kUp);  // re-prepared, then one iteration on "up": deterministic on up
+  EXPECT_NEAR(c.p(1, kUp), 1.0, kTol);
+  EXPECT_EQ(c.updates(), 2u);
+  // Its accumulated circuit is the preparation plus that one update.
+  const RegisterInfo& inf = c.agent->registers()->info(1);
+  EXPECT_EQ(inf.updates, 1u);
+  EXPECT_EQ(inf.iterations, 1u);
+  // The gates counted include the re-preparation (2 H) on top of both updates.
+  EXPECT_EQ(c.agent->counters().gates, c.agent->counters().update_gates + 4u);
+}
+
+TEST(Readings, SkipReplayLearnsBackwardAtTheEndAndSkipsTargetsAlreadyReached) {
+  Corridor c(QlaReading::SkipReplay);
+  c.move(0, kRight);
+  c.move(1, kRight);
+  // Nothing is learned during the episode.
+  EXPECT_EQ(c.updates(), 0u);
+  EXPECT_NEAR(c.p(0, kRight), 0.25, kTol);
+  c.agent->end_episode();
+  // Backward: 1 -> G first (V(1) = 100), so 0 -> 1 already sees it: V(0) = 98, L = int(99) -> 1.
+  // Replayed forward, V(1) would still be 0 for 0 -> 1 and L = int(-1) would leave cell 0 alone.
+  EXPECT_NEAR(c.p(1, kRight), 1.0, kTol);
+  EXPECT_NEAR(c.p(0, kRight), 1.0, kTol);
+  EXPECT_EQ(c.updates(), 2u);
+  // The same episode again: both registers are at their targets, so both updates are skipped
+  // (paper would send them back to 1/4).
+  c.move(0, kRight);
+  c.move(1, kRight);
+  c.agent->end_episode();
+  EXPECT_EQ(c.updates(), 2u);
+  EXPECT_NEAR(c.p(0, kRight), 1.0, kTol);
+  // Another action is not within theta/2 of its target: it is applied.
+  c.move(1, kLeft);
+  c.agent->end_episode();
+  EXPECT_EQ(c.updates(), 3u);
+  EXPECT_LT(c.p(1, kRight), 0.5);
+}
+
+TEST(Readings, TheExperimentCallsTheEpisodeEndSoSkipReplayLearnsThroughIt) {
+  ExperimentConfig cfg;
+  cfg.map = "open13";
+  cfg.agents = {"qla"};
+  cfg.reading = QlaReading::SkipReplay;
+  cfg.k = 0.2;
+  cfg.episodes = 3;
+  cfg.seeds = 1;
+  const ExperimentResult r = run_experiment(cfg);
+  EXPECT_GT(r.runs.front().totals.updates, 0u);
+  // Iterations applied by the replay are counted in the episode that ended.
+  std::uint64_t sum = 0;
+  for (const auto& e : r.runs.front().episodes) sum += e.iterations;
+  EXPECT_EQ(sum, r.runs.front().totals.iterations);
+  EXPECT_NE(to_json(r).find("\"reading\": \"skip-replay\""), std::string::npos);
+}
