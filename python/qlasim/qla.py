@@ -44,6 +44,7 @@ def learn(
     gamma: float = 0.99,
     actions: int = 4,
     measure: str = "probabilities",
+    reading: str = "paper",
     max_steps: int = 10000,
     threads: int = 0,
     progress: Optional[Callable[[int, int], None]] = None,
@@ -52,7 +53,8 @@ def learn(
 
     Returns (records, summary): a structured array with one row per episode (RECORD_DTYPE: the
     columns of learn.csv, agent-major then seed then episode) and the dict of summary.json.
-    Unset k/alpha/epsilon/max_phase take each agent's default. `progress(done, total)` is called
+    Unset k/alpha/epsilon/max_phase take each agent's default; `reading` is qla's reading of the
+    paper's rule (paper, freeze, fresh, skip-replay; docs/qla.md). `progress(done, total)` is called
     about ten times a second with finished episodes. The GIL is released while the workers run;
     Ctrl-C (or an exception in `progress`) stops the run at the next episode boundary and is raised.
     Results do not depend on `threads`.
@@ -63,7 +65,7 @@ def learn(
         agents = [agents]
     cols, summary = _q._learn(
         os.fspath(map), list(agents), episodes, seeds, seed, k, alpha, epsilon, max_phase, gamma, actions,
-        measure, max_steps, threads, progress,
+        measure, reading, max_steps, threads, progress,
     )
     records = np.empty(len(cols["steps"]), dtype=RECORD_DTYPE)
     for name in RECORD_DTYPE.names:

@@ -47,5 +47,6 @@ def agent_names() -> list[str]: ...
 def learn(map: Union[str, os.PathLike, Gridworld] = "paper13", agents: Union[str, Iterable[str]] = ("qla", "td"),
           episodes: int = 3000, seeds: int = 20, seed: int = 1, *, k: Optional[float] = None,
           alpha: Optional[float] = None, epsilon: Optional[float] = None, max_phase: Optional[float] = None,
-          gamma: float = 0.99, actions: int = 4, measure: str = "probabilities", max_steps: int = 10000,
+          gamma: float = 0.99, actions: int = 4, measure: str = "probabilities",
+          reading: str = "paper", max_steps: int = 10000,
           threads: int = 0, progress: Optional[Callable[[int, int], None]] = None) -> Tuple[np.ndarray, dict]: ...

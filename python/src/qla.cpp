@@ -125,7 +125,8 @@ void bind_qla(py::module_& root) {
   // them a structured array and a dict.
   m.def("_learn", [](const std::string& map, const std::vector<std::string>& agents, int episodes, int seeds,
                      py::handle seed, std::optional<double> k, std::optional<double> alpha, std::optional<double> epsilon,
-                     std::optional<double> max_phase, double gamma, int actions, const std::string& measure, int max_steps,
+                     std::optional<double> max_phase, double gamma, int actions, const std::string& measure,
+                     const std::string& reading, int max_steps,
                      int threads, py::object progress) {
     qla::ExperimentConfig cfg;
     cfg.map = map;
@@ -142,6 +143,7 @@ void bind_qla(py::module_& root) {
     if (measure != "probabilities" && measure != "shots")
       throw InvalidArgument("measure is '" + measure + "', allowed probabilities or shots");
     cfg.measure = measure == "shots" ? qla::MeasureMode::Shots : qla::MeasureMode::Probabilities;
+    cfg.reading = qla::parse_reading(reading);
     cfg.max_steps = max_steps;
     cfg.threads = threads;
 
@@ -195,7 +197,7 @@ void bind_qla(py::module_& root) {
     return py::make_tuple(cols, qla::to_json(*res));
   }, py::arg("map"), py::arg("agents"), py::arg("episodes"), py::arg("seeds"), py::arg("seed"), py::arg("k"),
      py::arg("alpha"), py::arg("epsilon"), py::arg("max_phase"), py::arg("gamma"), py::arg("actions"),
-     py::arg("measure"), py::arg("max_steps"), py::arg("threads"), py::arg("progress"));
+     py::arg("measure"), py::arg("reading"), py::arg("max_steps"), py::arg("threads"), py::arg("progress"));
 }
 
 }  // namespace qlasim::py_bind
