@@ -7,6 +7,9 @@ add_library(qlasim_circuit
   qasm/lexer.cpp
   qasm/library.cpp
   qasm/parser.cpp
-  qasm/printer.cpp)
+  qasm/parser3.cpp
+  qasm/printer.cpp
+  qasm/program.cpp
+  qasm/semantics.cpp)
 add_library(qlasim::circuit ALIAS qlasim_circuit)
 target_link_libraries(qlasim_circuit PUBLIC qlasim::options Eigen3::Eigen)

@@ -12,8 +12,10 @@ namespace qlasim {
 
 class Circuit {
  public:
-  // Bounds that keep a circuit meaningful for a state-vector simulator and its dense helpers.
-  static constexpr int kMaxQubits = 64;
+  // Bounds of the IR. A circuit may be far wider than any state vector (reading, converting,
+  // counting and decomposing need no amplitudes); only simulation is bounded, by memory
+  // (StateVector::kMaxQubits and the memory available).
+  static constexpr int kMaxQubits = 1 << 20;
   static constexpr int kMaxClbits = 1 << 20;
   static constexpr int kMaxUnitaryQubits = 10;
   static constexpr double kUnitaryTolerance = 1e-9;

@@ -5,6 +5,7 @@ add_library(qlasim_simulator
   measure.cpp
   executor.cpp
   plan.cpp
-  compiled.cpp)
+  compiled.cpp
+  program_runner.cpp)
 add_library(qlasim::simulator ALIAS qlasim_simulator)
 target_link_libraries(qlasim_simulator PUBLIC qlasim::circuit qlasim::options OpenMP::OpenMP_CXX)

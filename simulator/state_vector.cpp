@@ -27,13 +27,19 @@ std::string human_bytes(std::uint64_t b) {
   return std::to_string(b) + " bytes (" + buf + ")";
 }
 
+// The bytes n qubits need, also past what a 64-bit count can hold (2^(n+4) from 59 qubits on).
+std::string bytes_text(int n) {
+  if (n < 59) return human_bytes(StateVector::bytes_needed(n));
+  return "2^" + std::to_string(n + 4) + " bytes";
+}
+
 Amp* allocate(int n, const Parallel& parallel) {
   if (n < 0) throw InvalidArgument("StateVector: num_qubits is " + std::to_string(n) + ", allowed 0.." +
                                    std::to_string(StateVector::kMaxQubits));
   const std::uint64_t need = StateVector::bytes_needed(n);
   const std::uint64_t avail = StateVector::bytes_available();
   if (n > StateVector::kMaxQubits)
-    throw ResourceLimit("StateVector: " + std::to_string(n) + " qubits need " + human_bytes(need) + ", " +
+    throw ResourceLimit("StateVector: " + std::to_string(n) + " qubits need " + bytes_text(n) + ", " +
                         (avail != 0 ? human_bytes(avail) : std::string("an unknown amount")) +
                         " available; allowed at most " + std::to_string(StateVector::kMaxQubits) + " qubits");
   if (avail != 0 && need > avail)

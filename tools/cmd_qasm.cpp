@@ -15,9 +15,11 @@
 #include <nlohmann/json.hpp>
 
 #include "circuit/error.hpp"
+#include "circuit/qasm/program.hpp"
 #include "circuit/qasm/qasm.hpp"
 #include "simulator/executor.hpp"
 #include "simulator/measure.hpp"
+#include "simulator/program_runner.hpp"
 #include "simulator/state_vector.hpp"
 #include "tools/commands.hpp"
 
@@ -36,7 +38,21 @@ struct RunOptions {
   std::size_t top = 0;  // 0 = default
   double threshold = 1e-10;
   qasm::Limits limits;
+  std::vector<std::string> params;  // --param name=value (OpenQASM 3 inputs)
 };
+
+// --param name=value, repeatable: values of the program's `input` declarations.
+qasm::Inputs parse_params(const std::vector<std::string>& params) {
+  qasm::Inputs inputs;
+  for (const auto& p : params) {
+    const auto eq = p.find('=');
+    if (eq == std::string::npos || eq == 0)
+      throw InvalidArgument("--param '" + p + "': expected NAME=VALUE (the name of an 'input' declaration)");
+    if (!inputs.emplace(p.substr(0, eq), p.substr(eq + 1)).second)
+      throw InvalidArgument("--param '" + p + "': '" + p.substr(0, eq) + "' is given twice");
+  }
+  return inputs;
+}
 
 // --max-ops / --max-file-mib: the reader's limits that a user may legitimately need to raise.
 void add_limit_options(CLI::App* cmd, qasm::Limits& limits) {
@@ -178,10 +194,47 @@ std::vector<Entry> select_states(const StateVector& st, double threshold, std::s
 
 nlohmann::json amp_json(const Amp& a) { return nlohmann::json::array({a.real(), a.imag()}); }
 
+// A program with run-time classical control: interpreted once per shot (counts only).
+void run_dynamic(const RunOptions& o, const qasm::Program& program) {
+  if (o.statevector)
+    throw InvalidArgument("run: --statevector needs a program without run-time classical control ('" + o.file +
+                          "' has it: " + program.dynamic_reason() + ")");
+  std::uint64_t shots = o.shots;
+  if (shots == 0) {
+    shots = 1024;
+    std::cerr << "qlasim: note: the program has run-time classical control; sampling " << shots
+              << " shots (set the number with --shots)\n";
+  }
+  std::uint64_t seed = o.seed;
+  if (!o.seed_given) seed = (static_cast<std::uint64_t>(std::random_device{}()) << 32) ^ std::random_device{}();
+  Rng rng(seed);
+  int n = 0, m = 0;
+  const auto counts = run_program_shots(program, shots, rng, &n, &m);
+  if (o.json) {
+    nlohmann::json j{{"num_qubits", n}, {"num_clbits", m}, {"shots", shots}, {"counts", counts}};
+    std::cout << j.dump() << '\n';
+    return;
+  }
+  std::vector<std::pair<std::string, std::uint64_t>> rows(counts.begin(), counts.end());
+  std::stable_sort(rows.begin(), rows.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
+  const std::size_t top = o.top != 0 ? o.top : 0;
+  const std::size_t shown = top == 0 ? rows.size() : std::min(rows.size(), top);
+  std::cout << "# " << shots << " shots (run-time classical control, one run per shot); bitstrings are "
+            << (m > 0 ? "c[" + std::to_string(m - 1) + "]..c[0]" : "q[" + std::to_string(n - 1) + "]..q[0]") << '\n';
+  const std::size_t width = std::max<std::size_t>(rows.empty() ? 0 : rows[0].first.size(), 9);
+  std::cout << std::left << std::setw(static_cast<int>(width)) << "bitstring" << "  count\n";
+  for (std::size_t i = 0; i < shown; ++i)
+    std::cout << std::left << std::setw(static_cast<int>(width)) << rows[i].first << "  " << rows[i].second << '\n';
+  if (shown < rows.size()) std::cout << "# " << rows.size() - shown << " more outcomes not shown (--top)\n";
+}
+
 void run_command(const RunOptions& o) {
   const qasm::Limits& limits = o.limits;
   const std::string text = qasm::read_source(o.file, limits.max_file_bytes);
-  const Circuit c = qasm::parse(text, o.file == "-" ? std::string("<stdin>") : o.file, limits);
+  const qasm::Program program =
+      qasm::load(text, o.file == "-" ? std::string("<stdin>") : o.file, limits, parse_params(o.params));
+  if (!program.is_static()) return run_dynamic(o, program);
+  const Circuit& c = program.circuit();
   const int n = c.num_qubits();
   const Split s = split_final_measurements(c);
   if (o.statevector && s.dynamic)
@@ -288,8 +341,9 @@ void run_command(const RunOptions& o) {
 }
 
 void convert_command(const std::string& in, const std::string& to, const std::string& out,
-                     const qasm::Limits& limits) {
-  const Circuit c = qasm::parse_file(in, limits);
+                     const qasm::Limits& limits, const std::vector<std::string>& params) {
+  const qasm::Program program = qasm::load_file(in, limits, parse_params(params));
+  const Circuit& c = program.circuit();
   const std::string text = to == "qasm2" ? qasm::to_qasm2(c) : qasm::to_qasm3(c);
   if (out.empty() || out == "-") {
     std::cout << text;
@@ -319,10 +373,12 @@ void add_qasm_commands(CLI::App& app) {
   run->add_option("--threshold", opts->threshold, "Hide states with probability at or below P (default 1e-10)")
       ->check(CLI::Range(0.0, 1.0));
   add_limit_options(run, opts->limits);
+  run->add_option("--param", opts->params, "Value of an OpenQASM 3 'input' declaration: NAME=VALUE (repeatable)");
   run->footer(
       "Bitstrings are written q[n-1]..q[0] (qubit 0 is the least significant bit of a basis index).\n"
       "Probabilities are those of the state just before the final measurements. Mid-circuit measure,\n"
-      "reset and if are sampled per shot (1024 shots unless --shots is given).");
+      "reset and if are sampled per shot (1024 shots unless --shots is given), and so are OpenQASM 3\n"
+      "programs with run-time classical control (interpreted once per shot).");
   run->callback([opts, seed] {
     opts->seed_given = seed->count() > 0;
     run_command(*opts);
@@ -337,7 +393,13 @@ void add_qasm_commands(CLI::App& app) {
   convert->add_option("-o,--output", *out, "Output file (default: standard output)");
   auto limits = std::make_shared<qasm::Limits>();
   add_limit_options(convert, *limits);
-  convert->callback([in, to, out, limits] { convert_command(*in, *to, *out, *limits); });
+  convert->footer(
+      "OpenQASM 3 input is written as its lowered circuit: loops unrolled, subroutines inlined,\n"
+      "constants folded. A program with run-time classical control (while on a measured bit, ...)\n"
+      "cannot be written and is refused with the position of the construct; qlasim run simulates it.");
+  auto params = std::make_shared<std::vector<std::string>>();
+  convert->add_option("--param", *params, "Value of an OpenQASM 3 'input' declaration: NAME=VALUE (repeatable)");
+  convert->callback([in, to, out, limits, params] { convert_command(*in, *to, *out, *limits, *params); });
 }
 
 }  // namespace qlasim::cli

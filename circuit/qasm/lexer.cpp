@@ -89,6 +89,17 @@ class Lexer {
 
   void number(Token& t) {
     t.kind = Tok::Integer;
+    if (peek() == '0' && (peek(1) == 'x' || peek(1) == 'X' || peek(1) == 'b' || peek(1) == 'B' || peek(1) == 'o' ||
+                          peek(1) == 'O')) {
+      // 3.0 hexadecimal, binary and octal integers: 0xFF, 0b1010, 0o17 (digits checked by the parser).
+      t.text += take();
+      t.text += take();
+      while (std::isalnum(static_cast<unsigned char>(peek())) || peek() == '_') {
+        const char c = take();
+        if (c != '_') t.text += c;
+      }
+      return;
+    }
     while (digit(static_cast<unsigned char>(peek())) || peek() == '_') {
       const char c = take();
       if (c != '_') t.text += c;
@@ -105,6 +116,15 @@ class Lexer {
       t.text += take();
       if (peek() == '+' || peek() == '-') t.text += take();
       while (digit(static_cast<unsigned char>(peek()))) t.text += take();
+    }
+    for (std::string_view unit : {"ns", "us", "\xC2\xB5s", "ms", "s", "dt"}) {
+      // 3.0 durations: a number glued to a time unit.
+      if (s_.substr(pos_, unit.size()) == unit &&
+          (pos_ + unit.size() >= s_.size() || !ident_char(static_cast<unsigned char>(s_[pos_ + unit.size()])))) {
+        for (std::size_t k = 0; k < unit.size(); ++k) t.text += take();
+        t.kind = Tok::Timing;
+        return;
+      }
     }
     if (ident_start(static_cast<unsigned char>(peek()))) {
       // "2pi" or "12abc": not a number and not a name.
@@ -127,8 +147,18 @@ class Lexer {
   }
 
   void symbol(Token& t) {
-    static constexpr std::string_view two[] = {"**", "==", "->", "<=", ">=", "!=", "&&", "||", "<<", ">>", "++", "+=", "-="};
+    static constexpr std::string_view three[] = {"<<=", ">>=", "**="};
+    static constexpr std::string_view two[] = {"**", "==", "->", "<=", ">=", "!=", "&&", "||", "<<", ">>", "++",
+                                               "+=", "-=", "*=", "/=", "%=", "&=", "|=", "^="};
     t.kind = Tok::Symbol;
+    for (auto s : three)
+      if (peek() == s[0] && peek(1) == s[1] && peek(2) == s[2]) {
+        take();
+        take();
+        take();
+        t.text = std::string(s);
+        return;
+      }
     for (auto s : two)
       if (peek() == s[0] && peek(1) == s[1]) {
         take();
@@ -172,6 +202,7 @@ std::string describe(const Token& t) {
     case Tok::End: return "end of file";
     case Tok::String: return "string \"" + t.text + "\"";
     case Tok::Integer:
+ case Tok::Timing:
     case Tok::Real: return "number '" + (t.text.size() > 40 ? t.text.substr(0, 40) + "..." : t.text) + "'";
     case Tok::Bad: return t.text;
     default: return "'" + (t.text.size() > 40 ? t.text.substr(0, 40) + "..." : t.text) + "'";

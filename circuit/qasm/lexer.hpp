@@ -12,6 +12,7 @@ enum class Tok {
   Integer,     // 0, 42
   Real,        // 1.5, .5, 2e-3
   String,      // "qelib1.inc" (text holds the contents, without quotes)
+  Timing,      // 3.0 duration literal: 100ns, 1.5us, 20dt (text as written)
   Symbol,      // ; , ( ) [ ] { } + - * / ^ ** @ = == -> < > <= >= != : ! ~ & | % .
   End,         // end of the text
   Bad,         // a character or construct the lexer cannot read; text says what

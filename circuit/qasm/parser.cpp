@@ -21,6 +21,8 @@
 
 #include "circuit/qasm/lexer.hpp"
 #include "circuit/qasm/library.hpp"
+#include "circuit/qasm/parser3.hpp"
+#include "circuit/qasm/program.hpp"
 #include "circuit/qasm/qasm.hpp"
 
 namespace qlasim::qasm {
@@ -128,6 +130,7 @@ class Parser {
 
  private:
   struct StopParsing {};
+  struct Suppressed {};  // an error that follows only from an earlier, reported one
 
   // -------------------------------------------------------------------------------------------
   // Files and statements.
@@ -171,19 +174,49 @@ class Parser {
     const std::size_t start = pos_;
     try {
       statement();
+    } catch (const Suppressed&) {
+      // The statement uses a name whose declaration failed: that error is already reported.
+      note_failed_declaration(start);
+      reset_after_error();
+      synchronize(0);
+      return;
     } catch (const Failure& f) {
       errors_.push_back(f.error);
       if (errors_.size() >= limits_.max_errors) throw StopParsing{};
+      note_failed_declaration(start);
       const int open = open_braces_;
-      params_ = nullptr;
-      gate_depth_ = 0;
-      gate_stack_.clear();
-      pending_ = 0;
-      open_braces_ = 0;
+      reset_after_error();
       // An error found after the statement's ';' (a semantic check) needs no skipping.
       const bool finished = open == 0 && pos_ > start && tokens_[pos_ - 1].kind == Tok::Symbol && tokens_[pos_ - 1].text == ";";
       if (!finished) synchronize(open);
     }
+  }
+
+  void reset_after_error() {
+    params_ = nullptr;
+    gate_depth_ = 0;
+    gate_stack_.clear();
+    pending_ = 0;
+    open_braces_ = 0;
+  }
+
+  // After a failed declaration (register or gate) starting at token `start`, remembers its name so
+  // that later uses of it are skipped silently instead of each reporting "undefined ...": one
+  // error per mistake.
+  void note_failed_declaration(std::size_t start) {
+    if (start + 1 >= tokens_.size() || tokens_[start].kind != Tok::Identifier) return;
+    const std::string& kw = tokens_[start].text;
+    std::size_t i = start + 1;
+    if (kw == "qubit" || kw == "bit") {
+      if (tokens_[i].kind == Tok::Symbol && tokens_[i].text == "[")
+        while (i < tokens_.size() && !(tokens_[i].kind == Tok::Symbol && (tokens_[i].text == "]" || tokens_[i].text == ";"))) ++i;
+      if (i < tokens_.size() && tokens_[i].text == "]") ++i;
+    } else if (kw != "qreg" && kw != "creg" && kw != "gate" && kw != "opaque") {
+      return;
+    }
+    if (i < tokens_.size() && tokens_[i].kind == Tok::Identifier && !qregs_.count(tokens_[i].text) &&
+        !cregs_.count(tokens_[i].text) && !(gates_.count(tokens_[i].text) && gates_.at(tokens_[i].text)->user))
+      failed_names_.insert(tokens_[i].text);
   }
 
   // Skips to just past the next ';' (or a whole { ... } block), or, when the error was inside
@@ -481,6 +514,7 @@ class Parser {
   const GateDef* lookup_gate(const Token& name) {
     const auto it = gates_.find(name.text);
     if (it != gates_.end()) return it->second;
+    if (failed_names_.count(name.text)) throw Suppressed{};
     std::string hint;
     if (!library_loaded_) hint = version_ == 2 ? " (did you forget 'include \"qelib1.inc\";'?)" : " (did you forget 'include \"stdgates.inc\";'?)";
     if (gate_depth_ > 0) hint += "; a gate body can only call gates defined before it";
@@ -723,6 +757,7 @@ class Parser {
     const auto& regs = quantum ? qregs_ : cregs_;
     const auto it = regs.find(name.text);
     if (it == regs.end()) {
+      if (failed_names_.count(name.text)) throw Suppressed{};
       const auto& other = quantum ? cregs_ : qregs_;
       if (other.count(name.text))
         fail(name, "'" + name.text + "' is a " + (quantum ? "classical" : "quantum") + " register, expected a " +
@@ -1008,6 +1043,7 @@ class Parser {
     expect("(");
     const Token name = expect_identifier("a classical register");
     const auto it = cregs_.find(name.text);
+    if (it == cregs_.end() && failed_names_.count(name.text)) throw Suppressed{};
     if (it == cregs_.end()) fail(name, "undefined classical register '" + name.text + "'");
     const Register& r = it->second;
     int first = r.offset, size = r.size;
@@ -1141,6 +1177,7 @@ class Parser {
   std::vector<const GateDef*> gate_stack_;
 
   std::map<std::string, Register> qregs_, cregs_;
+  std::set<std::string> failed_names_;  // declarations that failed (their uses are not reported again)
   std::vector<std::string> creg_order_;
   std::map<std::string, const GateDef*> gates_;
   std::vector<std::unique_ptr<GateDef>> gate_store_;  // every definition ever made (bodies point into it)
@@ -1202,8 +1239,13 @@ std::string read_source(const std::string& path, std::size_t max_bytes) {
 }
 
 Circuit parse(std::string_view text, const std::string& filename, const Limits& limits) {
-  Parser p(limits, filename);
-  return p.run(text);
+  // OpenQASM 2.0 has its own reader; 3.0 (also a file without a header) goes to the 3.0 front end.
+  const std::string version = detail::declared_version(text);
+  if (version == "2.0" || version == "2") {
+    Parser p(limits, filename);
+    return p.run(text);
+  }
+  return load(text, filename, limits).circuit();
 }
 
 Circuit parse_file(const std::string& path, const Limits& limits) {

@@ -11,6 +11,7 @@
 // line, each "file:line:col: message"); the first error's position is the ParseError's position.
 // Bounds (file size, nesting, operation count, ...) are in Limits; see docs/openqasm.md.
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -27,6 +28,8 @@ struct Limits {
   int max_gate_call_depth = 100;                        // gate definitions calling gate definitions
   std::size_t max_operations = 2'000'000;               // operations in the resulting circuit
   std::size_t max_errors = 20;                          // errors collected before stopping
+  std::uint64_t max_loop_iterations = 10'000'000;       // 3.0: loop iterations in one run (all loops)
+  int max_call_depth = 100;                             // 3.0: subroutine calls nested (recursion)
 };
 
 // Every error of one parse; what() is the errors' messages joined by newlines.

@@ -156,13 +156,13 @@ TEST(CircuitValidation, ConstructorAndGlobalPhase) {
     Circuit c(-1);
     FAIL();
   } catch (const InvalidArgument& e) {
-    EXPECT_STREQ(e.what(), "Circuit: num_qubits is -1, allowed 0..64");
+    EXPECT_STREQ(e.what(), "Circuit: num_qubits is -1, allowed 0..1048576");
   }
   try {
-    Circuit c(65);
+    Circuit c(Circuit::kMaxQubits + 1);
     FAIL();
   } catch (const InvalidArgument& e) {
-    EXPECT_STREQ(e.what(), "Circuit: num_qubits is 65, allowed 0..64");
+    EXPECT_STREQ(e.what(), "Circuit: num_qubits is 1048577, allowed 0..1048576");
   }
   try {
     Circuit c(1, -2);

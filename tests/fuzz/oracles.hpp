@@ -6,13 +6,16 @@
 // qlasim::Error (the contract for bad input), or it accepted it and the result is consistent.
 // It returns a description of the problem otherwise. Any exception that is not a qlasim::Error
 // propagates to the caller, which treats it as a finding too.
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "circuit/error.hpp"
 
 #ifdef QLASIM_FUZZ_QASM
+#include "circuit/qasm/program.hpp"
 #include "circuit/qasm/qasm.hpp"
 #endif
 #ifdef QLASIM_FUZZ_GRIDWORLD
@@ -27,10 +30,55 @@ using Problem = std::optional<std::string>;
 // The OpenQASM importer. A circuit that parses is written back with to_qasm3 (which may refuse a
 // circuit it cannot express, with a qlasim::Error), and that text must parse again with the same
 // qubit and classical bit counts: the importer reads every text the exporter writes (qasm.hpp).
+//
+// A 3.0 program with run-time classical control is run for a few shots against a machine that
+// keeps no state (measurements alternate 0, 1): every gate it is given must be on a qubit that
+// exists and pass Circuit's validation.
+class CheckingMachine final : public qasm::Machine {
+ public:
+  void add_qubits(int count) override { qubits_ += count; }
+  void apply(const Gate& gate) override {
+    Circuit c(qubits_);
+    c.append(gate);  // throws InvalidArgument (a finding below) for a bad qubit or gate
+  }
+  bool measure(Qubit q) override {
+    check(q);
+    return (flip_ ^= true);
+  }
+  void reset(Qubit q) override { check(q); }
+  void global_phase(double) override {}
+  std::string problem;
+
+ private:
+  void check(Qubit q) {
+    if (q < 0 || q >= qubits_) problem = "measure/reset of qubit " + std::to_string(q) + " of " + std::to_string(qubits_);
+  }
+  int qubits_ = 0;
+  bool flip_ = false;
+};
+
+inline Problem check_qasm_program(const qasm::Program& program) {
+  for (int shot = 0; shot < 2; ++shot) {
+    CheckingMachine m;
+    std::vector<std::uint8_t> bits;
+    try {
+      program.run_shot(m, bits);
+    } catch (const InvalidArgument& e) {
+      return std::string("a run-time program produced an invalid gate: ") + e.what();
+    } catch (const Error&) {
+      return std::nullopt;  // e.g. a loop over its limit
+    }
+    if (!m.problem.empty()) return m.problem;
+  }
+  return std::nullopt;
+}
+
 inline Problem check_qasm(std::string_view text, const std::string& name, const qasm::Limits& limits = {}) {
   Circuit circuit;
   try {
-    circuit = qasm::parse(text, name, limits);
+    const qasm::Program program = qasm::load(text, name, limits);
+    if (!program.is_static()) return check_qasm_program(program);
+    circuit = program.circuit();
   } catch (const Error&) {
     return std::nullopt;
   }

@@ -86,7 +86,7 @@ TEST(FuzzRegressions, QasmCorpusAndFindings) {
   };
   replay("qasm", check, [](std::string_view text, const std::string& name) {
     try {
-      (void)qlasim::qasm::parse(text, name, limits_for(name));
+      (void)qlasim::qasm::load(text, name, limits_for(name));  // 3.0 with run-time control counts as read
       return true;
     } catch (const qlasim::Error&) {
       return false;

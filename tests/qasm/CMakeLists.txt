@@ -1,4 +1,4 @@
-qlasim_add_test(test_qasm test_qasm_parse.cpp test_qasm_errors.cpp test_qasm_roundtrip.cpp)
+qlasim_add_test(test_qasm test_qasm_parse.cpp test_qasm_errors.cpp test_qasm_roundtrip.cpp test_qasm3.cpp)
 
 # The command line, run as a program: `qlasim run` output shapes and `qlasim convert`.
 qlasim_add_test(test_qasm_cli test_qasm_cli.cpp LIBS nlohmann_json::nlohmann_json)

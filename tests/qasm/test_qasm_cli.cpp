@@ -155,3 +155,42 @@ TEST(QasmCli, ExamplesRunAsDocumented) {
   EXPECT_EQ(total, 2000);
   EXPECT_EQ(t.at("counts").size(), 4u);
 }
+
+TEST(QasmCli, RunTimeControlIsSimulatedShotByShot) {
+  // A while on a measured bit: flip until the qubit reads 1 (then the bit is 1 in every shot).
+  const std::string rus = "include \"stdgates.inc\";\nqubit q;\nbit c;\nh q;\nc = measure q;\n"
+                          "while (!c) { h q; c = measure q; }\n";
+  const Result r = qlasim("run '" + write("rus.qasm", rus) + "' --shots 50 --seed 1 --json");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j.at("shots"), 50);
+  EXPECT_EQ(j.at("num_clbits"), 1);
+  EXPECT_EQ(j.at("counts"), nlohmann::json({{"1", 50}}));
+  const Result c = qlasim("convert '" + write("rus.qasm", rus) + "' --to qasm3", true);
+  EXPECT_EQ(c.status, 1);
+  EXPECT_NE(c.out.find("rus.qasm:6:8: a 'while' condition depends on a value measured at run time"), std::string::npos) << c.out;
+}
+
+TEST(QasmCli, ParamsBindInputs) {
+  const std::string text = "include \"stdgates.inc\";\ninput float theta;\nqubit q;\nrx(theta) q;\n";
+  const std::string f = write("input.qasm", text);
+  const Result r = qlasim("run '" + f + "' --param theta=3.141592653589793 --json");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NEAR(nlohmann::json::parse(r.out).at("probabilities")[1].get<double>(), 1.0, 1e-12);
+  const Result missing = qlasim("run '" + f + "'", true);
+  EXPECT_EQ(missing.status, 1);
+  EXPECT_NE(missing.out.find("input.qasm:2:1: input 'theta' has no value; give it with --param theta=VALUE"), std::string::npos)
+      << missing.out;
+}
+
+TEST(QasmCli, WideCircuitsConvertAndOnlySimulationIsBounded) {
+  std::string text = "OPENQASM 2.0;\ninclude \"qelib1.inc\";\nqreg q[100];\n";
+  for (int i = 0; i < 100; ++i) text += "h q[" + std::to_string(i) + "];\n";
+  const std::string f = write("wide.qasm", text);
+  const Result c = qlasim("convert '" + f + "' --to qasm3");
+  ASSERT_EQ(c.status, 0) << c.out;
+  EXPECT_NE(c.out.find("qubit[100] q;"), std::string::npos);
+  const Result r = qlasim("run '" + f + "'", true);
+  EXPECT_EQ(r.status, 3);
+  EXPECT_NE(r.out.find("100 qubits need 2^104 bytes"), std::string::npos) << r.out;
+}

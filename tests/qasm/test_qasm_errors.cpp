@@ -35,8 +35,9 @@ const std::string Q = header2() + "qreg q[2];\ncreg c[2];\n";  // body starts on
 
 std::vector<Case> cases() {
   return {
-      {"MissingHeader", "qreg q[1];\n", "t.qasm:1:1: expected 'OPENQASM 2.0;' or 'OPENQASM 3.0;' header, found 'qreg'"},
-      {"EmptyFile", "", "t.qasm:1:1: expected 'OPENQASM 2.0;' or 'OPENQASM 3.0;' header, found end of file"},
+      // No header: OpenQASM 3.0 (so without stdgates.inc there is no h), and an empty file is a program.
+      {"MissingHeader", "qreg q[1];\nh q[0];\n", "t.qasm:2:1: undefined gate 'h' (did you forget 'include \"stdgates.inc\";'?)"},
+      {"EmptyFile", "", ""},
       {"BadVersion", "OPENQASM 4.0;\n", "t.qasm:1:10: unsupported OpenQASM version 4.0, supported: 2.0, 3.0"},
       {"HeaderWithoutSemicolon", "OPENQASM 2.0\nqreg q[1];\n", "t.qasm:2:1: expected ';', found 'qreg'"},
       {"MissingSemicolon", Q + "h q[0]\nx q[1];\n", "t.qasm:6:1: expected ';', found 'x'"},
@@ -54,8 +55,8 @@ std::vector<Case> cases() {
       {"SameQubitTwice", Q + "cx q[0],q[0];\n", "t.qasm:5:9: qubit q[0] is used twice in one call of 'cx'"},
       {"RegisterSizeMismatch", H + "qreg a[2];\nqreg b[3];\ncx a, b;\n",
        "t.qasm:5:7: register 'b' has size 3 but 'a' has size 2; registers used together must have the same size"},
-      {"TooManyQubits", H + "qreg a[40];\nqreg b[30];\n",
-       "t.qasm:4:8: qubit register 'b' of size 30 makes 70 qubits, allowed at most 64"},
+      {"TooManyQubits", H + "qreg a[1048576];\nqreg b[1];\n",
+       "t.qasm:4:8: qubit register 'b' of size 1 makes 1048577 qubits, allowed at most 1048576"},
       {"ZeroSizeRegister", H + "qreg a[0];\n", "t.qasm:3:8: register size 0 is out of range, allowed 1..1048576"},
       {"DuplicateRegister", H + "qreg a[1];\ncreg a[1];\n", "t.qasm:4:6: register 'a' is already declared"},
       {"HugeNumber", Q + "rz(1e999) q[0];\n", "t.qasm:5:4: number '1e999' is out of the range of a double (about 1.8e308)"},
@@ -88,15 +89,13 @@ std::vector<Case> cases() {
       {"MissingInclude", H + "include \"does-not-exist.inc\";\n", "t.qasm:3:9: cannot open include file 'does-not-exist.inc': no such file"},
       {"DeviceInclude", H + "include \"/dev/zero\";\n", "t.qasm:3:9: cannot open include file '/dev/zero': not a regular file"},
       {"DirectoryInclude", H + "include \"/tmp\";\n", "t.qasm:3:9: cannot open include file '/tmp': not a regular file"},
-      {"Qasm3Unsupported", header3() + "qubit[1] q;\nfor int i in [0:3] { x q[0]; }\n",
-       "t.qasm:4:1: 'for' is not supported (qlasim reads OpenQASM 2.0 and the OpenQASM 3.0 subset it writes)"},
-      {"Qasm3Pow", header3() + "qubit[1] q;\npow(2) @ x q[0];\n",
-       "t.qasm:4:1: the 'pow' modifier is not supported (qlasim reads OpenQASM 2.0 and the OpenQASM 3.0 subset it writes)"},
+      {"Qasm3Unsupported", header3() + "qubit[1] q;\ncomplex[float[64]] z;\n",
+       "t.qasm:4:1: 'complex' is not supported (qlasim has no complex classical values)"},
+      {"Qasm3Pow", header3() + "qubit[1] q;\npow(k) @ x q[0];\n", "t.qasm:4:5: undefined name 'k'"},
       {"Qasm3CtrlArity", header3() + "qubit[3] q;\nctrl(2) @ x q[0], q[1];\n",
        "t.qasm:4:11: gate 'x' takes 3 qubit arguments with its modifiers, found 2"},
-      {"Qasm3Range", header3() + "qubit[3] q;\nx q[0:1];\n",
-       "t.qasm:4:6: indexing with a range or a list is not supported (qlasim reads OpenQASM 2.0 and the OpenQASM 3.0 "
-       "subset it writes)"},
+      {"Qasm3Range", header3() + "qubit[3] q;\nx q[0:3];\n",
+       "t.qasm:4:7: index 3 is out of range for register 'q' of size 3, allowed 0..2 (or -3..-1 from the end)"},
   };
 }
 
@@ -126,16 +125,16 @@ TEST(QasmErrors, SeveralErrorsAreCollected) {
 }
 
 TEST(QasmErrors, ErrorInsideGateBodySkipsTheBody) {
-  // One error for the bad body, none for the statements inside it, one for the later bad call.
+  // One error for the bad body, none for the statements inside it or the calls of the gate.
   const std::string text = H + "gate g a { h a; bogus a; x a; }\nqreg q[1];\ng q[0];\ny r;\n";
   try {
     qasm::parse(text, "t.qasm");
     FAIL() << "no error";
   } catch (const qasm::ParseErrors& e) {
-    ASSERT_EQ(e.errors().size(), 3u) << e.what();
+    // The call of the failed gate g follows from the first error and is not reported again.
+    ASSERT_EQ(e.errors().size(), 2u) << e.what();
     EXPECT_EQ(std::string(e.errors()[0].what()), "t.qasm:3:17: undefined gate 'bogus'; a gate body can only call gates defined before it");
-    EXPECT_EQ(std::string(e.errors()[1].what()), "t.qasm:5:1: undefined gate 'g'");
-    EXPECT_EQ(std::string(e.errors()[2].what()), "t.qasm:6:3: undefined quantum register 'r'");
+    EXPECT_EQ(std::string(e.errors()[1].what()), "t.qasm:6:3: undefined quantum register 'r'");
   }
 }
 

@@ -78,7 +78,8 @@ TEST(StateVector, RefusesMoreThanFortyQubits) {
   EXPECT_NE(m.find("StateVector: 41 qubits need 35184372088832 bytes (32.0 TiB), "), std::string::npos) << m;
   EXPECT_NE(m.find("allowed at most 40 qubits"), std::string::npos) << m;
   EXPECT_TRUE(std::regex_search(m, std::regex(R"(, [0-9]+ bytes \([0-9.]+ [KMGTP]?i?B\) available;)"))) << m;
-  EXPECT_NE(message_of<ResourceLimit>(64).find("StateVector: 64 qubits need "), std::string::npos);
+  EXPECT_NE(message_of<ResourceLimit>(64).find("StateVector: 64 qubits need 2^68 bytes, "), std::string::npos);
+  EXPECT_NE(message_of<ResourceLimit>(100).find("StateVector: 100 qubits need 2^104 bytes, "), std::string::npos);
 }
 
 // 40 qubits (16 TiB) is within the qubit limit but beyond this machine's memory: refused with the

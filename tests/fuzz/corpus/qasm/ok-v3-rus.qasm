@@ -1,0 +1,15 @@
+include "stdgates.inc";
+qubit a;
+qubit t;
+bit ok = 1;
+bit[4] tries;
+uint n = 0;
+while (ok == 1 && n < 15) {
+  reset a;
+  reset t;
+  h a;
+  cx a, t;
+  ok = measure a;
+  n += 1;
+}
+tries = n;

@@ -1,0 +1,322 @@
+// OpenQASM 3 front end: programs written from the specification, each checked against the dense
+// reference or an analytic result; run-time control checked statistically with fixed seeds;
+// refusals with their exact messages; limits.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+
+#include "circuit/error.hpp"
+#include "circuit/passes/decompose.hpp"
+#include "circuit/qasm/program.hpp"
+#include "circuit/qasm/qasm.hpp"
+#include "circuit/stats.hpp"
+#include "reference/dense_reference.hpp"
+#include "simulator/program_runner.hpp"
+#include "test_helpers.hpp"
+
+using namespace qlasim;
+using namespace qasm_test;
+
+namespace {
+
+const std::string S = "include \"stdgates.inc\";\n";  // headerless programs: this is line 1
+
+Mat unitary_of(const std::string& text) { return ref::circuit_operator(qasm::parse(text, "t.qasm")); }
+
+std::string error_of(const std::string& text, const qasm::Limits& limits = {}, const qasm::Inputs& inputs = {}) {
+  try {
+    const qasm::Program p = qasm::load(text, "t.qasm", limits, inputs);
+    if (!p.is_static()) return "dynamic: " + p.dynamic_reason();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// The parameters of every gate, in order (an analytic check of classical evaluation).
+std::vector<double> params_of(const std::string& text, const qasm::Inputs& inputs = {}) {
+  const Circuit c = qasm::load(text, "t.qasm", {}, inputs).circuit();
+  std::vector<double> out;
+  for (const auto& g : c.ops())
+    for (double p : g.params) out.push_back(p);
+  return out;
+}
+
+std::map<std::string, std::uint64_t> shots_of(const std::string& text, std::uint64_t shots, std::uint64_t seed) {
+  const qasm::Program p = qasm::load(text, "t.qasm");
+  EXPECT_FALSE(p.is_static()) << "expected run-time control";
+  Rng rng(seed);
+  return run_program_shots(p, shots, rng);
+}
+
+}  // namespace
+
+TEST(Qasm3, HeaderIsOptional) {
+  const std::string body = S + "qubit[2] q;\nh q[0];\ncx q[0], q[1];\n";
+  const Circuit a = qasm::parse(body), b = qasm::parse("OPENQASM 3;\n" + body), c = qasm::parse("OPENQASM 3.0;\n" + body);
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(a, c);
+  EXPECT_LT(diff(ref::circuit_operator(a), op(2, {0}, {1}, X()) * op(2, {}, {0}, H())), 1e-12);
+}
+
+TEST(Qasm3, IndexingRangesSetsNegativeIndicesAndAliases) {
+  const Circuit c = qasm::parse(S + "qubit[6] q;\nx q[-1];\nh q[0:2];\nz q[1:2:5];\ny q[{0, 4}];\n"
+                                    "let a = q[0:1] ++ q[4];\nlet b = q[5];\ns a;\ncx a[2], b;\n");
+  std::vector<std::pair<std::string, int>> got;
+  for (const auto& g : c.ops()) got.emplace_back(g.name(), g.targets[0]);
+  const std::vector<std::pair<std::string, int>> want = {{"x", 5}, {"h", 0}, {"h", 1}, {"h", 2}, {"z", 1}, {"z", 3}, {"z", 5},
+                                                         {"y", 0}, {"y", 4}, {"s", 0}, {"s", 1}, {"s", 4}, {"cx", 5}};
+  EXPECT_EQ(got, want);
+  EXPECT_EQ(c.ops().back().controls[0].qubit, 4);
+}
+
+TEST(Qasm3, ModifiersNestInAnyOrder) {
+  // pow(0.5) @ x is sx exactly (principal root); pow(-1) @ t is tdg; ctrl @ inv @ pow(2) @ s is cz.
+  EXPECT_LT(diff(unitary_of(S + "qubit q;\npow(0.5) @ x q;\n"), sx()), 1e-12);
+  EXPECT_LT(diff(unitary_of(S + "qubit q;\npow(-1) @ t q;\n"), phase(-kPi / 4)), 1e-12);
+  EXPECT_LT(diff(unitary_of(S + "qubit[2] q;\nctrl @ inv @ pow(2) @ s q[0], q[1];\n"), op(2, {0}, {1}, Z())), 1e-12);
+  // negctrl @ ctrl(2) @ rx: control values 0,1,1 on q[3], q[0], q[1]; target q[2].
+  const Mat m = unitary_of(S + "qubit[4] q;\nnegctrl @ ctrl(2) @ rx(0.7) q[3], q[0], q[1], q[2];\n");
+  EXPECT_LT(diff(m, op(4, {}, {3}, X()) * op(4, {0, 1, 3}, {2}, rx(0.7)) * op(4, {}, {3}, X())), 1e-12);
+  // inv @ ctrl @ g with a defined gate whose body has gphase and a modifier.
+  const Mat d = unitary_of(S + "gate g(t) a, b { ctrl @ ry(t) a, b; gphase(t / 2); }\nqubit[3] q;\n"
+                               "inv @ ctrl @ g(0.9) q[2], q[0], q[1];\n");
+  const Mat g = op(3, {2, 0}, {1}, ry(0.9)) * op(3, {}, {2}, phase(0.45));
+  EXPECT_LT(diff(d, g.adjoint()), 1e-12);
+  // pow(1/3) @ of a two-qubit gate, cubed, is the gate.
+  EXPECT_LT(diff(unitary_of(S + "qubit[2] q;\npow(3) @ pow(1.0/3) @ cx q[0], q[1];\n"), op(2, {0}, {1}, X())), 1e-9);
+}
+
+TEST(Qasm3, MeasureBothFormsAndBroadcast) {
+  const Circuit c = qasm::parse(S + "qubit[2] q;\nbit[2] c;\nbit b;\nh q;\nc = measure q;\nmeasure q[1] -> b;\n"
+                                    "c[0] = measure q[1];\n");
+  ASSERT_EQ(c.num_clbits(), 3);
+  std::vector<std::pair<int, int>> m;
+  for (const auto& g : c.ops())
+    if (g.kind == GateKind::Measure) m.emplace_back(g.targets[0], g.clbits[0]);
+  EXPECT_EQ(m, (std::vector<std::pair<int, int>>{{0, 0}, {1, 1}, {1, 2}, {1, 0}}));
+}
+
+TEST(Qasm3, ClassicalValuesWrapAsTheSpecSays) {
+  // int[8] 127 + 1 = -128; uint[4] 15 + 1 = 0; angle[4] wraps at 2 pi in steps of pi/8;
+  // integer division truncates; casts; builtins.
+  const std::string text = S + "qubit q;\n"
+                               "int[8] i = 127;\ni += 1;\nrz(i) q;\n"
+                               "uint[4] u = 15;\nu = u + 1;\nrz(u) q;\n"
+                               "angle[4] a = 3 * pi / 2;\na = a + a;\nrz(a) q;\n"
+                               "const int n = -7 / 2;\nrz(n) q;\n"
+                               "float f = float(int[4](13));\nrz(f) q;\n"
+                               "rz(popcount(bit[8](0b1011))) q;\n"
+                               "rz(rotl(uint[4](0b1001), 1)) q;\n"
+                               "rz(mod(-7, 3) + sqrt(4.0) + arccos(1.0) + log(exp(2.0))) q;\n"
+                               "bool t = 2 > 1 && !(3 == 4) || false;\nrz(t ? 1 : 0) q;\n";
+  // ?: is not OpenQASM: this program must be refused exactly there.
+  EXPECT_EQ(error_of(text), "t.qasm:20:6: expected ')', found '?'");
+  const std::string ok = text.substr(0, text.find("bool t")) + "bool t = 2 > 1 && !(3 == 4) || false;\nif (t) rz(1) q;\n";
+  const std::vector<double> p = params_of(ok);
+  const std::vector<double> want = {-128, 0, kPi, -3, -3, 3, 3, 2 + 2 + 0 + 2, 1};
+  ASSERT_EQ(p.size(), want.size());
+  for (std::size_t i = 0; i < want.size(); ++i) EXPECT_NEAR(p[i], want[i], 1e-12) << i;
+}
+
+TEST(Qasm3, InputsComeFromTheCaller) {
+  const std::string text = "input float theta;\ninput int[4] k;\nqubit q;\nU(theta * k, 0, 0) q;\n";
+  EXPECT_EQ(params_of(text, {{"theta", "0.25"}, {"k", "3"}}).front(), 0.75);
+  EXPECT_EQ(error_of(text, {}, {{"theta", "0.25"}}), "t.qasm:2:1: input 'k' has no value; give it with --param k=VALUE");
+  EXPECT_EQ(error_of(text, {}, {{"theta", "x"}, {"k", "1"}}), "t.qasm:1:1: input 'theta': value 'x' is not a float");
+  EXPECT_EQ(error_of(text, {}, {{"theta", "1"}, {"k", "1"}, {"phi", "2"}}),
+            "--param phi=2: 't.qasm' declares no input 'phi'");
+}
+
+TEST(Qasm3, ControlFlowLowersStatically) {
+  // A QFT written with loops equals the textbook DFT; for over a set, while, break, continue,
+  // switch, def with qubit and classical arguments and return values, end.
+  const std::string qft = S + "const int n = 4;\nqubit[n] q;\n"
+                              "def qft(qubit[4] r) {\n"
+                              "  for int i in [n - 1:-1:0] {\n"
+                              "    h r[i];\n"
+                              "    for int j in [0:i - 1] { cp(pi / 2 ** (i - j)) r[j], r[i]; }\n"
+                              "  }\n"
+                              "  for int i in [0:n / 2 - 1] { swap r[i], r[n - 1 - i]; }\n"
+                              "}\nqft(q);\n";
+  const Mat u = unitary_of(qft);
+  const int dim = 16;
+  Mat dft(dim, dim);
+  for (int r = 0; r < dim; ++r)
+    for (int c = 0; c < dim; ++c) dft(r, c) = std::exp(2 * kPi * kI * double(r * c) / double(dim)) / 4.0;
+  EXPECT_LT(diff(u, dft), 1e-12);
+
+  const std::string flow = S + "qubit q;\n"
+                               "def fact(int n) -> int { if (n <= 1) { return 1; } return n * fact(n - 1); }\n"
+                               "rz(fact(5)) q;\n"
+                               "for uint k in {3, 1, 2} { if (k == 1) continue; rz(k) q; }\n"
+                               "int i = 0;\nwhile (true) { i += 1; if (i > 3) break; }\nrz(i) q;\n"
+                               "switch (i) { case 1, 2 { rz(-1) q; } case 4 { rz(40) q; } default { rz(-2) q; } }\n"
+                               "bit[3] c = \"101\";\n"
+                               "for bit b in c { rz(b) q; }\n"
+                               "end;\nrz(99) q;\n";
+  EXPECT_EQ(error_of(flow), "dynamic: t.qasm:10:1: assigning a computed value to classical bit 'c' depends on a value "
+                            "measured at run time; the program needs run-time classical control, which a Circuit cannot "
+                            "hold (qlasim run simulates it shot by shot)")
+      << "a bit register initialised to 101 cannot be a Circuit's bits";
+  const std::string static_flow = flow.substr(0, flow.find("bit[3]")) + "uint[3] c = 5;\nfor int b in [0:2] { rz((c >> b) & 1) q; }\nend;\nrz(99) q;\n";
+  EXPECT_EQ(params_of(static_flow), (std::vector<double>{120, 3, 2, 4, 40, 1, 0, 1}));
+}
+
+TEST(Qasm3, IfOnMeasuredBitsStaysACircuitCondition) {
+  // Teleportation with feed-forward: if (m[0]) / if (m[1] == 1) are Circuit conditions.
+  const std::string text = S + "qubit[3] q;\nbit[2] m;\nbit r;\nry(1.1) q[0];\nh q[1];\ncx q[1], q[2];\n"
+                               "cx q[0], q[1];\nh q[0];\nm[0] = measure q[0];\nm[1] = measure q[1];\n"
+                               "if (m[1] == 1) x q[2];\nif (m[0]) { z q[2]; } else { id q[2]; }\nr = measure q[2];\n";
+  const qasm::Program p = qasm::load(text, "t.qasm");
+  ASSERT_TRUE(p.is_static()) << p.dynamic_reason();
+  int conditioned = 0;
+  for (const auto& g : p.circuit().ops()) conditioned += g.condition.has_value();
+  EXPECT_EQ(conditioned, 3);
+  // Run per shot anyway (the interpreter path): P(r = 1) = sin^2(1.1 / 2).
+  Rng rng(11);
+  const std::uint64_t shots = 4000;
+  std::uint64_t ones = 0;
+  for (const auto& [k, n] : run_program_shots(p, shots, rng))
+    if (k[0] == '1') ones += n;
+  const double want = std::pow(std::sin(0.55), 2), sigma = std::sqrt(want * (1 - want) / shots);
+  EXPECT_NEAR(double(ones) / shots, want, 5 * sigma);
+}
+
+TEST(Qasm3, TeleportationWithComputedFeedForwardRunsPerShot) {
+  const std::string text = S + "qubit[3] q;\nbit[2] m;\nbit r;\nry(1.1) q[0];\nh q[1];\ncx q[1], q[2];\n"
+                               "cx q[0], q[1];\nh q[0];\nm = measure q[0:1];\nint k = int(m);\n"
+                               "switch (k) { case 1 { z q[2]; } case 2 { x q[2]; } case 3 { x q[2]; z q[2]; } }\n"
+                               "r = measure q[2];\n";
+  const std::uint64_t shots = 4000;
+  std::uint64_t ones = 0;
+  for (const auto& [k, n] : shots_of(text, shots, 12))
+    if (k[0] == '1') ones += n;
+  const double want = std::pow(std::sin(0.55), 2), sigma = std::sqrt(want * (1 - want) / shots);
+  EXPECT_NEAR(double(ones) / shots, want, 5 * sigma);
+}
+
+TEST(Qasm3, RepeatUntilSuccess) {
+  // Try: h on the ancilla, cx onto the target, measure the ancilla; success when it reads 0 (the
+  // target is then |0>), else reset both and retry. Tries are geometric with p = 1/2.
+  const std::string text = S + "qubit a;\nqubit t;\nbit ok = 1;\nbit[4] tries;\nbit r;\nuint n = 0;\n"
+                               "while (ok == 1 && n < 15) {\n  reset a;\n  reset t;\n  h a;\n  cx a, t;\n"
+                               "  ok = measure a;\n  n += 1;\n}\ntries = n;\nr = measure t;\n";
+  const std::uint64_t shots = 4000;
+  std::map<int, std::uint64_t> by_tries;
+  for (const auto& [k, n] : shots_of(text, shots, 13)) {
+    EXPECT_EQ(k[0], '0') << "target must be |0> after success: " << k;
+    EXPECT_EQ(k.back(), '0') << "ok must read 0 at the end: " << k;
+    by_tries[std::stoi(k.substr(1, 4), nullptr, 2)] += n;
+  }
+  for (int t = 1; t <= 3; ++t) {
+    const double want = std::ldexp(1.0, -t), sigma = std::sqrt(want * (1 - want) / shots);
+    EXPECT_NEAR(double(by_tries[t]) / shots, want, 5 * sigma) << t << " tries";
+  }
+}
+
+TEST(Qasm3, IterativePhaseEstimation) {
+  // U = p(2 pi 3/8) on its eigenstate |1>: three rounds, each with the phase correction computed
+  // from the bits measured so far, give the bits of 3/8 = 0.011 exactly, every shot.
+  // Round k measures bit k+1 of the fraction, after removing the phase of the bits already
+  // found (fb = 2 pi * 0.0b_{k+2}b_{k+3}...). c[0] gets the last bit, c[2] the first.
+  const std::string ipe = S + "qubit a;\nqubit t;\nbit[3] c;\nx t;\nfloat fb = 0;\n"
+                              "for int k in [2:-1:0] {\n  reset a;\n  h a;\n"
+                              "  ctrl @ pow(2 ** k) @ p(2 * pi * 3 / 8) a, t;\n"
+                              "  p(-fb) a;\n  h a;\n  c[2 - k] = measure a;\n"
+                              "  fb = fb / 2;\n  if (c[2 - k]) { fb += pi / 2; }\n}\n";
+  const auto counts = shots_of(ipe, 200, 14);
+  ASSERT_EQ(counts.size(), 1u);
+  // Keys read c[2] c[1] c[0] = the bits of 0.011 = 3/8 in order.
+  EXPECT_EQ(counts.begin()->first, "011");
+}
+
+TEST(Qasm3, TimingIsIgnoredWhereTheSpecAllows) {
+  const std::string text = S + "qubit[2] q;\nduration d = 100ns;\nstretch s;\ndelay[d] q[0];\nbox [2us] { h q[0]; }\n"
+                               "barrier q;\n#pragma qlasim nothing\n@annotation foo\ncx q[0], q[1];\n"
+                               "defcalgrammar \"openpulse\";\ncal { anything goes here; }\n"
+                               "defcal x $0 { play(d, 1); }\n";
+  EXPECT_LT(diff(unitary_of(text), op(2, {0}, {1}, X()) * op(2, {}, {0}, H())), 1e-12);
+}
+
+TEST(Qasm3, RefusalsHaveExactMessagesAndPositions) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"qubit q;\nfoo q;\n", "t.qasm:2:1: undefined gate 'foo' (did you forget 'include \"stdgates.inc\";'?)"},
+      {S + "qubit[2] q;\nh q[2];\n", "t.qasm:3:5: index 2 is out of range for register 'q' of size 2, allowed 0..1 (or -2..-1 from the end)"},
+      {S + "qubit[2] q;\ncx q[0], q[0];\n", "t.qasm:3:10: qubit q[0] is used twice in one call of 'cx'"},
+      {S + "complex c;\n", "t.qasm:2:1: 'complex' is not supported (qlasim has no complex classical values)"},
+      {S + "array[int[8], 4] a;\n", "t.qasm:2:1: 'array' is not supported (qlasim has no classical arrays)"},
+      {S + "extern f(int) -> int;\nqubit q;\nrz(f(1)) q;\n",
+       "t.qasm:4:4: extern function 'f' has no definition qlasim can run (extern functions are provided by a host)"},
+      {S + "qubit q;\nrz(durationof({x q;})) q;\n",
+       "t.qasm:3:4: 'durationof' is not supported (timing has no effect on an ideal simulator, so qlasim keeps no durations)"},
+      {S + "gate g a { measure a; }\n", "t.qasm:2:12: 'measure' is not allowed inside a gate definition (only gate calls, gphase, barrier and for loops are)"},
+      {S + "const int n = 3;\nn = 4;\n", "t.qasm:3:1: 'n' is const and cannot be assigned"},
+      {S + "int x = 1;\nconst int n = x;\n", "t.qasm:3:15: const 'n' is initialised with 'x', which is not a constant"},
+      {S + "qubit q;\nint i = 1 / 0;\n", "t.qasm:3:11: division by zero"},
+      {"OPENQASM 4.0;\n", "t.qasm:1:10: unsupported OpenQASM version 4.0, supported: 2.0, 3.0"},
+      {S + "qubit q;\nrz(1/0) q;\n", "t.qasm:3:5: division by zero"},  // integers: 3.0 integer division
+      {S + "qubit q;\nrz(1.0/0) q;\n", "t.qasm:3:7: parameter evaluates to inf, a gate parameter must be finite"},
+      {S + "def f() { return; }\nreturn;\n", "t.qasm:3:1: 'return' outside a subroutine"},
+      {S + "qubit q;\nbit c;\nc = measure q;\nwhile (c) { x q; c = measure q; }\n",
+       "dynamic: t.qasm:5:8: a 'while' condition depends on a value measured at run time; the program needs run-time "
+       "classical control, which a Circuit cannot hold (qlasim run simulates it shot by shot)"},
+  };
+  for (const auto& [text, message] : cases) EXPECT_EQ(error_of(text), message) << text;
+}
+
+TEST(Qasm3, OneErrorPerMistake) {
+  // A declaration that fails is reported once; its uses are not reported again.
+  try {
+    qasm::parse(S + "qubit[2000000] q;\nh q[0];\ncx q[0], q[1];\nbit[0] c;\nc[0] = measure q[0];\nfoo r;\n", "t.qasm");
+    FAIL();
+  } catch (const qasm::ParseErrors& e) {
+    ASSERT_EQ(e.errors().size(), 3u) << e.what();
+    EXPECT_EQ(std::string(e.errors()[0].what()),
+              "t.qasm:2:7: qubit register 'q' of size 2000000 makes 2000000 qubits, allowed at most 1048576");
+    EXPECT_EQ(std::string(e.errors()[1].what()), "t.qasm:5:5: width 0 is out of range, allowed 1..1048576");
+    EXPECT_EQ(std::string(e.errors()[2].what()), "t.qasm:7:1: undefined gate 'foo'");
+  }
+  // Same in 2.0.
+  try {
+    qasm::parse(header2() + "qreg q[2000000];\nh q[0];\ncx q[0], q[1];\nmeasure q[0] -> q[1];\n", "t.qasm");
+    FAIL();
+  } catch (const qasm::ParseErrors& e) {
+    ASSERT_EQ(e.errors().size(), 1u) << e.what();
+  }
+}
+
+TEST(Qasm3, LimitsHold) {
+  qasm::Limits small;
+  small.max_loop_iterations = 1000;
+  EXPECT_EQ(error_of(S + "int i = 0;\nwhile (true) { i += 1; }\n", small),
+            "t.qasm:3:1: loops ran more than 1000 iterations, the limit (Limits::max_loop_iterations)");
+  EXPECT_EQ(error_of(S + "def f(int n) -> int { return f(n + 1); }\nint x = f(0);\n"),
+            "t.qasm:2:30: subroutine calls are nested deeper than 100 levels");
+  std::string deep(1000, '(');
+  EXPECT_EQ(error_of(S + "int x = " + deep + "1;\n"), "t.qasm:2:509: expression is nested deeper than 500 levels");
+  // A long chain is not nesting: 1 + 1 + ... is read and evaluated without recursion.
+  std::string chain = "1";
+  for (int i = 0; i < 100000; ++i) chain += "+1";
+  EXPECT_EQ(params_of(S + "qubit q;\nrz((" + chain + ") / 1000.0) q;\n").at(0), 100.001);
+  std::string blocks(100000, '{');
+  EXPECT_NE(error_of(blocks).find("nested deeper than"), std::string::npos);
+}
+
+TEST(Qasm3, WideCircuitsReadConvertAndDecompose) {
+  // A 100-qubit QFT: read, written in both versions, read back, decomposed; only a state vector
+  // is bounded.
+  const std::string text = S + "qubit[100] q;\nfor int i in [0:99] {\n  h q[i];\n"
+                               "  for int j in [i + 1:99] { cp(pi / 2.0 ** (j - i)) q[j], q[i]; }\n}\n";
+  const Circuit c = qasm::parse(text);
+  EXPECT_EQ(c.num_qubits(), 100);
+  EXPECT_EQ(c.size(), 100u + 4950u);
+  EXPECT_EQ(qasm::parse(qasm::to_qasm3(c)), c);
+  EXPECT_EQ(qasm::parse(qasm::to_qasm2(c)).num_qubits(), 100);
+  const auto d = decompose(c, Basis::CxU);
+  EXPECT_EQ(d.circuit.num_qubits(), 100);
+  EXPECT_EQ(count_ops(c).at("h"), 100u);
+  EXPECT_EQ(count_ops(c).at("cp"), 4950u);
+  EXPECT_THROW(StateVector(c.num_qubits()), ResourceLimit);
+}
