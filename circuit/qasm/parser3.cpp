@@ -98,21 +98,24 @@ class Parser3 {
   }
 
   // Skips past the next ';' at this level, or past a whole { ... } block; stops before a '}'
-  // that closes an enclosing block.
+  // that closes an enclosing block. Brackets opened after the error are skipped whole, so a block
+  // inside an expression (`f({...})`) does not end the statement early.
   void synchronize() {
-    int depth = 0;
+    int braces = 0, brackets = 0;
     while (!at_end()) {
       const Token& t = peek();
       if (t.kind == Tok::Symbol) {
-        if (t.text == "{") ++depth;
+        if (t.text == "(" || t.text == "[") ++brackets;
+        if ((t.text == ")" || t.text == "]") && brackets > 0) --brackets;
+        if (t.text == "{") ++braces;
         if (t.text == "}") {
-          if (depth == 0) return;
-          if (--depth == 0) {
+          if (braces == 0) return;
+          if (--braces == 0 && brackets == 0) {
             next();
             return;
           }
         }
-        if (t.text == ";" && depth == 0) {
+        if (t.text == ";" && braces == 0) {
           next();
           return;
         }

@@ -622,7 +622,6 @@ class Interpreter {
   // Writes `v` (converted to the variable's type) to the whole variable, or to bits [lo, hi].
   void write(Symbol& s, const std::string& name, Val v, const ast::Pos& pos, long long lo, long long hi) {
     if (s.kind != Symbol::Var) fail(pos, "'" + name + "' cannot be assigned (it is not a classical variable)");
-    if (s.is_const && lo == -2) fail(pos, "'" + name + "' is const");
     if (cond_ && mode_ == Mode::Lower) dynamic(pos, "an assignment under a condition on measured bits");
     const bool whole = lo < 0;
     if (whole) {
@@ -1252,9 +1251,32 @@ class Interpreter {
                           " iterations, the limit (Limits::max_loop_iterations)");
   }
 
+  // Only quantum operations: a body that can run under a Circuit condition.
+  static bool quantum_only(const ast::Block& b) {
+    for (const auto& st : b) {
+      switch (st->kind) {
+        case Stmt::GateCall: case Stmt::GPhase: case Stmt::Reset: case Stmt::Barrier: case Stmt::Delay:
+        case Stmt::MeasureArrow: case Stmt::Ignored: break;
+        case Stmt::Assign:
+          if (st->value->kind != Expr::Measure) return false;
+          break;
+        case Stmt::Scope: case Stmt::Box:
+          if (!quantum_only(st->body)) return false;
+          break;
+        default: return false;
+      }
+    }
+    return true;
+  }
+
   Flow if_statement(const Stmt& s) {
     const Val c = eval(s.value ? *s.value : *s.target);
-    if (c.known) return truthy(c) ? exec_block(s.body) : (s.else_body.empty() ? Flow::Normal : exec_block(s.else_body));
+    // A test of top-level bits with a purely quantum body stays a Circuit condition even when the
+    // bits are known (never measured yet): the lowered circuit keeps the program's structure.
+    const bool keep = mode_ == Mode::Lower && !cond_ && !collect_ && quantum_only(s.body) && quantum_only(s.else_body) &&
+                      as_condition(*s.value, false) && (s.else_body.empty() || as_condition(*s.value, true));
+    if (c.known && !keep)
+      return truthy(c) ? exec_block(s.body) : (s.else_body.empty() ? Flow::Normal : exec_block(s.else_body));
     // Lower mode, condition on measured bits: keep it as Circuit conditions if it has that shape.
     if (cond_) dynamic(s.pos, "an 'if' nested in an 'if' on measured bits");
     std::optional<Condition> yes = as_condition(*s.value, false), no;

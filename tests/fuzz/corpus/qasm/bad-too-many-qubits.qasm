@@ -1,3 +1,3 @@
 OPENQASM 2.0;
-qreg q[40];
-qreg r[40];
+qreg q[1048576];
+qreg r[1];
