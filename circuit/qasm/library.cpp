@@ -1,5 +1,6 @@
 #include "circuit/qasm/library.hpp"
 
+#include <algorithm>
 #include <array>
 #include <numbers>
 
@@ -169,6 +170,30 @@ static_assert(kQelib1.size() == 43 && kStdgates.size() == 32);
 #undef QLASIM_ROT
 
 }  // namespace
+
+void invert(Sequence& seq) {
+  std::reverse(seq.gates.begin(), seq.gates.end());
+  for (auto& g : seq.gates)
+    if (g.kind != GateKind::Barrier) g = inverse(g);
+  seq.phase = -seq.phase;
+}
+
+void add_controls(Sequence& seq, const std::vector<Control>& cs) {
+  for (auto& g : seq.gates) {
+    if (g.kind != GateKind::Barrier) g.controls.insert(g.controls.begin(), cs.begin(), cs.end());  // outer first
+    else
+      for (const auto& c : cs) g.targets.push_back(c.qubit);
+  }
+  if (seq.phase != 0.0 && !cs.empty()) {
+    // A global phase under control is a phase on the control qubits.
+    const Control t = cs.back();
+    std::vector<Control> rest(cs.begin(), cs.end() - 1);
+    if (!t.value) seq.gates.push_back(gates::x(t.qubit));
+    seq.gates.push_back(gates::controlled(gates::p(seq.phase, t.qubit), rest));
+    if (!t.value) seq.gates.push_back(gates::x(t.qubit));
+    seq.phase = 0.0;
+  }
+}
 
 std::span<const LibraryGate> builtin_gates(int version) {
   if (version == 2) return kBuiltin2All;

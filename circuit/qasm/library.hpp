@@ -25,6 +25,12 @@ struct LibraryGate {
   Builder build;
 };
 
+// Modifiers on an expanded call, shared by the 2.0 and 3.0 readers. invert: inv @ (reverse order,
+// each gate inverted, phase negated). add_controls: ctrl @ / negctrl @ (controls put in front of
+// each gate's own; a global phase under control becomes a phase gate on the controls).
+void invert(Sequence& seq);
+void add_controls(Sequence& seq, const std::vector<Control>& controls);
+
 // Gates that exist without any include: U and CX in 2.0; U and gphase-free U in 3.0 (gphase is
 // a statement of its own).
 std::span<const LibraryGate> builtin_gates(int version);

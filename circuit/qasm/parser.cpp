@@ -859,8 +859,8 @@ class Parser {
     const std::vector<Qubit> own(qs.begin() + static_cast<std::ptrdiff_t>(next_q), qs.end());
     Sequence seq = expand(g, values, own, where, depth);
     for (std::size_t m = mods.size(); m-- > 0;) {
-      if (mods[m].kind == Modifier::Inv) invert(seq, where);
-      else add_controls(seq, controls[m]);
+      if (mods[m].kind == Modifier::Inv) detail::invert(seq);
+      else detail::add_controls(seq, controls[m]);
     }
     return seq;
   }
@@ -898,30 +898,6 @@ class Parser {
     }
     gate_stack_.pop_back();
     return seq;
-  }
-
-  void invert(Sequence& seq, const Token& where) {
-    std::reverse(seq.gates.begin(), seq.gates.end());
-    for (auto& g : seq.gates)
-      if (g.kind != GateKind::Barrier) g = inverse(g);
-    seq.phase = -seq.phase;
-    (void)where;
-  }
-
-  void add_controls(Sequence& seq, const std::vector<Control>& cs) {
-    for (auto& g : seq.gates)
-      if (g.kind != GateKind::Barrier) g.controls.insert(g.controls.begin(), cs.begin(), cs.end());  // outer first
-      else
-        for (const auto& c : cs) g.targets.push_back(c.qubit);
-    if (seq.phase != 0.0 && !cs.empty()) {
-      // A global phase under control is a phase on the control qubits.
-      const Control t = cs.back();
-      std::vector<Control> rest(cs.begin(), cs.end() - 1);
-      if (!t.value) seq.gates.push_back(gates::x(t.qubit));
-      seq.gates.push_back(gates::controlled(gates::p(seq.phase, t.qubit), rest));
-      if (!t.value) seq.gates.push_back(gates::x(t.qubit));
-      seq.phase = 0.0;
-    }
   }
 
   void count(std::size_t n, const Token& where) {

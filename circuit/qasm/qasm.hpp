@@ -4,8 +4,9 @@
 //  - to_qasm2: OpenQASM 2.0 that a consumer knowing only qelib1.inc can run. The global phase is
 //    dropped (2.0 cannot say it); gates qelib1.inc lacks are written in place as qelib1 gates.
 //  - to_qasm3: OpenQASM 3.0 with stdgates.inc, ctrl @ / negctrl @ / ctrl(k) @ modifiers and gphase.
-//  - parse / parse_file: OpenQASM 2.0 (the whole language) or the OpenQASM 3.0 subset the exporter
-//    writes, chosen from the OPENQASM header.
+//  - parse / parse_file: OpenQASM 2.0 (the whole language) when the header says 2.0, otherwise
+//    OpenQASM 3 (program.hpp; the header is optional), lowered to a Circuit. A 3.0 program with
+//    run-time classical control is refused here: qasm::load (program.hpp) reads it as a Program.
 //
 // Errors: parse throws ParseErrors (a ParseError whose what() lists every collected error, one per
 // line, each "file:line:col: message"); the first error's position is the ParseError's position.

@@ -1020,30 +1020,6 @@ class Interpreter {
     return seq;
   }
 
-  void invert(Sequence& seq) {
-    std::reverse(seq.gates.begin(), seq.gates.end());
-    for (auto& g : seq.gates)
-      if (g.kind != GateKind::Barrier) g = inverse(g);
-    seq.phase = -seq.phase;
-  }
-
-  void add_controls(Sequence& seq, const std::vector<Control>& cs) {
-    for (auto& g : seq.gates) {
-      if (g.kind != GateKind::Barrier) g.controls.insert(g.controls.begin(), cs.begin(), cs.end());
-      else
-        for (const auto& c : cs) g.targets.push_back(c.qubit);
-    }
-    if (seq.phase != 0.0 && !cs.empty()) {
-      // A global phase under control is a phase on the control qubits.
-      const Control t = cs.back();
-      std::vector<Control> rest(cs.begin(), cs.end() - 1);
-      if (!t.value) seq.gates.push_back(gates::x(t.qubit));
-      seq.gates.push_back(gates::controlled(gates::p(seq.phase, t.qubit), rest));
-      if (!t.value) seq.gates.push_back(gates::x(t.qubit));
-      seq.phase = 0.0;
-    }
-  }
-
   // pow(k) @: an integer k repeats (the inverse for k < 0); any other k is the principal power
   // of the gate's matrix, applied as one dense unitary.
   Sequence power(Sequence seq, double k, const std::vector<Qubit>& qs, const ast::Pos& pos) {
