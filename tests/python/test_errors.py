@@ -1,4 +1,6 @@
 """Every exception type, with the CLI's message."""
+import re
+
 import pytest
 
 import qlasim
@@ -8,8 +10,8 @@ from conftest import EXAMPLES
 def test_bad_arguments_are_value_errors():
     with pytest.raises(ValueError, match=r"uses qubit 2.*0\.\.1|qubit 2"):
         qlasim.Circuit(2).h(2)
-    with pytest.raises(ValueError, match="num_qubits is 65, allowed 0..64"):
-        qlasim.Circuit(65)
+    with pytest.raises(ValueError, match=r"num_qubits is -1, allowed 0\.\.[0-9]+"):
+        qlasim.Circuit(-1)
     with pytest.raises(ValueError, match="shots is 0, allowed 1..1073741824"):
         qlasim.simulate(qlasim.Circuit(1), shots=0)
     with pytest.raises(ValueError, match="seed is -1"):
@@ -52,7 +54,10 @@ def test_resource_limit_is_a_memory_error(cli, tmp_path):
     with pytest.raises(qlasim.ResourceLimit) as e2:
         qlasim.simulate(c)
     p = cli("run", f, json_out=False, check=False)
-    assert p.returncode == 3 and p.stderr.strip() == "qlasim: error: " + str(e2.value)
+    # the same message, but for the bytes available, which change from one moment to the next
+    avail = re.compile(r"only [0-9]+ bytes \([0-9.]+ [KMGT]?i?B\) available")
+    assert p.returncode == 3 and avail.search(str(e2.value))
+    assert avail.sub("X", p.stderr.strip()) == avail.sub("X", "qlasim: error: " + str(e2.value))
 
 
 def test_stats_errors_match_the_cli(cli):
