@@ -4,6 +4,7 @@ add_library(qlasim_circuit
   stats.cpp
   unitary.cpp
   passes/decompose.cpp
+  qasm/ast_printer.cpp
   qasm/lexer.cpp
   qasm/library.cpp
   qasm/parser.cpp

@@ -343,8 +343,9 @@ void run_command(const RunOptions& o) {
 void convert_command(const std::string& in, const std::string& to, const std::string& out,
                      const qasm::Limits& limits, const std::vector<std::string>& params) {
   const qasm::Program program = qasm::load_file(in, limits, parse_params(params));
-  const Circuit& c = program.circuit();
-  const std::string text = to == "qasm2" ? qasm::to_qasm2(c) : qasm::to_qasm3(c);
+  // A program with run-time control has no Circuit: 2.0 cannot say it (circuit() refuses, naming
+  // the construct); 3.0 is written as the program itself.
+  const std::string text = to == "qasm2" ? qasm::to_qasm2(program.circuit()) : program.to_qasm3();
   if (out.empty() || out == "-") {
     std::cout << text;
     return;
@@ -396,7 +397,8 @@ void add_qasm_commands(CLI::App& app) {
   convert->footer(
       "OpenQASM 3 input is written as its lowered circuit: loops unrolled, subroutines inlined,\n"
       "constants folded. A program with run-time classical control (while on a measured bit, ...)\n"
-      "cannot be written and is refused with the position of the construct; qlasim run simulates it.");
+      "is written to 3.0 as the program itself (loops, subroutines and conditions kept), and refused\n"
+      "for 2.0 with the position of the construct 2.0 cannot express.");
   auto params = std::make_shared<std::vector<std::string>>();
   convert->add_option("--param", *params, "Value of an OpenQASM 3 'input' declaration: NAME=VALUE (repeatable)");
   convert->callback([in, to, out, limits, params] { convert_command(*in, *to, *out, *limits, *params); });

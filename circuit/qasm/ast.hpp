@@ -6,6 +6,8 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 namespace qlasim::qasm::ast {
@@ -137,6 +139,17 @@ struct Stmt {
   Block body, else_body;
   std::vector<Case> cases;
 };
+
+// How tightly a binary operator binds, loosest first: || 1, && 2, | 3, ^ 4, & 5, == != 6,
+// < <= > >= 7, << >> 8, + - 9, * / % 10, ** 11 (right associative); -1 for anything else.
+inline int binary_precedence(std::string_view op) {
+  static constexpr std::pair<std::string_view, int> table[] = {
+      {"||", 1}, {"&&", 2}, {"|", 3},  {"^", 4},  {"&", 5},  {"==", 6}, {"!=", 6}, {"<", 7},  {"<=", 7}, {">", 7},
+      {">=", 7}, {"<<", 8}, {">>", 8}, {"+", 9},  {"-", 9},  {"*", 10}, {"/", 10}, {"%", 10}, {"**", 11}};
+  for (const auto& [s, p] : table)
+    if (op == s) return p;
+  return -1;
+}
 
 struct File {
   int index = 0;

@@ -652,14 +652,10 @@ class Parser3 {
     return e;
   }
 
+  // ** is not taken here: it binds tighter than unary minus (unary()).
   static int precedence(const Token& t) {
-    if (t.kind != Tok::Symbol) return -1;
-    static const std::pair<const char*, int> table[] = {
-        {"||", 1}, {"&&", 2}, {"|", 3},  {"^", 4},  {"&", 5},  {"==", 6}, {"!=", 6}, {"<", 7}, {"<=", 7},
-        {">", 7},  {">=", 7}, {"<<", 8}, {">>", 8}, {"+", 9},  {"-", 9},  {"*", 10}, {"/", 10}, {"%", 10}};
-    for (const auto& [s, p] : table)
-      if (t.text == s) return p;
-    return -1;
+    if (t.kind != Tok::Symbol || t.text == "**") return -1;
+    return ast::binary_precedence(t.text);
   }
 
   void enter(const Token& at) {

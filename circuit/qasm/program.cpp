@@ -16,6 +16,10 @@ const std::string& Program::dynamic_reason() const noexcept { return impl_->reas
 
 int Program::num_clbits() const noexcept { return impl_->num_clbits; }
 
+std::string Program::to_qasm3() const {
+  return impl_->circuit ? qasm::to_qasm3(*impl_->circuit) : detail::print_program(*impl_);
+}
+
 void Program::run_shot(Machine& machine, std::vector<std::uint8_t>& clbits) const {
   detail::run_program(*impl_, machine, clbits);
 }

@@ -50,6 +50,10 @@ class Program {
   // Classical bits of one shot's result: every `bit` / `creg` declared at the top level, in
   // declaration order (the first declared is bit 0), as in the lowered circuit.
   int num_clbits() const noexcept;
+  // OpenQASM 3.0 text: the lowered circuit (to_qasm3: loops unrolled, subroutines inlined) when
+  // is_static(), otherwise the program as written, its loops, subroutines and run-time
+  // conditions kept (include files other than stdgates.inc inlined, comments dropped).
+  std::string to_qasm3() const;
   // Runs the program once against `machine` (which starts with no qubits) and stores the final
   // classical bits. Throws ParseError for errors found on the way (e.g. a loop over its limit).
   void run_shot(Machine& machine, std::vector<std::uint8_t>& clbits) const;

@@ -27,6 +27,8 @@ struct Loaded {
 // Parses, reads includes, checks and lowers. Throws ParseErrors / ResourceLimit / InvalidArgument.
 std::shared_ptr<Loaded> load_program(std::string_view text, const std::string& filename, const Limits& limits,
                                      const Inputs& inputs);
+// OpenQASM 3 text of the program as written (loops, subroutines, conditions kept; includes inlined).
+std::string print_program(const Loaded& program);
 // One shot against `machine`.
 void run_program(const Loaded& program, Machine& machine, std::vector<std::uint8_t>& clbits);
 

@@ -320,3 +320,24 @@ TEST(Qasm3, WideCircuitsReadConvertAndDecompose) {
   EXPECT_EQ(count_ops(c).at("cp"), 4950u);
   EXPECT_THROW(StateVector(c.num_qubits()), ResourceLimit);
 }
+
+TEST(Qasm3, RunTimeProgramsAreWrittenBackAsPrograms) {
+  // The repeat-until-success program: written as a program (loop kept), read back, written again
+  // identically, and it runs identically (same seed, same counts).
+  const std::string rus = S + "qubit a;\nqubit t;\nbit ok = 1;\nbit[4] tries;\nuint n = 0;\n"
+                              "def body(qubit x, qubit y) -> bit { reset x; reset y; h x; cx x, y; return measure x; }\n"
+                              "while (ok == 1 && n < 15) {\n  ok = body(a, t);\n  n += 1;\n}\ntries = n;\n"
+                              "int[8] k = -(2 ** 3) - -1 * (3 - 1);\nif (k == -10 || !(k > 0)) { x t; } else { z t; }\n";
+  const qasm::Program a = qasm::load(rus, "t.qasm");
+  ASSERT_FALSE(a.is_static());
+  const std::string text = a.to_qasm3();
+  EXPECT_NE(text.find("while (ok == 1 && n < 15) {\n  ok = body(a, t);\n  n += 1;\n}\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("int[8] k = -(2 ** 3) - -1 * (3 - 1);"), std::string::npos) << text;
+  const qasm::Program b = qasm::load(text, "again.qasm");
+  EXPECT_EQ(b.to_qasm3(), text);
+  Rng r1(5), r2(5);
+  const auto ca = run_program_shots(a, 300, r1);
+  EXPECT_EQ(ca, run_program_shots(b, 300, r2));
+  EXPECT_GE(ca.size(), 3u) << "the number of tries varies from shot to shot";
+  EXPECT_THROW(a.circuit(), qasm::ParseErrors);
+}

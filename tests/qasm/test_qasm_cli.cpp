@@ -166,9 +166,13 @@ TEST(QasmCli, RunTimeControlIsSimulatedShotByShot) {
   EXPECT_EQ(j.at("shots"), 50);
   EXPECT_EQ(j.at("num_clbits"), 1);
   EXPECT_EQ(j.at("counts"), nlohmann::json({{"1", 50}}));
-  const Result c = qlasim("convert '" + write("rus.qasm", rus) + "' --to qasm3", true);
-  EXPECT_EQ(c.status, 1);
-  EXPECT_NE(c.out.find("rus.qasm:6:8: a 'while' condition depends on a value measured at run time"), std::string::npos) << c.out;
+  // 3.0 output keeps the loop; 2.0 cannot say it.
+  const Result c3 = qlasim("convert '" + write("rus.qasm", rus) + "' --to qasm3", true);
+  EXPECT_EQ(c3.status, 0) << c3.out;
+  EXPECT_NE(c3.out.find("while (!c) {\n  h q;\n  c = measure q;\n}\n"), std::string::npos) << c3.out;
+  const Result c2 = qlasim("convert '" + write("rus.qasm", rus) + "' --to qasm2", true);
+  EXPECT_EQ(c2.status, 1);
+  EXPECT_NE(c2.out.find("rus.qasm:6:8: a 'while' condition depends on a value measured at run time"), std::string::npos) << c2.out;
 }
 
 TEST(QasmCli, ParamsBindInputs) {
