@@ -73,7 +73,7 @@ class RegisterAgent : public Agent {
  public:
   RegisterAgent(const Gridworld& w, const AgentSettings& st)
       : world_(w), st_(st), v_(static_cast<std::size_t>(w.num_states()), 0.0),
-        bank_(w.num_states(), w.num_actions(), st.keep_history || st.measure == MeasureMode::Shots) {}
+        bank_(w.num_states(), w.num_actions(), st.keep_history || st.measure == MeasureMode::Shots, st.noise) {}
 
   int begin_episode(int s, Rng& rng) override { return select(s, rng); }
   int greedy(int s) const override { return bank_.most_probable(s); }

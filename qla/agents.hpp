@@ -35,6 +35,7 @@ struct AgentSettings {
   double max_phase = 3.141592653589793;  // qla-phase: largest phase of one update (radians)
   MeasureMode measure = MeasureMode::Probabilities;
   bool keep_history = false;  // keep every register's update sequence (for --dump-circuits)
+  std::shared_ptr<const noise::NoiseModel> noise;  // set: registers are noisy density matrices
 };
 
 // Per-run counters, reset by the experiment at each episode through episode_*.

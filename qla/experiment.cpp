@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <charconv>
 #include <chrono>
 #include <cmath>
@@ -10,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -18,6 +20,7 @@
 #include "circuit/error.hpp"
 #include "circuit/qasm/qasm.hpp"
 #include "qla/checkpoint.hpp"
+#include "qla/noisy_registers.hpp"
 #include "simulator/state_vector.hpp"
 
 namespace qlasim::qla {
@@ -47,6 +50,7 @@ AgentSettings settings_for(const std::string& name, const ExperimentConfig& cfg)
   st.gamma = cfg.gamma;
   st.measure = cfg.measure;
   st.keep_history = cfg.keep_history;
+  st.noise = cfg.noise;
   return st;
 }
 
@@ -93,6 +97,7 @@ std::string describe_run(const ExperimentConfig& cfg, const Gridworld& world, co
   for (std::size_t i = 0; i < cfg.agents.size(); ++i) d << (i ? "," : "") << cfg.agents[i];
   d << "\nepisodes=" << cfg.episodes << "\nseeds=" << cfg.seeds << "\nseed=" << cfg.seed << "\nmax-steps=" << cfg.max_steps
     << "\n";
+  if (cfg.noise) d << "noise=" << cfg.noise_source << "\n";
   for (std::size_t i = 0; i < cfg.agents.size(); ++i) {
     const AgentSettings& st = settings[i];
     const std::string a = cfg.agents[i] + " ";
@@ -242,6 +247,9 @@ bool run_one(RunResult& r, const std::string& agent_name, const AgentSettings& s
         r.largest.state = s;
         r.largest.info = bank->info(s);
       }
+    if (const NoisyRegisters* noisy = bank->noisy())
+      for (int s = 0; s < world.num_states(); ++s)
+        if (!world.is_wall(s) && s != world.goal()) r.purity.emplace_back(bank->info(s).updates, noisy->purity(s));
     if (!dump_dir.empty())
       dump_registers(*bank, world, std::filesystem::path(dump_dir) / agent_name / ("seed-" + std::to_string(seed)));
   }
@@ -510,6 +518,19 @@ std::string to_json(const ExperimentResult& res) {
     x["grover_iterations"] = a.grover_iterations;
     x["gates_executed"] = a.gates_executed;
     x["wall_seconds"] = a.wall_seconds;
+    // Noise: the purity tr(rho^2) of the final registers against their number of updates, as
+    // [lowest updates of the bin, mean purity, registers] with bins 0, 1, 2-3, 4-7, ...
+    std::map<std::uint64_t, std::pair<double, std::uint64_t>> bins;
+    for (const auto& r : res.runs)
+      if (r.agent == a.agent)
+        for (const auto& [updates, purity] : r.purity) {
+          std::uint64_t lo = 0;
+          if (updates > 0) lo = std::uint64_t{1} << (63 - std::countl_zero(updates));
+          bins[lo].first += purity;
+          ++bins[lo].second;
+        }
+    for (const auto& [lo, sum] : bins)
+      x["register_purity"].push_back({lo, sum.first / static_cast<double>(sum.second), sum.second});
     j["agents"][a.agent] = x;
   }
   return j.dump(2) + "\n";

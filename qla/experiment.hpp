@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -29,6 +30,8 @@ struct ExperimentConfig {
   int max_steps = 10000;                    // step cap per episode
   int threads = 0;                          // 0: hardware concurrency
   bool keep_history = false;                // keep register histories (for dump_circuits)
+  std::shared_ptr<const noise::NoiseModel> noise;  // --noise: register agents learn on noisy registers
+  std::string noise_source;                 // the model's file, for the run description
 };
 
 struct EpisodeRecord {
@@ -52,6 +55,7 @@ struct RunResult {
   AgentCounters totals;
   RegisterExtreme largest;
   std::string dump_error;           // set if writing the circuits failed
+  std::vector<std::pair<std::uint64_t, double>> purity;  // noise: (updates, tr rho^2) of every register at the end
 };
 
 struct AgentSummary {

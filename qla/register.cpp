@@ -9,6 +9,7 @@
 #include "circuit/stats.hpp"
 #include "qla/checkpoint.hpp"
 #include "qla/compiler.hpp"
+#include "qla/noisy_registers.hpp"
 #include "simulator/measure.hpp"
 
 namespace qlasim::qla {
@@ -21,7 +22,8 @@ std::uint64_t UpdateKey::code() const noexcept {
          (static_cast<std::uint64_t>(phi_level + 1024) << 33) | (static_cast<std::uint64_t>(varphi_level + 1024) << 45);
 }
 
-RegisterBank::RegisterBank(int num_states, int num_actions, bool keep_history)
+RegisterBank::RegisterBank(int num_states, int num_actions, bool keep_history,
+                           std::shared_ptr<const noise::NoiseModel> noise)
     : num_states_(num_states),
       num_actions_(num_actions),
       num_qubits_(register_qubits(static_cast<std::uint64_t>(num_actions))),
@@ -42,7 +44,10 @@ RegisterBank::RegisterBank(int num_states, int num_actions, bool keep_history)
     std::copy(work_.data(), work_.data() + dim_, bank_.data() + static_cast<std::size_t>(s) * dim_);
   info_.assign(static_cast<std::size_t>(num_states), RegisterInfo{0, 0, prep_gates_, prep_depth_});
   if (keep_history_) history_.resize(static_cast<std::size_t>(num_states));
+  if (noise) noisy_ = std::make_unique<NoisyRegisters>(std::move(noise), num_states, num_qubits_, prep_);
 }
+
+RegisterBank::~RegisterBank() = default;
 
 std::uint32_t RegisterBank::update_id(const UpdateKey& key) {
   const std::uint64_t code = key.code();
@@ -69,12 +74,16 @@ std::uint32_t RegisterBank::update_id(const UpdateKey& key) {
   updates_.push_back(std::move(u));
   const auto id = static_cast<std::uint32_t>(updates_.size() - 1);
   ids_.emplace(code, id);
+  if (noisy_) noisy_->add_update(id, updates_.back().circuit);
   return id;
 }
 
 std::uint64_t RegisterBank::apply(int s, std::uint32_t id) {
   const CompiledUpdate& u = updates_[id];
-  u.program->run(bank_.data() + static_cast<std::size_t>(s) * dim_);
+  if (noisy_)
+    noisy_->apply(s, id);
+  else
+    u.program->run(bank_.data() + static_cast<std::size_t>(s) * dim_);
   RegisterInfo& inf = info_[static_cast<std::size_t>(s)];
   ++inf.updates;
   inf.iterations += u.key.count;
@@ -85,10 +94,12 @@ std::uint64_t RegisterBank::apply(int s, std::uint32_t id) {
 }
 
 double RegisterBank::probability(int s, int a) const noexcept {
+  if (noisy_) return noisy_->probability(s, a);
   return std::norm(bank_[static_cast<std::size_t>(s) * dim_ + static_cast<std::size_t>(a)]);
 }
 
 int RegisterBank::sample(int s, Rng& rng) const noexcept {
+  if (noisy_) return noisy_->sample(s, num_actions_, rng);
   const Amp* amps = bank_.data() + static_cast<std::size_t>(s) * dim_;
   double total = 0.0;
   for (int a = 0; a < num_actions_; ++a) total += std::norm(amps[a]);
@@ -107,6 +118,11 @@ int RegisterBank::sample(int s, Rng& rng) const noexcept {
 
 int RegisterBank::sample_shot(int s, Rng& rng, std::uint64_t& gates) {
   if (!keep_history_) throw InvalidArgument("RegisterBank: shot sampling needs the register history");
+  if (noisy_) {
+    gates = prep_gates_;
+    for (std::uint32_t id : history_[static_cast<std::size_t>(s)]) gates += updates_[id].gates;
+    return noisy_->sample_rerun(history_[static_cast<std::size_t>(s)], num_actions_, rng);
+  }
   work_.set_basis_state(0);
   exec_.run(prep_, work_, unused_rng_, clbits_);
   gates = prep_gates_;
@@ -156,6 +172,7 @@ void RegisterBank::save_state(StateWriter& w) const {
     w.f64(a.real());
     w.f64(a.imag());
   }
+  if (noisy_) noisy_->save_state(w);
   for (const RegisterInfo& inf : info_) {
     w.u64(inf.updates);
     w.u64(inf.iterations);
@@ -191,6 +208,7 @@ void RegisterBank::load_state(StateReader& r) {
     const double im = r.f64();
     a = Amp(re, im);
   }
+  if (noisy_) noisy_->load_state(r);
   for (RegisterInfo& inf : info_) {
     inf.updates = r.u64();
     inf.iterations = r.u64();

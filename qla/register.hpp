@@ -25,10 +25,15 @@
 #include "simulator/random.hpp"
 #include "simulator/state_vector.hpp"
 
+namespace qlasim::noise {
+class NoiseModel;
+}
+
 namespace qlasim::qla {
 
 class StateWriter;
 class StateReader;
+class NoisyRegisters;
 
 // Phases are quantised to multiples of pi / kPhaseLevels, so compiled updates can be cached.
 inline constexpr int kPhaseLevels = 64;
@@ -67,7 +72,13 @@ class RegisterBank {
  public:
   // `num_states` registers of register_qubits(num_actions) qubits, each prepared by running the
   // preparation circuit. `keep_history` stores every update (needed for shots and dumps).
-  RegisterBank(int num_states, int num_actions, bool keep_history);
+  // With a noise model, every register is an exact density matrix instead (qla/noisy_registers.hpp):
+  // updates run through the noisy gate path and measurements read through the readout errors.
+  RegisterBank(int num_states, int num_actions, bool keep_history,
+               std::shared_ptr<const noise::NoiseModel> noise = nullptr);
+  ~RegisterBank();
+  // The density matrices of a noisy bank, nullptr without noise.
+  const NoisyRegisters* noisy() const noexcept { return noisy_.get(); }
 
   int num_states() const noexcept { return num_states_; }
   int num_actions() const noexcept { return num_actions_; }
@@ -124,6 +135,7 @@ class RegisterBank {
   StateVector work_;
   Rng unused_rng_{0};
   std::vector<std::uint8_t> clbits_;
+  std::unique_ptr<NoisyRegisters> noisy_;
 };
 
 }  // namespace qlasim::qla

@@ -8,3 +8,4 @@ add_library(qlasim_simulator
   compiled.cpp)
 add_library(qlasim::simulator ALIAS qlasim_simulator)
 target_link_libraries(qlasim_simulator PUBLIC qlasim::circuit qlasim::options OpenMP::OpenMP_CXX)
+add_subdirectory(noise)

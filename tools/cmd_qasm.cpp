@@ -20,6 +20,7 @@
 #include "simulator/measure.hpp"
 #include "simulator/state_vector.hpp"
 #include "tools/commands.hpp"
+#include "tools/noise_cli.hpp"
 
 namespace qlasim::cli {
 namespace {
@@ -36,6 +37,7 @@ struct RunOptions {
   std::size_t top = 0;  // 0 = default
   double threshold = 1e-10;
   qasm::Limits limits;
+  NoiseRunOptions noise;  // --noise, --method (tools/cmd_noise.cpp)
 };
 
 // --max-ops / --max-file-mib: the reader's limits that a user may legitimately need to raise.
@@ -196,6 +198,7 @@ void run_command(const RunOptions& o) {
   std::uint64_t seed = o.seed;
   if (!o.seed_given) seed = (static_cast<std::uint64_t>(std::random_device{}()) << 32) ^ std::random_device{}();
   Rng rng(seed);
+  if (!o.noise.model.empty() && run_noise_command(c, o.noise, shots, o.statevector, o.json, o.threshold, rng)) return;
 
   std::optional<StateVector> state;
   if (!s.dynamic) {
@@ -212,6 +215,7 @@ void run_command(const RunOptions& o) {
     nlohmann::json j;
     j["num_qubits"] = n;
     j["num_clbits"] = c.num_clbits();
+    if (!o.noise.model.empty()) j["method"] = "statevector";  // a noise model that does nothing here
     if (state) {
       if (list_all) {
         std::vector<double> probs = probabilities(*state);
@@ -319,6 +323,7 @@ void add_qasm_commands(CLI::App& app) {
   run->add_option("--threshold", opts->threshold, "Hide states with probability at or below P (default 1e-10)")
       ->check(CLI::Range(0.0, 1.0));
   add_limit_options(run, opts->limits);
+  add_noise_options(run, opts->noise);
   run->footer(
       "Bitstrings are written q[n-1]..q[0] (qubit 0 is the least significant bit of a basis index).\n"
       "Probabilities are those of the state just before the final measurements. Mid-circuit measure,\n"

@@ -12,6 +12,7 @@
 #include <string>
 
 #include "qla/experiment.hpp"
+#include "simulator/noise/model.hpp"
 #include "tools/commands.hpp"
 
 namespace qlasim::cli {
@@ -27,6 +28,7 @@ struct LearnOptions {
   bool quiet = false;
   std::string checkpoint, resume;
   int checkpoint_every = 100;
+  std::string noise;  // --noise MODEL.json
 };
 
 // Set by SIGINT / SIGTERM while a checkpointed run is going: the run saves and stops at the next
@@ -104,6 +106,10 @@ void run_learn(const LearnOptions& o, const CLI::App& cmd) {
   if (cmd.count("--epsilon")) cfg.epsilon = o.epsilon;
   if (cmd.count("--max-phase")) cfg.max_phase = o.max_phase;
   cfg.measure = o.measure == "shots" ? qla::MeasureMode::Shots : qla::MeasureMode::Probabilities;
+  if (!o.noise.empty()) {
+    cfg.noise = std::make_shared<const noise::NoiseModel>(noise::read_noise_model_file(o.noise));
+    cfg.noise_source = o.noise;
+  }
   qla::CheckpointOptions ck;
   ck.dir = o.resume.empty() ? o.checkpoint : o.resume;
   ck.resume = !o.resume.empty();
@@ -184,6 +190,9 @@ void add_qla_commands(CLI::App& app) {
                   "Write every state's accumulated register circuit as OpenQASM 2 to "
                   "DIR/<agent>/seed-<seed>/r<row>-c<col>.qasm at the end of each run");
   cmd->add_flag("--quiet", opts->quiet, "No progress output on stderr");
+  cmd->add_option("--noise", opts->noise,
+                  "Noise model (JSON, docs/noise.md): every register is an exact density matrix and every update "
+                  "runs through the noisy gates of the model's basis; measurements read through its readout errors");
   cmd->add_option("--checkpoint", opts->checkpoint,
                   "Save the run's full state to DIR every --checkpoint-every episodes of each run and on "
                   "SIGINT/SIGTERM (then exit 130/143); DIR must not hold a checkpoint yet");

@@ -6,3 +6,4 @@ qlasim_add_test(test_checkpoint test_checkpoint.cpp LIBS qlasim::qla)
 add_test(NAME qla_checkpoint_cli
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/checkpoint_cli.sh $<TARGET_FILE:qlasim> ${CMAKE_CURRENT_BINARY_DIR}/checkpoint_cli_work)
 set_tests_properties(qla_checkpoint_cli PROPERTIES TIMEOUT 120)
+qlasim_add_test(test_noisy_registers test_noisy_registers.cpp LIBS qlasim::qla)

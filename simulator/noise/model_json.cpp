@@ -1,0 +1,348 @@
+// The JSON form of a noise model (docs/noise.md). Every error message names the JSON path.
+#include <algorithm>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+
+#include "circuit/error.hpp"
+#include "circuit/qasm/qasm.hpp"
+#include "simulator/noise/model.hpp"
+
+namespace qlasim::noise {
+namespace {
+
+using json = nlohmann::json;
+
+// A problem at one JSON path; read_noise_model adds the source in front.
+struct PathError {
+  std::string path, what;
+};
+
+[[noreturn]] void fail(const std::string& path, const std::string& what) { throw PathError{path, what}; }
+
+std::string kind_of(const json& j) {
+  if (j.is_null()) return "null";
+  if (j.is_boolean()) return "a boolean";
+  if (j.is_number()) return "a number";
+  if (j.is_string()) return "a string";
+  if (j.is_array()) return "an array";
+  return "an object";
+}
+
+void check_keys(const json& obj, const std::string& path, const std::set<std::string>& allowed) {
+  for (const auto& [key, value] : obj.items()) {
+    if (allowed.count(key)) continue;
+    std::string list;
+    for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+    fail(path, "unknown key '" + key + "'; allowed: " + list);
+  }
+}
+
+const json& member(const json& obj, const std::string& path, const char* key) {
+  if (!obj.contains(key)) fail(path, std::string("missing key '") + key + "'");
+  return obj.at(key);
+}
+
+double number(const json& j, const std::string& path) {
+  if (!j.is_number()) fail(path, "is " + kind_of(j) + ", expected a number");
+  return j.get<double>();
+}
+
+int qubit_index(const json& j, const std::string& path) {
+  if (!j.is_number_integer() || j.get<long long>() < 0 || j.get<long long>() >= Circuit::kMaxQubits)
+    fail(path, "is " + j.dump() + ", expected a qubit index 0.." + std::to_string(Circuit::kMaxQubits - 1));
+  return j.get<int>();
+}
+
+const json& array(const json& j, const std::string& path) {
+  if (!j.is_array()) fail(path, "is " + kind_of(j) + ", expected an array");
+  return j;
+}
+
+// A complex number: a plain number, or [re, im].
+cplx complex_entry(const json& j, const std::string& path) {
+  if (j.is_number()) return {j.get<double>(), 0.0};
+  if (j.is_array() && j.size() == 2 && j[0].is_number() && j[1].is_number()) return {j[0].get<double>(), j[1].get<double>()};
+  fail(path, "is " + j.dump() + ", expected a number or [re, im]");
+}
+
+// A square matrix: a list of rows, each a list of entries.
+Eigen::MatrixXcd matrix(const json& j, const std::string& path) {
+  array(j, path);
+  const auto rows = static_cast<Eigen::Index>(j.size());
+  if (rows != 2 && rows != 4) fail(path, "has " + std::to_string(rows) + " rows, allowed 2 (1 qubit) or 4 (2 qubits)");
+  Eigen::MatrixXcd m(rows, rows);
+  for (Eigen::Index r = 0; r < rows; ++r) {
+    const std::string rp = path + "[" + std::to_string(r) + "]";
+    const json& row = array(j[static_cast<std::size_t>(r)], rp);
+    if (static_cast<Eigen::Index>(row.size()) != rows)
+      fail(rp, "has " + std::to_string(row.size()) + " entries, the matrix has " + std::to_string(rows) + " rows");
+    for (Eigen::Index c = 0; c < rows; ++c)
+      m(r, c) = complex_entry(row[static_cast<std::size_t>(c)], rp + "[" + std::to_string(c) + "]");
+  }
+  return m;
+}
+
+std::vector<std::string> operations(const json& obj, const std::string& path) {
+  const std::string p = path + ".operations";
+  const json& ops = array(member(obj, path, "operations"), p);
+  if (ops.empty()) fail(p, "is empty; name at least one gate (or \"*\" for every gate)");
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < ops.size(); ++i) {
+    if (!ops[i].is_string() || ops[i].get<std::string>().empty())
+      fail(p + "[" + std::to_string(i) + "]", "is " + ops[i].dump() + ", expected a gate name");
+    out.push_back(ops[i].get<std::string>());
+  }
+  return out;
+}
+
+std::vector<std::vector<Qubit>> gate_qubits(const json& obj, const std::string& path) {
+  std::vector<std::vector<Qubit>> out;
+  if (!obj.contains("gate_qubits")) return out;
+  const std::string p = path + ".gate_qubits";
+  const json& lists = array(obj.at("gate_qubits"), p);
+  for (std::size_t i = 0; i < lists.size(); ++i) {
+    const std::string lp = p + "[" + std::to_string(i) + "]";
+    const json& l = array(lists[i], lp);
+    if (l.empty()) fail(lp, "is empty, expected the qubits of one gate placement");
+    std::vector<Qubit> q;
+    for (std::size_t k = 0; k < l.size(); ++k) q.push_back(qubit_index(l[k], lp + "[" + std::to_string(k) + "]"));
+    out.push_back(std::move(q));
+  }
+  return out;
+}
+
+// "channel": {"name": ..., parameters} -> the named channel.
+Channel named_channel(const json& ch, const std::string& p) {
+  if (!ch.is_object()) fail(p, "is " + kind_of(ch) + ", expected an object with a \"name\"");
+  const json& name_j = member(ch, p, "name");
+  if (!name_j.is_string()) fail(p + ".name", "is " + kind_of(name_j) + ", expected a channel name");
+  const std::string name = name_j.get<std::string>();
+  auto param = [&](const char* key) { return number(member(ch, p, key), p + "." + key); };
+  if (name == "depolarizing") {
+    check_keys(ch, p, {"name", "p", "num_qubits"});
+    int k = 1;
+    if (ch.contains("num_qubits")) {
+      const json& nq = ch.at("num_qubits");
+      if (!nq.is_number_integer() || (nq.get<long long>() != 1 && nq.get<long long>() != 2))
+        fail(p + ".num_qubits", "is " + nq.dump() + ", allowed 1 or 2");
+      k = nq.get<int>();
+    }
+    return depolarizing(param("p"), k);
+  }
+  if (name == "amplitude_damping") {
+    check_keys(ch, p, {"name", "gamma"});
+    return amplitude_damping(param("gamma"));
+  }
+  if (name == "phase_damping") {
+    check_keys(ch, p, {"name", "lambda"});
+    return phase_damping(param("lambda"));
+  }
+  if (name == "bit_flip" || name == "phase_flip") {
+    check_keys(ch, p, {"name", "p"});
+    return name == "bit_flip" ? bit_flip(param("p")) : phase_flip(param("p"));
+  }
+  if (name == "pauli") {
+    check_keys(ch, p, {"name", "probabilities"});
+    const json& probs = member(ch, p, "probabilities");
+    if (!probs.is_object()) fail(p + ".probabilities", "is " + kind_of(probs) + ", expected an object {\"X\": p, ...}");
+    std::map<std::string, double> m;
+    for (const auto& [word, v] : probs.items()) m[word] = number(v, p + ".probabilities." + word);
+    return pauli(m);
+  }
+  if (name == "thermal_relaxation") {
+    check_keys(ch, p, {"name", "t1", "t2", "time"});
+    return thermal_relaxation(param("t1"), param("t2"), param("time"));
+  }
+  fail(p + ".name", "is '" + name + "'; allowed depolarizing, amplitude_damping, phase_damping, bit_flip, phase_flip, "
+                    "pauli, thermal_relaxation");
+}
+
+// Qiskit's form: "instructions" (lists of gates) with "probabilities"; a "kraus" instruction
+// carries its operators in "params".
+Channel instruction_channel(const json& obj, const std::string& path) {
+  const std::string ip = path + ".instructions", pp = path + ".probabilities";
+  const json& ins = array(member(obj, path, "instructions"), ip);
+  const json& probs = array(member(obj, path, "probabilities"), pp);
+  if (ins.size() != probs.size() || ins.empty())
+    fail(path, "has " + std::to_string(ins.size()) + " instructions and " + std::to_string(probs.size()) +
+                   " probabilities; give one probability per instruction, at least one");
+  // A lone "kraus" instruction (probability 1) is a Kraus channel; otherwise every instruction is a
+  // list of gates and the error is their mixture.
+  std::vector<double> p;
+  std::vector<Circuit> unitaries;
+  int width = 1;
+  for (std::size_t i = 0; i < ins.size(); ++i) {
+    const std::string ep = ip + "[" + std::to_string(i) + "]";
+    p.push_back(number(probs[i], pp + "[" + std::to_string(i) + "]"));
+    const json& list = array(ins[i], ep);
+    std::vector<Gate> gates_here;
+    for (std::size_t k = 0; k < list.size(); ++k) {
+      const std::string gp = ep + "[" + std::to_string(k) + "]";
+      const json& g = list[k];
+      if (!g.is_object()) fail(gp, "is " + kind_of(g) + ", expected {\"name\": ..., \"qubits\": [...]}");
+      check_keys(g, gp, {"name", "qubits", "params"});
+      const json& nm = member(g, gp, "name");
+      if (!nm.is_string()) fail(gp + ".name", "is " + kind_of(nm) + ", expected a gate name");
+      const std::string name = nm.get<std::string>();
+      if (name == "kraus") {
+        if (ins.size() != 1 || list.size() != 1)
+          fail(gp, "a kraus instruction must be the error's only instruction (or give the operators in \"operators\")");
+        const json& ops = array(member(g, gp, "params"), gp + ".params");
+        std::vector<Eigen::MatrixXcd> operators;
+        for (std::size_t o = 0; o < ops.size(); ++o)
+          operators.push_back(matrix(ops[o], gp + ".params[" + std::to_string(o) + "]"));
+        if (p[0] != 1.0) fail(pp + "[0]", "is " + probs[0].dump() + ", a lone kraus instruction has probability 1");
+        return Channel::kraus("kraus", std::move(operators));
+      }
+      const json& qs = array(member(g, gp, "qubits"), gp + ".qubits");
+      std::string call = name;
+      if (g.contains("params")) {
+        const json& ps = array(g.at("params"), gp + ".params");
+        call += "(";
+        for (std::size_t t = 0; t < ps.size(); ++t) {
+          std::ostringstream s;
+          s.precision(17);
+          s << number(ps[t], gp + ".params[" + std::to_string(t) + "]");
+          call += (t ? "," : "") + s.str();
+        }
+        call += ")";
+      }
+      for (std::size_t t = 0; t < qs.size(); ++t) {
+        const std::string qp = gp + ".qubits[" + std::to_string(t) + "]";
+        const int q = qubit_index(qs[t], qp);
+        if (q >= kMaxChannelQubits) fail(qp, "is " + std::to_string(q) + "; an error's own qubits are 0 and 1 (it acts on at most 2)");
+        width = std::max(width, q + 1);
+        call += (t ? ",q[" : " q[") + std::to_string(q) + "]";
+      }
+      Circuit one;
+      try {
+        one = qasm::parse("OPENQASM 2.0;\ninclude \"qelib1.inc\";\nqreg q[2];\n" + call + ";\n", gp, {});
+      } catch (const Error& e) {
+        fail(gp, std::string("is not a gate of qelib1.inc: ") + e.what());
+      }
+      for (const Gate& gg : one.ops()) gates_here.push_back(gg);
+    }
+    Circuit c(kMaxChannelQubits);
+    for (const Gate& gg : gates_here) c.append(gg);
+    unitaries.push_back(std::move(c));
+  }
+  std::vector<Circuit> narrowed;
+  for (const Circuit& c : unitaries) {
+    Circuit n(width);
+    for (const Gate& g : c.ops()) n.append(g);
+    narrowed.push_back(std::move(n));
+  }
+  return Channel::mixture("instructions", std::move(p), std::move(narrowed));
+}
+
+QuantumError quantum_error(const json& obj, const std::string& path) {
+  check_keys(obj, path, {"type", "id", "operations", "gate_qubits", "channel", "operators", "instructions", "probabilities"});
+  QuantumError e{operations(obj, path), gate_qubits(obj, path), depolarizing(0.0), path};
+  const int forms = (obj.contains("channel") ? 1 : 0) + (obj.contains("operators") ? 1 : 0) +
+                    (obj.contains("instructions") ? 1 : 0);
+  if (forms != 1) fail(path, "give exactly one of \"channel\", \"operators\" (Kraus) or \"instructions\"");
+  try {
+    if (obj.contains("channel")) {
+      e.channel = named_channel(obj.at("channel"), path + ".channel");
+    } else if (obj.contains("operators")) {
+      const std::string p = path + ".operators";
+      const json& ops = array(obj.at("operators"), p);
+      if (ops.empty()) fail(p, "is empty, expected at least one Kraus operator");
+      std::vector<Eigen::MatrixXcd> k;
+      for (std::size_t i = 0; i < ops.size(); ++i) k.push_back(matrix(ops[i], p + "[" + std::to_string(i) + "]"));
+      for (std::size_t i = 1; i < k.size(); ++i)
+        if (k[i].rows() != k[0].rows())
+          fail(p + "[" + std::to_string(i) + "]", "is " + std::to_string(k[i].rows()) + "x" + std::to_string(k[i].rows()) +
+                                                      ", operators[0] is " + std::to_string(k[0].rows()) + "x" +
+                                                      std::to_string(k[0].rows()));
+      e.channel = Channel::kraus("kraus", std::move(k));
+    } else {
+      e.channel = instruction_channel(obj, path);
+    }
+  } catch (const InvalidArgument& err) {
+    fail(path, err.what());
+  }
+  for (std::size_t i = 0; i < e.gate_qubits.size(); ++i)
+    if (e.channel.num_qubits() > 1 && static_cast<int>(e.gate_qubits[i].size()) != e.channel.num_qubits())
+      fail(path + ".gate_qubits[" + std::to_string(i) + "]", "names " + std::to_string(e.gate_qubits[i].size()) +
+                                                                  " qubits, the channel acts on " +
+                                                                  std::to_string(e.channel.num_qubits()));
+  return e;
+}
+
+ReadoutAttachment readout_error(const json& obj, const std::string& path) {
+  check_keys(obj, path, {"type", "id", "operations", "gate_qubits", "probabilities"});
+  const std::vector<std::string> ops = operations(obj, path);
+  if (ops != std::vector<std::string>{"measure"}) fail(path + ".operations", "a roerror applies to [\"measure\"] only");
+  const std::string p = path + ".probabilities";
+  const json& rows = array(member(obj, path, "probabilities"), p);
+  if (rows.size() != 2) fail(p, "has " + std::to_string(rows.size()) + " rows; only 1-qubit readout errors (2x2) are supported");
+  double m[2][2];
+  for (std::size_t r = 0; r < 2; ++r) {
+    const std::string rp = p + "[" + std::to_string(r) + "]";
+    const json& row = array(rows[r], rp);
+    if (row.size() != 2) fail(rp, "has " + std::to_string(row.size()) + " entries, expected 2");
+    for (std::size_t c = 0; c < 2; ++c) m[r][c] = number(row[c], rp + "[" + std::to_string(c) + "]");
+  }
+  ReadoutAttachment a;
+  a.where = path;
+  try {
+    a.error = ReadoutError::from(m[0][0], m[0][1], m[1][0], m[1][1]);
+  } catch (const InvalidArgument& err) {
+    fail(p, err.what());
+  }
+  for (const auto& q : gate_qubits(obj, path)) {
+    if (q.size() != 1) fail(path + ".gate_qubits", "lists of one qubit each are expected for a readout error");
+    a.qubits.push_back(q[0]);
+  }
+  return a;
+}
+
+}  // namespace
+
+NoiseModel read_noise_model(const std::string& text, const std::string& source) {
+  const std::string prefix = "noise model '" + source + "': ";
+  json doc;
+  try {
+    doc = json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw InvalidArgument(prefix + "not valid JSON: " + e.what());
+  }
+  NoiseModel model;
+  try {
+    if (!doc.is_object()) fail("(top level)", "is " + kind_of(doc) + ", expected an object with \"errors\"");
+    check_keys(doc, "(top level)", {"errors", "basis", "x90_gates"});
+    if (doc.contains("basis")) {
+      const json& b = doc.at("basis");
+      if (!b.is_string() || (b.get<std::string>() != "native" && b.get<std::string>() != "cx-u"))
+        fail("basis", "is " + b.dump() + ", allowed \"native\" or \"cx-u\"");
+      model.set_basis(basis_from_name(b.get<std::string>()));
+    }
+    if (doc.contains("x90_gates")) array(doc.at("x90_gates"), "x90_gates");  // Qiskit writes it; no meaning here
+    const json& errors = array(member(doc, "(top level)", "errors"), "errors");
+    for (std::size_t i = 0; i < errors.size(); ++i) {
+      const std::string path = "errors[" + std::to_string(i) + "]";
+      const json& e = errors[i];
+      if (!e.is_object()) fail(path, "is " + kind_of(e) + ", expected an object");
+      const json& type = member(e, path, "type");
+      const std::string t = type.is_string() ? type.get<std::string>() : "";
+      if (t == "qerror") {
+        model.add(quantum_error(e, path));
+      } else if (t == "roerror") {
+        model.add(readout_error(e, path));
+      } else {
+        fail(path + ".type", "is " + type.dump() + ", allowed \"qerror\" or \"roerror\"");
+      }
+    }
+  } catch (const PathError& e) {
+    throw InvalidArgument(prefix + e.path + ": " + e.what);
+  }
+  return model;
+}
+
+NoiseModel read_noise_model_file(const std::string& path) {
+  return read_noise_model(qasm::read_source(path, std::size_t{64} << 20), path);
+}
+
+}  // namespace qlasim::noise

@@ -1,0 +1,139 @@
+// The JSON noise model: what it reads, where it attaches channels, and every bad model's message.
+#include <gtest/gtest.h>
+
+#include "circuit/error.hpp"
+#include "simulator/noise/model.hpp"
+#include "simulator/noise/trajectory.hpp"
+
+namespace qlasim::noise {
+namespace {
+
+std::string message_of(const std::string& text) {
+  try {
+    read_noise_model(text, "m.json");
+  } catch (const InvalidArgument& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(NoiseModelJson, ReadsEveryFormAndAttachesWhereItSays) {
+  const NoiseModel m = read_noise_model(R"({
+    "basis": "native",
+    "x90_gates": [],
+    "errors": [
+      {"type": "qerror", "operations": ["h"], "channel": {"name": "depolarizing", "p": 0.01}},
+      {"type": "qerror", "operations": ["cx"], "gate_qubits": [[0, 1]],
+       "channel": {"name": "depolarizing", "p": 0.02, "num_qubits": 2}},
+      {"type": "qerror", "operations": ["x"], "operators": [[[1, 0], [0, [0.8, 0]]], [[0, 0.6], [0, 0]]]},
+      {"type": "qerror", "operations": ["cz"], "channel": {"name": "amplitude_damping", "gamma": 0.1}},
+      {"type": "qerror", "operations": ["y"], "instructions": [[{"name": "id", "qubits": [0]}], [{"name": "z", "qubits": [0]}]],
+       "probabilities": [0.9, 0.1]},
+      {"type": "roerror", "operations": ["measure"], "probabilities": [[0.9, 0.1], [0.2, 0.8]], "gate_qubits": [[1]]}
+    ]})",
+                                        "m.json");
+  EXPECT_EQ(m.after(gates::h(2)).size(), 1u);
+  EXPECT_EQ(m.after(gates::h(2))[0].channel->name(), "depolarizing");
+  EXPECT_EQ(m.after(gates::cx(0, 1)).size(), 1u);   // 2-qubit channel on qubits [control, target]
+  EXPECT_EQ(m.after(gates::cx(0, 1))[0].qubits, (std::vector<Qubit>{0, 1}));
+  EXPECT_TRUE(m.after(gates::cx(1, 0)).empty());    // gate_qubits names [0, 1] only
+  EXPECT_EQ(m.after(gates::cz(2, 3)).size(), 2u);   // a 1-qubit channel after a 2-qubit gate: on each qubit
+  EXPECT_EQ(m.after(gates::x(0))[0].channel->name(), "kraus");
+  EXPECT_TRUE(m.after(gates::y(0))[0].channel->is_mixture());
+  EXPECT_TRUE(m.after(gates::s(0)).empty());
+  ASSERT_TRUE(m.readout(1));
+  EXPECT_DOUBLE_EQ(m.readout(1)->p[1][0], 0.2);
+  EXPECT_FALSE(m.readout(0));
+  Circuit c(2);
+  c.append(gates::s(0));
+  EXPECT_FALSE(m.is_noiseless_for(c));  // qubit 1 has a readout error
+  Circuit c1(1);
+  c1.append(gates::s(0));
+  EXPECT_TRUE(m.is_noiseless_for(c1));
+}
+
+TEST(NoiseModelJson, CxUBasisChargesTheDecomposedCircuit) {
+  const NoiseModel m = read_noise_model(
+      R"({"basis": "cx-u", "errors": [{"type": "qerror", "operations": ["cx"], "channel": {"name": "bit_flip", "p": 0.1}}]})",
+      "m.json");
+  Circuit c(3);
+  c.append(gates::ccx(0, 1, 2));
+  const NoisyCircuit nc(c, m);
+  std::size_t channels = 0;
+  for (std::size_t i = 0; i < nc.circuit().size(); ++i) channels += nc.after(i).size();
+  EXPECT_EQ(channels, 2 * 6u);  // the Toffoli's 6 cx, a 1-qubit channel on both qubits of each
+  const NoisyCircuit native(c, NoiseModel{});
+  EXPECT_EQ(native.circuit().size(), 1u);
+}
+
+TEST(NoiseModelJson, EveryBadModelNamesItsPathAndTheProblem) {
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"{", "noise model 'm.json': not valid JSON"},
+      {"[]", "(top level): is an array, expected an object"},
+      {R"({"errors": [], "extra": 1})", "(top level): unknown key 'extra'"},
+      {R"({})", "(top level): missing key 'errors'"},
+      {R"({"basis": "clifford-t", "errors": []})", "basis: is \"clifford-t\", allowed \"native\" or \"cx-u\""},
+      {R"({"errors": [{"type": "qerr", "operations": ["h"]}]})", "errors[0].type: is \"qerr\", allowed \"qerror\" or \"roerror\""},
+      {R"({"errors": [{"type": "qerror", "operations": [], "channel": {"name": "bit_flip", "p": 0.1}}]})",
+       "errors[0].operations: is empty"},
+      {R"({"errors": [{"type": "qerror", "operations": ["h"]}]})", "errors[0]: give exactly one of"},
+      {R"({"errors": [{"type": "qerror", "operations": ["h"], "channel": {"name": "bit_flip", "p": 0.1}, "probabilty": 1}]})",
+       "errors[0]: unknown key 'probabilty'"},
+      {R"({"errors": [{"type": "qerror", "operations": ["h"], "channel": {"name": "bit_flip", "p": 1.1}}]})",
+       "errors[0]: channel 'bit_flip': p is 1.1, allowed [0, 1]"},
+      {R"({"errors": [{"type": "qerror", "operations": ["h"], "channel": {"name": "bit_flip", "q": 0.1}}]})",
+       "errors[0].channel: unknown key 'q'"},
+      {R"({"errors": [{"type": "qerror", "operations": ["h"], "channel": {"name": "bit_flip"}}]})",
+       "errors[0].channel: missing key 'p'"},
+      {R"({"errors": [{"type": "qerror", "operations": ["h"], "channel": {"name": "bitflip", "p": 0.1}}]})",
+       "errors[0].channel.name: is 'bitflip'; allowed depolarizing"},
+      {R"({"errors": [{"type": "qerror", "operations": ["h"], "channel": {"name": "thermal_relaxation", "t1": 10, "t2": 30, "time": 1}}]})",
+       "errors[0]: channel 'thermal_relaxation': T2 (30) exceeds 2 T1 (20)"},
+      {R"({"errors": [{"type": "roerror", "operations": ["measure"], "probabilities": [[0.9, 0.1]]}]})",
+       "errors[0].probabilities: has 1 rows"},
+      {R"({"errors": [{"type": "roerror", "operations": ["measure"], "probabilities": [[0.9, 0.2], [0, 1]]}]})",
+       "errors[0].probabilities: channel 'readout_error': row 0 (qubit in |0>) sums to 1.1"},
+      {R"({"errors": [{"type": "roerror", "operations": ["h"], "probabilities": [[1, 0], [0, 1]]}]})",
+       "errors[0].operations: a roerror applies to [\"measure\"] only"},
+      {R"({"errors": [{"type": "qerror", "operations": ["h"], "gate_qubits": [[-1]], "channel": {"name": "bit_flip", "p": 0.1}}]})",
+       "errors[0].gate_qubits[0][0]: is -1, expected a qubit index"},
+      // the path of a bad operator, the third error of the list
+      {R"({"errors": [{"type": "qerror", "operations": ["h"], "channel": {"name": "bit_flip", "p": 0.1}},
+                      {"type": "qerror", "operations": ["h"], "channel": {"name": "bit_flip", "p": 0.1}},
+                      {"type": "qerror", "operations": ["x"], "operators": [[[1, 0]], [[0, 1], [1, 0]]]}]})",
+       "noise model 'm.json': errors[2].operators[0]: has 1 rows, allowed 2 (1 qubit) or 4 (2 qubits)"},
+      {R"({"errors": [{"type": "qerror", "operations": ["x"], "operators": [[[1, 0], [0, "a"]]]}]})",
+       "errors[0].operators[0][1][1]: is \"a\", expected a number or [re, im]"},
+      {R"({"errors": [{"type": "qerror", "operations": ["x"], "operators": [[[1, 0], [0, 0.5]]]}]})",
+       "errors[0]: channel 'kraus': sum of K^dagger K differs from I by 0.75"},
+      {R"({"errors": [{"type": "qerror", "operations": ["x"], "operators": [[[1, 0], [0, 1]], [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]]}]})",
+       "errors[0].operators[1]: is 4x4, operators[0] is 2x2"},
+      {R"({"errors": [{"type": "qerror", "operations": ["y"], "instructions": [[{"name": "zz", "qubits": [0]}]], "probabilities": [1]}]})",
+       "errors[0].instructions[0][0]: is not a gate of qelib1.inc"},
+      {R"({"errors": [{"type": "qerror", "operations": ["y"], "instructions": [[{"name": "x", "qubits": [0]}]], "probabilities": [0.5, 0.5]}]})",
+       "errors[0]: has 1 instructions and 2 probabilities"},
+      {R"({"errors": [{"type": "qerror", "operations": ["y"], "instructions": [[{"name": "x", "qubits": [0]}], [{"name": "id", "qubits": [0]}]], "probabilities": [0.5, 0.6]}]})",
+       "errors[0]: channel 'instructions': the probabilities sum to 1.1"},
+      {R"({"errors": [{"type": "qerror", "operations": ["cx"], "gate_qubits": [[0]], "channel": {"name": "depolarizing", "p": 0.1, "num_qubits": 2}}]})",
+       "errors[0].gate_qubits[0]: names 1 qubits, the channel acts on 2"},
+  };
+  for (const auto& [text, wanted] : bad) {
+    const std::string m = message_of(text);
+    EXPECT_NE(m.find(wanted), std::string::npos) << "model: " << text << "\ngot: " << m << "\nwanted: " << wanted;
+  }
+  // A 2-qubit channel after a 1-qubit gate is found when a circuit meets it.
+  const NoiseModel m = read_noise_model(
+      R"({"errors": [{"type": "qerror", "operations": ["*"], "channel": {"name": "depolarizing", "p": 0.1, "num_qubits": 2}}]})",
+      "m.json");
+  try {
+    m.after(gates::h(0));
+    ADD_FAILURE() << "no error";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("errors[0]: a 2-qubit channel is attached to 'h', a gate on 1 qubits"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace qlasim::noise
