@@ -3,6 +3,7 @@
 #include <string>
 
 #include "circuit/error.hpp"
+#include "simulator/classical.hpp"
 #include "simulator/kernels.hpp"
 #include "simulator/measure.hpp"
 
@@ -13,14 +14,6 @@ void check_fits(const Circuit& c, const StateVector& s) {
   if (c.num_qubits() > s.num_qubits())
     throw InvalidArgument("run: circuit has " + std::to_string(c.num_qubits()) + " qubits, the state only " +
                           std::to_string(s.num_qubits()));
-}
-
-bool condition_holds(const Gate& g, const std::vector<std::uint8_t>& clbits) {
-  if (!g.condition) return true;
-  std::uint64_t v = 0;
-  for (int i = 0; i < g.condition->size; ++i)
-    if (clbits[static_cast<std::size_t>(g.condition->first + i)]) v |= std::uint64_t{1} << i;
-  return v == g.condition->value;
 }
 
 }  // namespace

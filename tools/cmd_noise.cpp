@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "circuit/error.hpp"
+#include "simulator/classical.hpp"
 #include "simulator/noise/trajectory.hpp"
 #include "tools/noise_cli.hpp"
 
@@ -70,10 +71,7 @@ bool run_noise_command(const Circuit& c, const NoiseRunOptions& o, std::uint64_t
   std::cout << std::left << std::setw(width) << "bitstring" << "  probability\n";
   for (std::uint64_t i = 0; i < r.probabilities.size(); ++i) {
     if (r.probabilities[i] <= threshold) continue;
-    std::string bits(static_cast<std::size_t>(n), '0');
-    for (int q = 0; q < n; ++q)
-      if ((i >> q) & 1U) bits[static_cast<std::size_t>(n - 1 - q)] = '1';
-    std::cout << std::left << std::setw(width) << bits << "  " << std::setprecision(6) << r.probabilities[i] << '\n';
+    std::cout << std::left << std::setw(width) << bitstring(i, n) << "  " << std::setprecision(6) << r.probabilities[i] << '\n';
   }
   return true;
 }

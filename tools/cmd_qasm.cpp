@@ -16,6 +16,7 @@
 
 #include "circuit/error.hpp"
 #include "circuit/qasm/qasm.hpp"
+#include "simulator/classical.hpp"
 #include "simulator/executor.hpp"
 #include "simulator/measure.hpp"
 #include "simulator/state_vector.hpp"
@@ -81,20 +82,6 @@ Split split_final_measurements(const Circuit& c) {
     }
   }
   s.body.add_global_phase(c.global_phase());
-  return s;
-}
-
-std::string bitstring(std::uint64_t index, int n) {
-  std::string s(static_cast<std::size_t>(n), '0');
-  for (int i = 0; i < n; ++i)
-    if ((index >> i) & 1U) s[static_cast<std::size_t>(n - 1 - i)] = '1';
-  return s;
-}
-
-std::string clbit_string(const std::vector<std::uint8_t>& bits) {
-  std::string s(bits.size(), '0');
-  for (std::size_t i = 0; i < bits.size(); ++i)
-    if (bits[i]) s[bits.size() - 1 - i] = '1';
   return s;
 }
 

@@ -4,39 +4,18 @@
 #include <cmath>
 
 #include "circuit/error.hpp"
+#include "simulator/classical.hpp"
 #include "simulator/kernels.hpp"
 #include "simulator/measure.hpp"
 
 namespace qlasim::noise {
 namespace {
 
-bool condition_holds(const Gate& g, const std::vector<std::uint8_t>& clbits) {
-  if (!g.condition) return true;
-  std::uint64_t v = 0;
-  for (int i = 0; i < g.condition->size; ++i)
-    if (clbits[static_cast<std::size_t>(g.condition->first + i)]) v |= std::uint64_t{1} << i;
-  return v == g.condition->value;
-}
-
 // Gate g of a channel's term, moved from local qubits onto `qubits`.
 Gate placed(Gate g, const std::vector<Qubit>& qubits) {
   for (Qubit& q : g.targets) q = qubits[static_cast<std::size_t>(q)];
   for (Control& c : g.controls) c.qubit = qubits[static_cast<std::size_t>(c.qubit)];
   return g;
-}
-
-std::string bitstring(std::uint64_t index, int n) {
-  std::string s(static_cast<std::size_t>(n), '0');
-  for (int i = 0; i < n; ++i)
-    if ((index >> i) & 1U) s[static_cast<std::size_t>(n - 1 - i)] = '1';
-  return s;
-}
-
-std::string clbit_string(const std::vector<std::uint8_t>& bits) {
-  std::string s(bits.size(), '0');
-  for (std::size_t i = 0; i < bits.size(); ++i)
-    if (bits[i]) s[bits.size() - 1 - i] = '1';
-  return s;
 }
 
 }  // namespace

@@ -72,7 +72,7 @@ Mat embed_map(const Mat& rho, int n, const std::vector<int>& qubits, const Local
   return out;
 }
 
-Mat pauli(char l) {
+Mat pm(char l) {
   if (l == 'X') return ref::pauli_x();
   if (l == 'Y') return ref::pauli_y();
   if (l == 'Z') return ref::pauli_z();
@@ -105,16 +105,16 @@ std::vector<Case> cases() {
                    o << r(0, 0), std::sqrt(1 - l) * r(0, 1), std::sqrt(1 - l) * r(1, 0), r(1, 1);
                    return o;
                  }});
-  out.push_back({"bit flip", bit_flip(p), [p](const Mat& r) { return Mat((1 - p) * r + p * pauli('X') * r * pauli('X')); }});
-  out.push_back({"phase flip", phase_flip(p), [p](const Mat& r) { return Mat((1 - p) * r + p * pauli('Z') * r * pauli('Z')); }});
+  out.push_back({"bit flip", bit_flip(p), [p](const Mat& r) { return Mat((1 - p) * r + p * pm('X') * r * pm('X')); }});
+  out.push_back({"phase flip", phase_flip(p), [p](const Mat& r) { return Mat((1 - p) * r + p * pm('Z') * r * pm('Z')); }});
   out.push_back({"pauli", pauli({{"X", 0.1}, {"Y", 0.05}, {"Z", 0.2}}), [](const Mat& r) {
-                   return Mat(0.65 * r + 0.1 * pauli('X') * r * pauli('X') + 0.05 * pauli('Y') * r * pauli('Y') +
-                              0.2 * pauli('Z') * r * pauli('Z'));
+                   return Mat(0.65 * r + 0.1 * pm('X') * r * pm('X') + 0.05 * pm('Y') * r * pm('Y') +
+                              0.2 * pm('Z') * r * pm('Z'));
                  }});
   out.push_back({"pauli 2", pauli({{"XZ", 0.1}, {"YI", 0.3}}), [](const Mat& r) {
                    // "XZ": X on local qubit 1, Z on local qubit 0; kron(A, B) puts A on the high qubit
-                   const Mat xz = Eigen::kroneckerProduct(pauli('X'), pauli('Z')).eval();
-                   const Mat yi = Eigen::kroneckerProduct(pauli('Y'), pauli('I')).eval();
+                   const Mat xz = Eigen::kroneckerProduct(pm('X'), pm('Z')).eval();
+                   const Mat yi = Eigen::kroneckerProduct(pm('Y'), pm('I')).eval();
                    return Mat(0.6 * r + 0.1 * xz * r * xz + 0.3 * yi * r * yi);
                  }});
   out.push_back({"thermal relaxation", thermal_relaxation(t1, t2, t), [=](const Mat& r) {

@@ -3,14 +3,11 @@
 // `qlasim run --noise` as a program.
 #include <gtest/gtest.h>
 
-#include <array>
 #include <cmath>
-#include <cstdio>
-#include <fstream>
 #include <nlohmann/json.hpp>
-#include <sys/wait.h>
 
 #include "reference/dense_reference.hpp"
+#include "reference/program.hpp"
 #include "simulator/measure.hpp"
 #include "simulator/noise/trajectory.hpp"
 
@@ -154,28 +151,12 @@ TEST(Readout, CountsFollowTheConfusionMatrix) {
 
 // ---- the program ---------------------------------------------------------------------------
 
-struct Result {
-  int status = -1;
-  std::string out;
-};
+using test_support::Result;
 
-Result qlasim(const std::string& args) {
-  const std::string cmd = std::string("'") + QLASIM_EXE + "' " + args + " 2>&1";
-  Result r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf{};
-  std::size_t n = 0;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
+Result qlasim(const std::string& args) { return test_support::run_program(QLASIM_EXE, args, true); }
 
 std::string write(const std::string& name, const std::string& text) {
-  const std::string path = std::string(QLASIM_TEST_TMP) + "/" + name;
-  std::ofstream(path) << text;
-  return path;
+  return test_support::write_file(QLASIM_TEST_TMP, name, text);
 }
 
 const std::string kGhz =

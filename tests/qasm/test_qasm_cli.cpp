@@ -9,31 +9,19 @@
 #include <string>
 #include <sys/wait.h>
 
+#include "reference/program.hpp"
+
 namespace {
 
-struct Result {
-  int status = -1;
-  std::string out;
-};
+using qlasim::test_support::Result;
 
 // Runs the qlasim binary with `args` (stderr discarded unless `with_stderr`).
 Result qlasim(const std::string& args, bool with_stderr = false) {
-  const std::string cmd = std::string("'") + QLASIM_EXE + "' " + args + (with_stderr ? " 2>&1" : " 2>/dev/null");
-  Result r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf{};
-  std::size_t n = 0;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
+  return qlasim::test_support::run_program(QLASIM_EXE, args, with_stderr);
 }
 
 std::string write(const std::string& name, const std::string& text) {
-  const std::string path = std::string(QLASIM_TEST_TMP) + "/" + name;
-  std::ofstream(path) << text;
-  return path;
+  return qlasim::test_support::write_file(QLASIM_TEST_TMP, name, text);
 }
 
 const std::string kBell =
