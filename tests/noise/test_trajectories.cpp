@@ -122,7 +122,7 @@ TEST(Trajectories, NoiselessModelReproducesTheNoiselessSimulatorExactly) {
     Rng rng(7);
     std::vector<std::uint8_t> bits(static_cast<std::size_t>(c.num_clbits()));
     nc.run_trajectory(b, rng, bits, Executor(), 0, nc.circuit().size());
-    if (c.global_phase() != 0.0) continue;  // trajectories drop the (unobservable) global phase
+    ASSERT_EQ(c.global_phase(), 0.0);  // trajectories drop the (unobservable) global phase
     for (std::uint64_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i], b[i]) << "trial " << trial;
     DensityMatrix rho(4);
     nc.run_density(rho);
