@@ -17,9 +17,13 @@ NoisyRegisters::NoisyRegisters(std::shared_ptr<const noise::NoiseModel> model, i
   noise::DensityMatrix start(num_qubits, Parallel::serial());
   prep_.run_density(start);
   const std::size_t d2 = dim_ * dim_;
+  start_.assign(start.vector().data(), start.vector().data() + d2);
   rho_.resize(static_cast<std::size_t>(num_states) * d2);
-  for (int s = 0; s < num_states; ++s)
-    for (std::size_t i = 0; i < d2; ++i) rho_[static_cast<std::size_t>(s) * d2 + i] = start.vector()[i];
+  for (int s = 0; s < num_states; ++s) reprepare(s);
+}
+
+void NoisyRegisters::reprepare(int s) noexcept {
+  std::copy(start_.begin(), start_.end(), rho_.begin() + static_cast<std::ptrdiff_t>(s) * static_cast<std::ptrdiff_t>(start_.size()));
 }
 
 void NoisyRegisters::add_update(std::uint32_t id, const Circuit& update) {

@@ -30,6 +30,8 @@ class NoisyRegisters {
 
   // Compiles the update circuit with index `id` (ids must come in order 0, 1, ...).
   void add_update(std::uint32_t id, const Circuit& update);
+  // rho_s back to the (noisy) prepared state.
+  void reprepare(int s) noexcept;
   // rho_s <- T_id rho_s.
   void apply(int s, std::uint32_t id) noexcept;
   // rho_s[a][a]: the probability that register s holds action a.
@@ -56,6 +58,7 @@ class NoisyRegisters {
   int num_qubits_;
   std::size_t dim_;
   std::vector<Amp> rho_;
+  std::vector<Amp> start_;  // the prepared state
   noise::NoisyCircuit prep_;
   std::vector<noise::NoisyCircuit> updates_;  // the gate path of each update, for re-runs
   std::vector<std::vector<Amp>> transfer_;
