@@ -9,19 +9,31 @@
 #include <string>
 #include <sys/wait.h>
 
-#include "reference/program.hpp"
-
 namespace {
 
-using qlasim::test_support::Result;
+struct Result {
+  int status = -1;
+  std::string out;
+};
 
 // Runs the qlasim binary with `args` (stderr discarded unless `with_stderr`).
 Result qlasim(const std::string& args, bool with_stderr = false) {
-  return qlasim::test_support::run_program(QLASIM_EXE, args, with_stderr);
+  const std::string cmd = std::string("'") + QLASIM_EXE + "' " + args + (with_stderr ? " 2>&1" : " 2>/dev/null");
+  Result r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf{};
+  std::size_t n = 0;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+  const int st = pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
 }
 
 std::string write(const std::string& name, const std::string& text) {
-  return qlasim::test_support::write_file(QLASIM_TEST_TMP, name, text);
+  const std::string path = std::string(QLASIM_TEST_TMP) + "/" + name;
+  std::ofstream(path) << text;
+  return path;
 }
 
 const std::string kBell =

@@ -23,27 +23,42 @@ const char* kNoisy = R"({"basis": "cx-u", "errors": [
   {"type": "qerror", "operations": ["cx"], "channel": {"name": "amplitude_damping", "gamma": 0.03}}]})";
 
 TEST(NoisyRegisters, TransferEqualsTheGatePath) {
-  for (int actions : {4, 8}) {
-    const auto m = model(kNoisy);
-    RegisterBank bank(6, actions, true, m);
-    ASSERT_NE(bank.noisy(), nullptr);
-    std::mt19937 rng(1313);
-    for (int step = 0; step < 40; ++step) {
-      UpdateKey key{static_cast<std::uint32_t>(rng() % actions), 1, step % 3 != 0, static_cast<int>(rng() % 64),
-                    static_cast<int>(rng() % 64)};
-      bank.apply(static_cast<int>(rng() % 6), bank.update_id(key));
+  const char* native = R"({"errors": [
+    {"type": "qerror", "operations": ["*"], "channel": {"name": "depolarizing", "p": 0.02}},
+    {"type": "qerror", "operations": ["cz", "ccz"], "channel": {"name": "amplitude_damping", "gamma": 0.03}}]})";
+  for (const char* text : {kNoisy, native})
+    for (int actions : {4, 8}) {
+      const auto m = model(text);
+      RegisterBank bank(6, actions, true, m);
+      ASSERT_NE(bank.noisy(), nullptr);
+      std::mt19937 rng(1313);
+      std::vector<std::vector<std::uint32_t>> applied(6);
+      for (int step = 0; step < 40; ++step) {
+        UpdateKey key{static_cast<std::uint32_t>(rng() % actions), 1, step % 3 != 0, static_cast<int>(rng() % 64),
+                      static_cast<int>(rng() % 64)};
+        const int s = static_cast<int>(rng() % 6);
+        const std::uint32_t id = bank.update_id(key);
+        bank.apply(s, id);
+        applied[static_cast<std::size_t>(s)].push_back(id);
+      }
+      for (int s = 0; s < 6; ++s) {
+        // the gate path: the preparation, then each update in the model's basis, channels after every gate
+        noise::DensityMatrix rho(bank.num_qubits());
+        noise::NoisyCircuit(bank.preparation_circuit(), *m).run_density(rho);
+        for (std::uint32_t id : applied[static_cast<std::size_t>(s)])
+          noise::NoisyCircuit(bank.update(id).circuit, *m).run_density(rho);
+        const auto d2 = bank.dim() * bank.dim();
+        double worst = 0.0;
+        for (std::uint64_t i = 0; i < d2; ++i) worst = std::max(worst, std::abs(rho.vector()[i] - bank.noisy()->rho(s)[i]));
+        EXPECT_LT(worst, 1e-12) << actions << " actions, register " << s;
+        if (bank.info(s).updates > 0) EXPECT_LT(bank.noisy()->purity(s), 0.999);
+        if (text == native) {  // in the native basis the accumulated circuit is exactly those gates
+          noise::DensityMatrix whole(bank.num_qubits());
+          noise::NoisyCircuit(bank.accumulated_circuit(s), *m).run_density(whole);
+          for (std::uint64_t i = 0; i < d2; ++i) EXPECT_NEAR(std::abs(whole.vector()[i] - rho.vector()[i]), 0.0, 1e-12);
+        }
+      }
     }
-    for (int s = 0; s < 6; ++s) {
-      const noise::NoisyCircuit nc(bank.accumulated_circuit(s), *m);
-      noise::DensityMatrix rho(bank.num_qubits());
-      nc.run_density(rho);
-      const auto d2 = bank.dim() * bank.dim();
-      double worst = 0.0;
-      for (std::uint64_t i = 0; i < d2; ++i) worst = std::max(worst, std::abs(rho.vector()[i] - bank.noisy()->rho(s)[i]));
-      EXPECT_LT(worst, 1e-12) << actions << " actions, register " << s;
-      if (bank.info(s).updates > 0) EXPECT_LT(bank.noisy()->purity(s), 0.999);
-    }
-  }
 }
 
 TEST(NoisyRegisters, NoiselessModelMatchesTheNoiselessBank) {
