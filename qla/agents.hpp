@@ -53,6 +53,7 @@ struct AgentSettings {
   MeasureMode measure = MeasureMode::Probabilities;
   QlaReading reading = QlaReading::Paper;  // qla only
   bool keep_history = false;  // keep every register's update sequence (for --dump-circuits)
+  std::shared_ptr<const noise::NoiseModel> noise;  // set: registers are noisy density matrices
 };
 
 // Per-run counters, reset by the experiment at each episode through episode_*.
