@@ -50,20 +50,6 @@ FinalMeasureSplit split_final_measurements(const Circuit& c) {
   return s;
 }
 
-std::string bitstring(std::uint64_t index, int n) {
-  std::string s(static_cast<std::size_t>(n), '0');
-  for (int i = 0; i < n; ++i)
-    if ((index >> i) & 1U) s[static_cast<std::size_t>(n - 1 - i)] = '1';
-  return s;
-}
-
-std::string clbit_string(const std::vector<std::uint8_t>& bits) {
-  std::string s(bits.size(), '0');
-  for (std::size_t i = 0; i < bits.size(); ++i)
-    if (bits[i]) s[bits.size() - 1 - i] = '1';
-  return s;
-}
-
 namespace {
 
 // Counts of outcomes over `shots` runs. A circuit that never measures is sampled in the

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "circuit/circuit.hpp"
+#include "simulator/classical.hpp"
 #include "simulator/executor.hpp"
 #include "simulator/random.hpp"
 #include "simulator/state_vector.hpp"
@@ -27,10 +28,6 @@ FinalMeasureSplit split_final_measurements(const Circuit& circuit);
 // True if an op before the final measurements measures, resets or is conditioned: such a circuit
 // has no single final state and runs shot by shot.
 bool is_dynamic(const Circuit& circuit);
-
-// Basis index -> "q[n-1]..q[0]" (qubit 0 last), and classical bits -> "c[m-1]..c[0]".
-std::string bitstring(std::uint64_t index, int num_bits);
-std::string clbit_string(const std::vector<std::uint8_t>& bits);
 
 struct CircuitRun {
   int num_qubits = 0;

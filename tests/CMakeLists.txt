@@ -19,6 +19,7 @@ add_subdirectory(qla)
 add_subdirectory(passes)
 add_subdirectory(fuzz)
 add_subdirectory(qasm)
+add_subdirectory(noise)
 # Not under sanitizers: the installed package does not pass -fsanitize on (it is for qlasim's own
 # build only), so a consumer could not link the instrumented libraries.
 if(NOT QLASIM_SANITIZE)

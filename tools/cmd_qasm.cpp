@@ -17,12 +17,14 @@
 #include "circuit/error.hpp"
 #include "circuit/qasm/program.hpp"
 #include "circuit/qasm/qasm.hpp"
+#include "simulator/classical.hpp"
 #include "simulator/executor.hpp"
 #include "simulator/run.hpp"
 #include "simulator/measure.hpp"
 #include "simulator/program_runner.hpp"
 #include "simulator/state_vector.hpp"
 #include "tools/commands.hpp"
+#include "tools/noise_cli.hpp"
 
 namespace qlasim::cli {
 namespace {
@@ -40,6 +42,7 @@ struct RunOptions {
   double threshold = 1e-10;
   qasm::Limits limits;
   std::vector<std::string> params;  // --param name=value (OpenQASM 3 inputs)
+  NoiseRunOptions noise;  // --noise, --method (tools/cmd_noise.cpp)
 };
 
 // --param name=value, repeatable: values of the program's `input` declarations.
@@ -145,7 +148,12 @@ void run_command(const RunOptions& o) {
   const std::string text = qasm::read_source(o.file, limits.max_file_bytes);
   const qasm::Program program =
       qasm::load(text, o.file == "-" ? std::string("<stdin>") : o.file, limits, parse_params(o.params));
-  if (!program.is_static()) return run_dynamic(o, program);
+  if (!program.is_static()) {
+    if (!o.noise.model.empty())
+      throw InvalidArgument("run: --noise needs a program that lowers to a circuit; '" + o.file +
+                            "' needs run-time classical control (" + program.dynamic_reason() + ")");
+    return run_dynamic(o, program);
+  }
   const Circuit& c = program.circuit();
   const int n = c.num_qubits();
   const bool dynamic = is_dynamic(c);
@@ -158,6 +166,10 @@ void run_command(const RunOptions& o) {
   std::uint64_t seed = o.seed;
   if (!o.seed_given) seed = (static_cast<std::uint64_t>(std::random_device{}()) << 32) ^ std::random_device{}();
   Rng rng(seed);
+  if (!o.noise.model.empty() &&
+      run_noise_command(c, o.noise, (dynamic && o.shots == 0) ? kDefaultDynamicShots : o.shots, o.statevector, o.json,
+                        o.threshold, rng))
+    return;
   const CircuitRun r = run_circuit(c, o.shots, rng);
   const std::optional<StateVector>& state = r.state;
   const std::uint64_t shots = r.shots;
@@ -170,6 +182,7 @@ void run_command(const RunOptions& o) {
     nlohmann::json j;
     j["num_qubits"] = n;
     j["num_clbits"] = c.num_clbits();
+    if (!o.noise.model.empty()) j["method"] = "statevector";  // a noise model that does nothing here
     if (state) {
       if (list_all) {
         std::vector<double> probs = probabilities(*state);
@@ -248,8 +261,9 @@ void run_command(const RunOptions& o) {
 void convert_command(const std::string& in, const std::string& to, const std::string& out,
                      const qasm::Limits& limits, const std::vector<std::string>& params) {
   const qasm::Program program = qasm::load_file(in, limits, parse_params(params));
-  const Circuit& c = program.circuit();
-  const std::string text = to == "qasm2" ? qasm::to_qasm2(c) : qasm::to_qasm3(c);
+  // A program with run-time control has no Circuit: 2.0 cannot say it (circuit() refuses, naming
+  // the construct); 3.0 is written as the program itself.
+  const std::string text = to == "qasm2" ? qasm::to_qasm2(program.circuit()) : program.to_qasm3();
   if (out.empty() || out == "-") {
     std::cout << text;
     return;
@@ -279,6 +293,7 @@ void add_qasm_commands(CLI::App& app) {
       ->check(CLI::Range(0.0, 1.0));
   add_limit_options(run, opts->limits);
   run->add_option("--param", opts->params, "Value of an OpenQASM 3 'input' declaration: NAME=VALUE (repeatable)");
+  add_noise_options(run, opts->noise);
   run->footer(
       "Bitstrings are written q[n-1]..q[0] (qubit 0 is the least significant bit of a basis index).\n"
       "Probabilities are those of the state just before the final measurements. Mid-circuit measure,\n"
@@ -301,7 +316,8 @@ void add_qasm_commands(CLI::App& app) {
   convert->footer(
       "OpenQASM 3 input is written as its lowered circuit: loops unrolled, subroutines inlined,\n"
       "constants folded. A program with run-time classical control (while on a measured bit, ...)\n"
-      "cannot be written and is refused with the position of the construct; qlasim run simulates it.");
+      "is written to 3.0 as the program itself (loops, subroutines and conditions kept), and refused\n"
+      "for 2.0 with the position of the construct 2.0 cannot express.");
   auto params = std::make_shared<std::vector<std::string>>();
   convert->add_option("--param", *params, "Value of an OpenQASM 3 'input' declaration: NAME=VALUE (repeatable)");
   convert->callback([in, to, out, limits, params] { convert_command(*in, *to, *out, *limits, *params); });

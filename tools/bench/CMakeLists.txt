@@ -5,3 +5,6 @@ target_link_libraries(bench_simulator PRIVATE qlasim::options qlasim::simulator 
 # The C++ half of tools/bench/python-overhead (per-call cost of simulate() from Python).
 add_executable(bench_run_call bench_run_call.cpp)
 target_link_libraries(bench_run_call PRIVATE qlasim::options qlasim::simulator benchmark::benchmark)
+# The noise targets (issue 13): tools/bench/noise runs it.
+add_executable(bench_noise bench_noise.cpp)
+target_link_libraries(bench_noise PRIVATE qlasim::options qlasim::noise qlasim::qla benchmark::benchmark)
