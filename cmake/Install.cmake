@@ -4,10 +4,10 @@ include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
 set(QLASIM_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/qlasim)
-foreach(lib options circuit simulator qla)
+foreach(lib options circuit simulator noise qla)
   set_target_properties(qlasim_${lib} PROPERTIES EXPORT_NAME ${lib})
 endforeach()
-install(TARGETS qlasim_options qlasim_circuit qlasim_simulator qlasim_qla EXPORT qlasimTargets
+install(TARGETS qlasim_options qlasim_circuit qlasim_simulator qlasim_noise qlasim_qla EXPORT qlasimTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS qlasim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # Headers keep their paths ("circuit/circuit.hpp") under include/qlasim.
