@@ -242,7 +242,17 @@ class QlaPhaseAgent : public RegisterAgent {
     const double x = std::min(st_.max_phase, st_.k * delta) * (1.0 - p);
     const auto level = static_cast<int>(std::lround(x / std::numbers::pi * kPhaseLevels));
     if (level <= 0) return;
-    apply(s, UpdateKey{static_cast<std::uint32_t>(a), 1, true, level, level});
+    // Guard: once a register carries relative phases (updates on different actions), a
+    // phase-matched iteration on a can lower p_a; without the guard about a third of qla-parallel's
+    // updates on open13 did, and a good action kept "reinforced" ran down to p_a < 0.1 (docs/qla.md).
+    // The update runs on a scratch copy first and is kept only if it raises p_a.
+    const UpdateKey key{static_cast<std::uint32_t>(a), 1, true, level, level};
+    const std::uint32_t id = bank_.update_id(key);
+    std::uint64_t trial_gates = 0;
+    const double after = bank_.probability_after(s, id, a, trial_gates);
+    counters_.gates += trial_gates;
+    if (after <= p) return;
+    apply(s, key);
   }
 };
 

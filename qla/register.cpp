@@ -95,6 +95,14 @@ std::uint64_t RegisterBank::reprepare(int s) {
   return prep_gates_;
 }
 
+double RegisterBank::probability_after(int s, std::uint32_t id, int a, std::uint64_t& gates) const {
+  const Amp* amps = bank_.data() + static_cast<std::size_t>(s) * dim_;
+  std::vector<Amp> scratch(amps, amps + dim_);
+  updates_[id].program->run(scratch.data());
+  gates = updates_[id].gates;
+  return std::norm(scratch[static_cast<std::size_t>(a)]);
+}
+
 double RegisterBank::probability(int s, int a) const noexcept {
   return std::norm(bank_[static_cast<std::size_t>(s) * dim_ + static_cast<std::size_t>(a)]);
 }

@@ -87,6 +87,10 @@ class RegisterBank {
   // circuit becomes the preparation alone. Returns the number of gates executed.
   std::uint64_t reprepare(int s);
 
+  // The probability |C_a|^2 that state s's register would have after update `id`: the update's
+  // gates run on a scratch copy of the register (the register itself is unchanged). Returns the
+  // gates executed through `gates`.
+  double probability_after(int s, std::uint32_t id, int a, std::uint64_t& gates) const;
   // Measurement probabilities |C_a|^2 of state s's register, for a < num_actions() (basis states
   // past num_actions, when actions is not a power of two, are never selected).
   double probability(int s, int a) const noexcept;

@@ -128,3 +128,39 @@ TEST(Readings, TheExperimentCallsTheEpisodeEndSoSkipReplayLearnsThroughIt) {
   EXPECT_EQ(sum, r.runs.front().totals.iterations);
   EXPECT_NE(to_json(r).find("\"reading\": \"skip-replay\""), std::string::npos);
 }
+
+TEST(PhaseGuard, ProbabilityAfterIsTheUpdatesEffectAndLeavesTheRegisterAlone) {
+  // Mixed phase updates leave the {|a>, |a0>} plane; from such a register some updates lower the
+  // marked action's probability, which is what the qla-phase / qla-parallel guard looks for.
+  RegisterBank bank(1, 4, false);
+  int lowered = 0;
+  for (int i = 0; i < 40; ++i) {
+    const UpdateKey key{static_cast<std::uint32_t>(1 + 2 * (i % 2)), 1, true, 5 + (i * 7) % 20, 5 + (i * 7) % 20};
+    const std::uint32_t id = bank.update_id(key);
+    const double before = bank.probability(0, static_cast<int>(key.action));
+    std::uint64_t gates = 0;
+    const double predicted = bank.probability_after(0, id, static_cast<int>(key.action), gates);
+    EXPECT_EQ(bank.probability(0, static_cast<int>(key.action)), before);  // unchanged by the trial
+    EXPECT_EQ(gates, bank.update(id).gates);
+    bank.apply(0, id);
+    EXPECT_NEAR(bank.probability(0, static_cast<int>(key.action)), predicted, 1e-14);
+    lowered += predicted < before ? 1 : 0;
+  }
+  EXPECT_GT(lowered, 0);  // the case the guard exists for does occur
+}
+
+TEST(PhaseGuard, ParallelConvergesOnOpen13WhereAlternatingTargetsUsedToUndoIt) {
+  // open13 has two optimal moves in most cells; without the guard seed 1001 of qla-parallel
+  // needed 1141 episodes (docs/qla.md). 40 episodes, 2 seeds: each converges within 10.
+  ExperimentConfig cfg;
+  cfg.map = "open13";
+  cfg.agents = {"qla-parallel"};
+  cfg.episodes = 40;
+  cfg.seeds = 2;
+  cfg.seed = 1000;
+  const ExperimentResult r = run_experiment(cfg);
+  for (const auto& c : r.agents.front().per_seed) {
+    ASSERT_TRUE(c.has_value());
+    EXPECT_LE(*c, 10);
+  }
+}
