@@ -48,7 +48,7 @@ struct AgentSettings {
   double alpha = 0.2;
   double gamma = 0.99;
   double epsilon = 0.01;   // td, sarsa
-  double k = 0.015;        // qla: L = int(k (r + V(s'))); qla-phase: phase = k delta (radians)
+  double k = 0.01;         // qla: L = int(k (r + V(s'))); qla-phase: phase = k delta (radians)
   double max_phase = 3.141592653589793;  // qla-phase: largest phase of one update (radians)
   MeasureMode measure = MeasureMode::Probabilities;
   QlaReading reading = QlaReading::Paper;  // qla only
