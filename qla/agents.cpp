@@ -347,9 +347,13 @@ AgentSettings default_settings(std::string_view name) {
   if (name == "qla") {
     st.alpha = 0.06;  // the 2008 paper's QRL alpha; the literal rule converged for no (k, alpha) tried
     st.k = 0.01;      // the least harmful k of the sweep (the fewest capped episodes)
-  } else if (name == "qla-phase" || name == "qla-parallel") {
+  } else if (name == "qla-phase") {
     st.alpha = 0.5;   // chosen on the tuning seeds 1..8 of all three maps (docs/qla.md, "qla-phase
     st.k = 0.01;      // defaults"): every seed converged on every map, the lowest sum of medians
+    st.max_phase = std::numbers::pi;
+  } else if (name == "qla-parallel") {
+    st.alpha = 0.2;   // the earlier shared defaults: with alpha 0.5 the sweep's many updates per
+    st.k = 0.015;     // step left 4 of 20 paper20 seeds unconverged (docs/qla.md)
     st.max_phase = std::numbers::pi;
   } else {
     st.alpha = 1.0;   // the fastest td alpha of the sweep (median 33; the paper's 0.01: 1782). The

@@ -157,8 +157,8 @@ void add_qla_commands(CLI::App& app) {
   cmd->add_option("--seed", opts->cfg.seed, "First seed; runs use SEED, SEED+1, ...")->capture_default_str();
   cmd->add_option("--k", opts->k,
                   "qla: L = int(k (r + V(s'))) (default 0.01); qla-phase/qla-parallel: phase = k * TD error "
-                  "radians (default 0.01)");
-  cmd->add_option("--alpha", opts->alpha, "Learning rate (defaults: qla 0.06, qla-phase/qla-parallel 0.5, td/sarsa 1.0)")
+                  "radians (default qla-phase 0.01, qla-parallel 0.015)");
+  cmd->add_option("--alpha", opts->alpha, "Learning rate (defaults: qla 0.06, qla-phase 0.5, qla-parallel 0.2, td/sarsa 1.0)")
       ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--max-phase", opts->max_phase, "qla-phase/qla-parallel: largest phase of one update (default pi)")
       ->check(CLI::Range(0.0, 3.141592653589793));
