@@ -17,11 +17,13 @@
 #include "circuit/error.hpp"
 #include "circuit/qasm/program.hpp"
 #include "circuit/qasm/qasm.hpp"
+#include "simulator/classical.hpp"
 #include "simulator/executor.hpp"
 #include "simulator/measure.hpp"
 #include "simulator/program_runner.hpp"
 #include "simulator/state_vector.hpp"
 #include "tools/commands.hpp"
+#include "tools/noise_cli.hpp"
 
 namespace qlasim::cli {
 namespace {
@@ -39,6 +41,7 @@ struct RunOptions {
   double threshold = 1e-10;
   qasm::Limits limits;
   std::vector<std::string> params;  // --param name=value (OpenQASM 3 inputs)
+  NoiseRunOptions noise;  // --noise, --method (tools/cmd_noise.cpp)
 };
 
 // --param name=value, repeatable: values of the program's `input` declarations.
@@ -95,20 +98,6 @@ Split split_final_measurements(const Circuit& c) {
     }
   }
   s.body.add_global_phase(c.global_phase());
-  return s;
-}
-
-std::string bitstring(std::uint64_t index, int n) {
-  std::string s(static_cast<std::size_t>(n), '0');
-  for (int i = 0; i < n; ++i)
-    if ((index >> i) & 1U) s[static_cast<std::size_t>(n - 1 - i)] = '1';
-  return s;
-}
-
-std::string clbit_string(const std::vector<std::uint8_t>& bits) {
-  std::string s(bits.size(), '0');
-  for (std::size_t i = 0; i < bits.size(); ++i)
-    if (bits[i]) s[bits.size() - 1 - i] = '1';
   return s;
 }
 
@@ -233,7 +222,12 @@ void run_command(const RunOptions& o) {
   const std::string text = qasm::read_source(o.file, limits.max_file_bytes);
   const qasm::Program program =
       qasm::load(text, o.file == "-" ? std::string("<stdin>") : o.file, limits, parse_params(o.params));
-  if (!program.is_static()) return run_dynamic(o, program);
+  if (!program.is_static()) {
+    if (!o.noise.model.empty())
+      throw InvalidArgument("run: --noise needs a program that lowers to a circuit; '" + o.file +
+                            "' needs run-time classical control (" + program.dynamic_reason() + ")");
+    return run_dynamic(o, program);
+  }
   const Circuit& c = program.circuit();
   const int n = c.num_qubits();
   const Split s = split_final_measurements(c);
@@ -249,6 +243,7 @@ void run_command(const RunOptions& o) {
   std::uint64_t seed = o.seed;
   if (!o.seed_given) seed = (static_cast<std::uint64_t>(std::random_device{}()) << 32) ^ std::random_device{}();
   Rng rng(seed);
+  if (!o.noise.model.empty() && run_noise_command(c, o.noise, shots, o.statevector, o.json, o.threshold, rng)) return;
 
   std::optional<StateVector> state;
   if (!s.dynamic) {
@@ -265,6 +260,7 @@ void run_command(const RunOptions& o) {
     nlohmann::json j;
     j["num_qubits"] = n;
     j["num_clbits"] = c.num_clbits();
+    if (!o.noise.model.empty()) j["method"] = "statevector";  // a noise model that does nothing here
     if (state) {
       if (list_all) {
         std::vector<double> probs = probabilities(*state);
@@ -374,6 +370,7 @@ void add_qasm_commands(CLI::App& app) {
       ->check(CLI::Range(0.0, 1.0));
   add_limit_options(run, opts->limits);
   run->add_option("--param", opts->params, "Value of an OpenQASM 3 'input' declaration: NAME=VALUE (repeatable)");
+  add_noise_options(run, opts->noise);
   run->footer(
       "Bitstrings are written q[n-1]..q[0] (qubit 0 is the least significant bit of a basis index).\n"
       "Probabilities are those of the state just before the final measurements. Mid-circuit measure,\n"
