@@ -8,9 +8,11 @@ runs = {}
 for b in data["benchmarks"]:
     if b.get("run_type") != "iteration":
         continue
-    runs.setdefault(b["run_name"], []).append(b["real_time"] * {"ns": 1, "us": 1e3, "ms": 1e6}[b["time_unit"]])
+    # CPU time: on the shared machine the wall time carries the other developers' load
+    runs.setdefault(b["run_name"].split("/repeats:")[0], []).append(
+        b["cpu_time"] * {"ns": 1, "us": 1e3, "ms": 1e6}[b["time_unit"]])
 med = {k: statistics.median(v) for k, v in runs.items()}
-print("| figure | median | runs |")
+print("| figure | median CPU time | runs |")
 print("|---|---|---|")
 for k, v in med.items():
     print(f"| {k} | {v:.1f} ns | {len(runs[k])} |" if v < 1e5 else f"| {k} | {v / 1e6:.2f} ms | {len(runs[k])} |")
