@@ -242,7 +242,17 @@ class QlaPhaseAgent : public RegisterAgent {
     const double x = std::min(st_.max_phase, st_.k * delta) * (1.0 - p);
     const auto level = static_cast<int>(std::lround(x / std::numbers::pi * kPhaseLevels));
     if (level <= 0) return;
-    apply(s, UpdateKey{static_cast<std::uint32_t>(a), 1, true, level, level});
+    // Guard: once a register carries relative phases (updates on different actions), a
+    // phase-matched iteration on a can lower p_a; without the guard about a third of qla-parallel's
+    // updates on open13 did, and a good action kept "reinforced" ran down to p_a < 0.1 (docs/qla.md).
+    // The update runs on a scratch copy first and is kept only if it raises p_a.
+    const UpdateKey key{static_cast<std::uint32_t>(a), 1, true, level, level};
+    const std::uint32_t id = bank_.update_id(key);
+    std::uint64_t trial_gates = 0;
+    const double after = bank_.probability_after(s, id, a, trial_gates);
+    counters_.gates += trial_gates;
+    if (after <= p) return;
+    apply(s, key);
   }
 };
 
@@ -337,9 +347,13 @@ AgentSettings default_settings(std::string_view name) {
   if (name == "qla") {
     st.alpha = 0.06;  // the 2008 paper's QRL alpha; the literal rule converged for no (k, alpha) tried
     st.k = 0.01;      // the least harmful k of the sweep (the fewest capped episodes)
-  } else if (name == "qla-phase" || name == "qla-parallel") {
-    st.alpha = 0.2;   // k 0.015, alpha 0.2: median 29 episodes over 8 seeds, all within 10..54
-    st.k = 0.015;
+  } else if (name == "qla-phase") {
+    st.alpha = 0.5;   // chosen on the tuning seeds 1..8 of all three maps (docs/qla.md, "qla-phase
+    st.k = 0.01;      // defaults"): every seed converged on every map, the lowest sum of medians
+    st.max_phase = std::numbers::pi;
+  } else if (name == "qla-parallel") {
+    st.alpha = 0.2;   // the earlier shared defaults: with alpha 0.5 the sweep's many updates per
+    st.k = 0.015;     // step left 4 of 20 paper20 seeds unconverged (docs/qla.md)
     st.max_phase = std::numbers::pi;
   } else {
     st.alpha = 1.0;   // the fastest td alpha of the sweep (median 33; the paper's 0.01: 1782). The

@@ -105,6 +105,23 @@ std::uint64_t RegisterBank::reprepare(int s) {
   return prep_gates_;
 }
 
+double RegisterBank::probability_after(int s, std::uint32_t id, int a, std::uint64_t& gates) const {
+  gates = updates_[id].gates;
+  if (noisy_) {  // the diagonal entry (a, a) of T_id rho_s, from the update's noisy transfer matrix
+    const std::vector<Amp>& t = noisy_->transfer(id);
+    const Amp* rho = noisy_->rho(s);
+    const std::size_t d2 = static_cast<std::size_t>(dim_ * dim_);
+    const std::size_t row = static_cast<std::size_t>(a) * (static_cast<std::size_t>(dim_) + 1);
+    Amp p(0.0, 0.0);
+    for (std::size_t j = 0; j < d2; ++j) p += t[row * d2 + j] * rho[j];
+    return p.real();
+  }
+  const Amp* amps = bank_.data() + static_cast<std::size_t>(s) * dim_;
+  std::vector<Amp> scratch(amps, amps + dim_);
+  updates_[id].program->run(scratch.data());
+  return std::norm(scratch[static_cast<std::size_t>(a)]);
+}
+
 double RegisterBank::probability(int s, int a) const noexcept {
   if (noisy_) return noisy_->probability(s, a);
   return std::norm(bank_[static_cast<std::size_t>(s) * dim_ + static_cast<std::size_t>(a)]);
