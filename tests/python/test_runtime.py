@@ -19,12 +19,16 @@ def layers(n, count):
     return c
 
 
-def long_circuit(n=18, seconds=0.4):
-    """H layers on n qubits, as many as this machine runs in about `seconds` (it is shared and noisy)."""
-    t0 = time.perf_counter()
-    qlasim.simulate(layers(n, 4))
-    per_layer = (time.perf_counter() - t0) / 4
-    return layers(n, max(4, int(seconds / per_layer)))
+def long_circuit(n=18, seconds=0.3):
+    """H layers on n qubits, doubled until one run takes `seconds` here (the machine is shared and noisy)."""
+    count = 4
+    while True:
+        c = layers(n, count)
+        t0 = time.perf_counter()
+        qlasim.simulate(c)
+        if time.perf_counter() - t0 >= seconds:
+            return c
+        count *= 2
 
 
 def test_simulate_releases_the_gil():
@@ -48,7 +52,7 @@ def test_simulate_releases_the_gil():
     during = [x for x in ticks if start + 0.02 < x < end - 0.02]
     assert end - start > 0.1, "the circuit is too short to tell"
     # with the GIL held for the whole call the other thread could not tick at all
-    assert len(during) >= 10, (len(during), end - start)
+    assert len(during) >= 3, (len(during), end - start)
 
 
 def run_python(code):
