@@ -3,6 +3,7 @@ add_library(qlasim_circuit
   circuit.cpp
   stats.cpp
   unitary.cpp
+  io.cpp
   passes/decompose.cpp
   qasm/lexer.cpp
   qasm/library.cpp

@@ -25,6 +25,12 @@ class ResourceLimit : public Error {
   using Error::Error;
 };
 
+// Writing a file or standard output failed; the message names it and gives the system's reason.
+class IoError : public Error {
+ public:
+  using Error::Error;
+};
+
 // Malformed input text; the message starts with "file:line:col: ".
 class ParseError : public Error {
  public:

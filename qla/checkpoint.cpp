@@ -1,11 +1,6 @@
 #include "qla/checkpoint.hpp"
 
-#include <fcntl.h>
-#include <unistd.h>
-
-#include <cerrno>
 #include <cstring>
-#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -28,8 +23,6 @@ void put_word(std::string& s, std::uint64_t v) {
   std::memcpy(b, &v, sizeof v);
   s.append(b, sizeof v);
 }
-
-std::string errno_text() { return std::strerror(errno); }
 
 }  // namespace
 
@@ -113,39 +106,6 @@ std::string unseal_checkpoint(std::string_view file, const std::string& source) 
   const std::string_view payload = file.substr(kHeader);
   if (fnv1a64(payload) != sum) refuse("payload checksum mismatch (damaged file)");
   return std::string(payload);
-}
-
-void write_file_durable(const std::string& path, const std::string& content) {
-  const std::filesystem::path p(path);
-  const std::filesystem::path dir = p.has_parent_path() ? p.parent_path() : std::filesystem::path(".");
-  std::filesystem::create_directories(dir);
-  const std::string tmp = path + ".tmp";
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw InvalidArgument("cannot write '" + tmp + "': " + errno_text());
-  std::size_t off = 0;
-  while (off < content.size()) {
-    const ssize_t n = ::write(fd, content.data() + off, content.size() - off);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      const std::string why = errno_text();
-      ::close(fd);
-      throw InvalidArgument("writing '" + tmp + "' failed: " + why);
-    }
-    off += static_cast<std::size_t>(n);
-  }
-  if (::fsync(fd) != 0) {
-    const std::string why = errno_text();
-    ::close(fd);
-    throw InvalidArgument("fsync of '" + tmp + "' failed: " + why);
-  }
-  if (::close(fd) != 0) throw InvalidArgument("closing '" + tmp + "' failed: " + errno_text());
-  if (::rename(tmp.c_str(), path.c_str()) != 0)
-    throw InvalidArgument("cannot rename '" + tmp + "' to '" + path + "': " + errno_text());
-  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (dfd >= 0) {  // make the rename itself durable; best effort (some file systems refuse)
-    (void)::fsync(dfd);
-    ::close(dfd);
-  }
 }
 
 std::string read_file_bytes(const std::string& path) {

@@ -54,9 +54,8 @@ std::string seal_checkpoint(std::string_view payload, std::uint64_t version = kC
 // The payload of a sealed file; throws InvalidArgument naming `source` if anything does not match.
 std::string unseal_checkpoint(std::string_view file, const std::string& source);
 
-// Writes `content` to `path` durably: a temporary file in the same folder, fsync, rename, fsync of
-// the folder. A crash at any moment leaves either the old file or the new one.
-void write_file_durable(const std::string& path, const std::string& content);
+// Checkpoints are written with qlasim::write_file_atomic (circuit/io.hpp): a temporary file in the
+// same folder, fsync, rename, fsync of the folder; a crash at any moment leaves the old file or the new one.
 // The whole file, or throws InvalidArgument.
 std::string read_file_bytes(const std::string& path);
 

@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "circuit/error.hpp"
+#include "circuit/io.hpp"
 #include "circuit/qasm/qasm.hpp"
 #include "qla/checkpoint.hpp"
 #include "simulator/state_vector.hpp"
@@ -51,8 +52,7 @@ AgentSettings settings_for(const std::string& name, const ExperimentConfig& cfg)
 }
 
 void dump_registers(const RegisterBank& bank, const Gridworld& world, const std::filesystem::path& dir) {
-  std::filesystem::create_directories(dir);
-  for (int s = 0; s < world.num_states(); ++s) {
+  for (int s = 0; s < world.num_states(); ++s) {  // write_file_atomic creates the folders
     if (world.is_wall(s) || s == world.goal()) continue;
     std::ostringstream name;
     name << 'r' << world.row(s) << "-c" << world.col(s) << ".qasm";
@@ -60,7 +60,7 @@ void dump_registers(const RegisterBank& bank, const Gridworld& world, const std:
                        std::to_string(world.row(s)) + "," + std::to_string(world.col(s)) + ") of map " +
                        world.name() + "\n";
     text += qasm::to_qasm2(bank.accumulated_circuit(s));
-    write_file_atomic((dir / name.str()).string(), text);
+    write_file_atomic((dir / name.str()).string(), text, /*durable=*/false);  // many small files: no fsync each
   }
 }
 
@@ -158,7 +158,7 @@ void save_run(const RunCheckpoint& ck, const RunResult& r, const RunState& st, d
   rs << rng;
   w.str(rs.str());
   agent.save_state(w);
-  write_file_durable(run_file(ck, r.agent, r.seed).string(), seal_checkpoint(w.bytes()));
+  write_file_atomic(run_file(ck, r.agent, r.seed).string(), seal_checkpoint(w.bytes()));
 }
 
 // Loads the run's checkpoint if there is one; false if there is none.
@@ -393,7 +393,7 @@ ExperimentResult run_experiment(const ExperimentConfig& cfg, const Progress& pro
                               "--resume " + cko.dir + " or choose another folder");
       StateWriter w;
       w.str(ck.description);
-      write_file_durable(manifest, seal_checkpoint(w.bytes()));
+      write_file_atomic(manifest, seal_checkpoint(w.bytes()));
     }
   }
   if (cko.stop_after < 0)
@@ -557,22 +557,6 @@ std::string to_table(const ExperimentResult& res) {
     o << "; " << a.env_steps << " env steps, " << fixed(sps / 1e6, 2) << " M steps/s per thread\n";
   }
   return o.str();
-}
-
-void write_file_atomic(const std::string& path, const std::string& content) {
-  const std::filesystem::path p(path);
-  if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw InvalidArgument("cannot write '" + tmp + "'");
-    out << content;
-    out.flush();
-    if (!out) throw InvalidArgument("writing '" + tmp + "' failed");
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, p, ec);
-  if (ec) throw InvalidArgument("cannot rename '" + tmp + "' to '" + path + "': " + ec.message());
 }
 
 }  // namespace qlasim::qla

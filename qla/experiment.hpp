@@ -128,7 +128,6 @@ std::string to_csv(const ExperimentResult& result);
 std::string to_json(const ExperimentResult& result);
 // The human summary table (and the run's circuit counts).
 std::string to_table(const ExperimentResult& result);
-// Writes `content` to `path` through a temporary file in the same folder and a rename.
-void write_file_atomic(const std::string& path, const std::string& content);
+// Files are written with qlasim::write_file_atomic (circuit/io.hpp).
 
 }  // namespace qlasim::qla

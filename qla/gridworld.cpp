@@ -46,11 +46,13 @@ Gridworld Gridworld::parse(std::string_view text, const std::string& source, int
   std::size_t start_line = 0, start_col = 0, goal_line = 0, goal_col = 0;
   int starts = 0, goals = 0;
   std::size_t line_no = 0, pos = 0;
+  if (text.substr(0, 3) == "\xEF\xBB\xBF") pos = 3;  // a UTF-8 byte-order mark: not part of the map
   while (pos <= text.size()) {
-    const std::size_t end = std::min(text.find('\n', pos), text.size());
+    // A line ends at "\n", "\r\n" or a lone "\r".
+    const std::size_t end = std::min(text.find_first_of("\r\n", pos), text.size());
     std::string_view line = rstrip(text.substr(pos, end - pos));
     ++line_no;
-    pos = end + 1;
+    pos = end + (text.substr(end, 2) == "\r\n" ? 2 : 1);
     if (line.empty() || line.front() == ';') {
       if (end == text.size()) break;
       continue;

@@ -3,8 +3,9 @@
 //
 // Map format (see docs/qla.md): one text line per grid row, one character per cell:
 //   '#' wall   '.' free   'S' start (exactly one)   'G' goal (exactly one)
-// Lines whose first character is ';' are comments; blank lines are ignored; trailing spaces, tabs
-// and '\r' are dropped. Every grid row must have the same length. Cell (row, col) is the col-th
+// Lines end at "\n", "\r\n" or a lone "\r"; a UTF-8 byte-order mark at the start is skipped. Lines
+// whose first character is ';' are comments; blank lines are ignored; trailing spaces and tabs are
+// dropped. Every grid row must have the same length. Cell (row, col) is the col-th
 // character (from 0) of the row-th grid line (from 0). Cells outside the grid count as walls.
 //
 // Dynamics (the seed paper's): a move into a wall (or off the grid) is not executed, the robot

@@ -1,5 +1,6 @@
 #include "simulator/state_vector.hpp"
 
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -14,17 +15,27 @@
 namespace qlasim {
 namespace {
 
-std::string human_bytes(std::uint64_t b) {
-  const char* units[] = {"B", "KiB", "MiB", "GiB", "TiB", "PiB"};
-  double v = static_cast<double>(b);
+// "v.v Unit" for v bytes (a double, so it does not overflow for any register size).
+std::string in_units(double v) {
+  const char* units[] = {"B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB", "ZiB", "YiB"};
   int u = 0;
-  while (v >= 1024.0 && u < 5) {
+  while (v >= 1024.0 && u < 8) {
     v /= 1024.0;
     ++u;
   }
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.1f %s", v, units[u]);
-  return std::to_string(b) + " bytes (" + buf + ")";
+  return buf;
+}
+
+std::string human_bytes(std::uint64_t b) { return std::to_string(b) + " bytes (" + in_units(static_cast<double>(b)) + ")"; }
+
+// The memory of an n-qubit vector, exact even where it does not fit in 64 bits (n >= 60).
+std::string bytes_of_qubits(int n) {
+  const int log2_bytes = n + 4;  // sizeof(Amp) = 16 = 2^4
+  static_assert(sizeof(Amp) == 16);
+  if (log2_bytes < 64) return human_bytes(std::uint64_t{1} << log2_bytes);
+  return "2^" + std::to_string(log2_bytes) + " bytes (" + in_units(std::ldexp(1.0, log2_bytes)) + ")";
 }
 
 Amp* allocate(int n, const Parallel& parallel) {
@@ -33,11 +44,11 @@ Amp* allocate(int n, const Parallel& parallel) {
   const std::uint64_t need = StateVector::bytes_needed(n);
   const std::uint64_t avail = StateVector::bytes_available();
   if (n > StateVector::kMaxQubits)
-    throw ResourceLimit("StateVector: " + std::to_string(n) + " qubits need " + human_bytes(need) + ", " +
+    throw ResourceLimit("StateVector: " + std::to_string(n) + " qubits need " + bytes_of_qubits(n) + ", " +
                         (avail != 0 ? human_bytes(avail) : std::string("an unknown amount")) +
                         " available; allowed at most " + std::to_string(StateVector::kMaxQubits) + " qubits");
   if (avail != 0 && need > avail)
-    throw ResourceLimit("StateVector: " + std::to_string(n) + " qubits need " + human_bytes(need) + ", only " +
+    throw ResourceLimit("StateVector: " + std::to_string(n) + " qubits need " + bytes_of_qubits(n) + ", only " +
                         human_bytes(avail) + " available");
   // Vectors of 2 MiB and more are aligned to (and padded to) 2 MiB, so that the kernel can back
   // them with transparent huge pages (madvise needs page-aligned ranges; a 64-byte aligned block

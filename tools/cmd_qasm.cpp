@@ -5,7 +5,6 @@
 // convert: parse and print as OpenQASM 2.0 or 3.0.
 #include <algorithm>
 #include <cstdio>
-#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <map>
@@ -15,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "circuit/error.hpp"
+#include "circuit/io.hpp"
 #include "circuit/qasm/qasm.hpp"
 #include "simulator/executor.hpp"
 #include "simulator/measure.hpp"
@@ -295,10 +295,7 @@ void convert_command(const std::string& in, const std::string& to, const std::st
     std::cout << text;
     return;
   }
-  std::ofstream f(out, std::ios::binary);
-  if (!f) throw InvalidArgument("convert: cannot open '" + out + "' for writing");
-  f << text;
-  if (!f) throw InvalidArgument("convert: writing '" + out + "' failed");
+  write_file_atomic(out, text);
 }
 
 }  // namespace

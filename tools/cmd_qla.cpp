@@ -11,6 +11,7 @@
 #include <optional>
 #include <string>
 
+#include "circuit/io.hpp"
 #include "qla/experiment.hpp"
 #include "tools/commands.hpp"
 
@@ -108,6 +109,9 @@ void run_learn(const LearnOptions& o, const CLI::App& cmd) {
   ck.dir = o.resume.empty() ? o.checkpoint : o.resume;
   ck.resume = !o.resume.empty();
   ck.every = o.checkpoint_every;
+  // Refuse unusable output folders before the run, not after it (nothing computed is lost).
+  check_folder_writable(o.out);
+  if (!o.dump.empty()) check_folder_writable(o.dump);
   ProgressPrinter printer(o.quiet);
   std::optional<StopSignals> signals;
   if (!ck.dir.empty()) {
@@ -120,9 +124,9 @@ void run_learn(const LearnOptions& o, const CLI::App& cmd) {
   const std::string csv = o.out + "/learn.csv";
   const std::string json = qla::to_json(res);
   const std::string table = qla::to_table(res);
-  qla::write_file_atomic(csv, qla::to_csv(res));
-  qla::write_file_atomic(o.out + "/summary.json", json);
-  qla::write_file_atomic(o.out + "/summary.txt", table);
+  write_file_atomic(csv, qla::to_csv(res));
+  write_file_atomic(o.out + "/summary.json", json);
+  write_file_atomic(o.out + "/summary.txt", table);
   if (o.json) {
     std::cout << json;
   } else {

@@ -1,17 +1,23 @@
 // qlasim: the command-line front end. Thin: parses options, calls the libraries, prints.
 // Exit codes: 0 success, 1 bad input or failed run (qlasim::Error), 2 usage error,
 // 3 resource limit, 4 internal error; 128 + signal (130 SIGINT, 143 SIGTERM) when a checkpointed
-// `learn` run was stopped by a signal after saving its checkpoint.
+// `learn` run was stopped by a signal after saving its checkpoint. A failed write to standard
+// output is an error (exit 1) like any other.
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <exception>
 #include <iostream>
 
 #include "circuit/error.hpp"
+#include "circuit/io.hpp"
 #include "qla/experiment.hpp"
 #include "qlasim_version.hpp"
 #include "tools/commands.hpp"
 
-int main(int argc, char** argv) {
+namespace {
+
+int run(int argc, char** argv) {
   CLI::App app{"qlasim: a gate-level quantum circuit simulator with a QLA compiler backend"};
   app.set_version_flag("--version", std::string("qlasim ") + QLASIM_VERSION);
   app.require_subcommand(1);
@@ -44,4 +50,23 @@ int main(int argc, char** argv) {
     return 4;
   }
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Everything written to std::cout goes through a checked buffer: a failed write (a full disk,
+  // /dev/full, a closed descriptor) is an error with exit code 1, never a silent loss.
+  qlasim::CheckedFdBuf out(STDOUT_FILENO);
+  std::streambuf* const old = std::cout.rdbuf(&out);
+  int code = run(argc, argv);
+  try {
+    std::cout.flush();
+    out.finish("standard output");
+  } catch (const qlasim::IoError& e) {
+    std::cerr << "qlasim: error: " << e.what() << '\n';
+    if (code == 0) code = 1;
+  }
+  std::cout.rdbuf(old);
+  return code;
 }

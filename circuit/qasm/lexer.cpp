@@ -11,7 +11,9 @@ bool digit(unsigned char c) { return std::isdigit(c) != 0; }
 
 class Lexer {
  public:
-  explicit Lexer(std::string_view s) : s_(s) {}
+  explicit Lexer(std::string_view s) : s_(s) {
+    if (s_.substr(0, 3) == "\xEF\xBB\xBF") pos_ = 3;  // a UTF-8 byte-order mark: not part of the text
+  }
 
   std::vector<Token> run() {
     std::vector<Token> out;
@@ -42,11 +44,15 @@ class Lexer {
 
  private:
   char peek(std::size_t ahead = 0) const { return pos_ + ahead < s_.size() ? s_[pos_ + ahead] : '\0'; }
+  // A line ends at "\n", "\r\n" or a lone "\r" (old Mac files).
+  bool at_line_end() const { return peek() == '\n' || peek() == '\r'; }
   char take() {
     const char c = s_[pos_++];
-    if (c == '\n') {
+    if (c == '\n' || (c == '\r' && peek() != '\n')) {
       ++line_;
       col_ = 1;
+    } else if (c == '\r') {
+      // the '\n' of "\r\n" ends the line
     } else if ((static_cast<unsigned char>(c) & 0xC0) != 0x80) {
       ++col_;  // count UTF-8 sequences as one column
     }
@@ -59,7 +65,7 @@ class Lexer {
       if (c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v') {
         take();
       } else if (c == '/' && peek(1) == '/') {
-        while (pos_ < s_.size() && peek() != '\n') take();
+        while (pos_ < s_.size() && !at_line_end()) take();
       } else if (c == '/' && peek(1) == '*') {
         Token t;
         t.line = line_;
@@ -116,7 +122,7 @@ class Lexer {
 
   void string(Token& t, char quote) {
     take();
-    while (pos_ < s_.size() && peek() != quote && peek() != '\n') t.text += take();
+    while (pos_ < s_.size() && peek() != quote && !at_line_end()) t.text += take();
     if (peek() != quote) {
       t.kind = Tok::Bad;
       t.text = "unterminated string";

@@ -26,7 +26,8 @@ struct Token {
 
 // Splits `source` into tokens, dropping whitespace and // and /* */ comments. Lexical problems
 // (unknown character, unterminated string or comment) become Bad tokens so that the parser reports
-// them at their position. The last token is always End.
+// them at their position. The last token is always End. Lines end at "\n", "\r\n" or a lone "\r"
+// (for comments and positions alike); a UTF-8 byte-order mark at the start is skipped.
 std::vector<Token> tokenize(std::string_view source);
 
 // How a token is shown in "found ..." messages: 'x' for names and symbols, "end of file", ...

@@ -36,6 +36,7 @@ using detail::Token;
 // skips to the next statement.
 struct Failure {
   ParseError error;
+  bool quiet = false;  // a consequence of an error already reported: skip the statement silently
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -43,14 +44,18 @@ struct Failure {
 
 enum class Fn { Sin, Cos, Tan, Exp, Ln, Sqrt, Asin, Acos, Atan };
 
+// A flat chain `t0 + t1 - t2 ...` (Sum) or `t0 * t1 / t2 ...` (Product) is one node holding its
+// terms, evaluated left to right in a loop: a long chain is not nesting, so neither the parser nor
+// the evaluation recurses along it and the tree is only as deep as the real nesting.
 struct Expr {
-  enum Op { Number, Param, Neg, Add, Sub, Mul, Div, Pow, Call } op = Number;
+  enum Op { Number, Param, Neg, Sum, Product, Pow, Call } op = Number;
   double value = 0.0;
   int param = 0;
   Fn fn = Fn::Sin;
-  std::unique_ptr<Expr> a, b;
+  std::unique_ptr<Expr> a, b;                // Neg, Call: a; Pow: a ** b
+  std::vector<std::unique_ptr<Expr>> terms;  // Sum, Product
+  std::vector<char> inverse;                 // Sum: term i is subtracted; Product: divided by
   std::size_t line = 0, column = 0;
-  int depth = 1;
 };
 using ExprPtr = std::unique_ptr<Expr>;
 
@@ -172,7 +177,7 @@ class Parser {
     try {
       statement();
     } catch (const Failure& f) {
-      errors_.push_back(f.error);
+      if (!f.quiet) errors_.push_back(f.error);
       if (errors_.size() >= limits_.max_errors) throw StopParsing{};
       const int open = open_braces_;
       params_ = nullptr;
@@ -204,7 +209,10 @@ class Parser {
       if (t.kind != Tok::Symbol) continue;
       if (t.text == "{") ++depth;
       else if (t.text == "}") {
-        if (--depth <= 0) return;
+        if (--depth <= 0) {
+          if (depth == 0) accept(";");  // a braced initialiser `= {0, 1};` ends at its ';'
+          return;
+        }
       } else if (t.text == ";" && depth == 0) {
         return;
       }
@@ -275,8 +283,13 @@ class Parser {
       for (const auto& g : detail::standard_library(version_)) define_library_gate(g);
       return;
     }
-    if (include_depth_ >= limits_.max_include_depth)
-      fail(name, "includes are nested deeper than " + std::to_string(limits_.max_include_depth) + " files");
+    if (include_depth_ >= limits_.max_include_depth) {
+      // Fatal: going on would repeat the rest of every file of the chain (typically a file that
+      // includes itself) and report its follow-on errors once per level.
+      errors_.emplace_back(file_, name.line, name.column,
+                           "includes are nested deeper than " + std::to_string(limits_.max_include_depth) + " files");
+      throw StopParsing{};
+    }
     namespace fs = std::filesystem;
     fs::path base = fs::path(file_).parent_path();
     if (file_.empty() || file_[0] == '<') base = fs::path();
@@ -294,7 +307,27 @@ class Parser {
     --include_depth_;
   }
 
+  // A refused declaration's name is remembered, so that its uses are skipped without a message of
+  // their own ("undefined register"): one cause, one message.
   void declare_register(bool quantum, bool v3_style) {
+    const std::size_t start = pos_;
+    try {
+      declare_register_checked(quantum, v3_style);
+    } catch (const Failure&) {
+      // The name: after the keyword, or in 3.0 after `[size]`.
+      auto symbol_at = [&](std::size_t i, std::string_view s) { return tokens_[i].kind == Tok::Symbol && tokens_[i].text == s; };
+      std::size_t i = start + 1;
+      if (v3_style && symbol_at(i, "[")) {
+        while (tokens_[i].kind != Tok::End && !symbol_at(i, "]") && !symbol_at(i, ";")) ++i;
+        if (symbol_at(i, "]")) ++i;
+      }
+      const Token& name = tokens_[i];
+      if (name.kind == Tok::Identifier && !qregs_.count(name.text) && !cregs_.count(name.text)) refused_.insert(name.text);
+      throw;
+    }
+  }
+
+  void declare_register_checked(bool quantum, bool v3_style) {
     const Token kw = next();
     int size = 1;
     bool single = false;
@@ -544,15 +577,21 @@ class Parser {
     e->op = op;
     e->line = at.line;
     e->column = at.column;
-    int d = 0;
-    if (a) d = std::max(d, a->depth);
-    if (b) d = std::max(d, b->depth);
-    e->depth = d + 1;
-    if (e->depth > limits_.max_expression_depth)
-      fail(at, "expression is nested deeper than " + std::to_string(limits_.max_expression_depth) + " levels");
     e->a = std::move(a);
     e->b = std::move(b);
     return e;
+  }
+
+  // Appends `term` to the chain `e` (of kind `op`), making `e` a chain node first if it is not one.
+  void chain(ExprPtr& e, Expr::Op op, const Token& at, bool inverse, ExprPtr term) {
+    if (e->op != op) {
+      ExprPtr c = node(op, at);
+      c->terms.push_back(std::move(e));
+      c->inverse.push_back(0);
+      e = std::move(c);
+    }
+    e->terms.push_back(std::move(term));
+    e->inverse.push_back(inverse ? 1 : 0);
   }
 
   void check_depth(int depth, const Token& at) {
@@ -560,22 +599,26 @@ class Parser {
       fail(at, "expression is nested deeper than " + std::to_string(limits_.max_expression_depth) + " levels");
   }
 
+  // `depth` is the real nesting: parentheses, function calls, unary operators and exponents each
+  // add a level; the terms of a flat chain are all at the chain's level.
   ExprPtr additive(int depth) {
     ExprPtr e = multiplicative(depth);
+    const Token first_op = peek();
     while (is_symbol("+") || is_symbol("-")) {
-      const Token op = next();
+      const bool minus = next().text == "-";
       ExprPtr r = multiplicative(depth);
-      e = node(op.text == "+" ? Expr::Add : Expr::Sub, op, std::move(e), std::move(r));
+      chain(e, Expr::Sum, first_op, minus, std::move(r));
     }
     return e;
   }
 
   ExprPtr multiplicative(int depth) {
     ExprPtr e = unary(depth);
+    const Token first_op = peek();
     while (is_symbol("*") || is_symbol("/")) {
-      const Token op = next();
+      const bool divide = next().text == "/";
       ExprPtr r = unary(depth);
-      e = node(op.text == "*" ? Expr::Mul : Expr::Div, op, std::move(e), std::move(r));
+      chain(e, Expr::Product, first_op, divide, std::move(r));
     }
     return e;
   }
@@ -672,10 +715,22 @@ class Parser {
       case Expr::Number: return e.value;
       case Expr::Param: return env[static_cast<std::size_t>(e.param)];
       case Expr::Neg: return -evaluate(*e.a, env);
-      case Expr::Add: return evaluate(*e.a, env) + evaluate(*e.b, env);
-      case Expr::Sub: return evaluate(*e.a, env) - evaluate(*e.b, env);
-      case Expr::Mul: return evaluate(*e.a, env) * evaluate(*e.b, env);
-      case Expr::Div: return evaluate(*e.a, env) / evaluate(*e.b, env);
+      case Expr::Sum: {
+        double v = evaluate(*e.terms[0], env);
+        for (std::size_t i = 1; i < e.terms.size(); ++i) {
+          const double t = evaluate(*e.terms[i], env);
+          v = e.inverse[i] ? v - t : v + t;
+        }
+        return v;
+      }
+      case Expr::Product: {
+        double v = evaluate(*e.terms[0], env);
+        for (std::size_t i = 1; i < e.terms.size(); ++i) {
+          const double t = evaluate(*e.terms[i], env);
+          v = e.inverse[i] ? v / t : v * t;
+        }
+        return v;
+      }
       case Expr::Pow: return checked_pow(evaluate(*e.a, env), evaluate(*e.b, env));
       case Expr::Call: {
         const double x = evaluate(*e.a, env);
@@ -723,6 +778,7 @@ class Parser {
     const auto& regs = quantum ? qregs_ : cregs_;
     const auto it = regs.find(name.text);
     if (it == regs.end()) {
+      if (refused_.count(name.text)) throw Failure{ParseError(file_, name.line, name.column, "refused register"), true};
       const auto& other = quantum ? cregs_ : qregs_;
       if (other.count(name.text))
         fail(name, "'" + name.text + "' is a " + (quantum ? "classical" : "quantum") + " register, expected a " +
@@ -928,10 +984,18 @@ class Parser {
   void add_measure(const Token& kw, const Operand& q, const Operand& c) {
     const int qn = q.index >= 0 ? 1 : q.reg->size;
     const int cn = c.index >= 0 ? 1 : c.reg->size;
-    if ((q.index < 0) != (c.index < 0) || qn != cn)
-      fail(c.where, "measure: '" + q.name + "' has " + std::to_string(qn) + " qubit" + (qn == 1 ? "" : "s") + " but '" +
-                        c.name + "' has " + std::to_string(cn) + " bit" + (cn == 1 ? "" : "s") +
+    auto what = [](const Operand& o, const char* one, const char* many) {
+      if (o.reg->single) return std::string(one) + " '" + o.name + "'";
+      if (o.index >= 0) return std::string(one) + " '" + show(o, 0) + "'";
+      return std::string(many) + " register '" + o.name + "'";
+    };
+    if ((q.index < 0) != (c.index < 0))
+      fail(c.where, "measure: cannot measure " + what(q, "qubit", "quantum") + " into " + what(c, "bit", "classical") +
                         "; measure a qubit into a bit or a register into a register of the same size");
+    if (qn != cn)
+      fail(c.where, "measure: quantum register '" + q.name + "' has " + std::to_string(qn) + " qubit" +
+                        (qn == 1 ? "" : "s") + " but classical register '" + c.name + "' has " + std::to_string(cn) +
+                        " bit" + (cn == 1 ? "" : "s") + "; registers measured together must have the same size");
     for (int k = 0; k < qn; ++k) {
       Gate g = gates::measure(element(q, k), element(c, k));
       if (condition_) g.condition = condition_;
@@ -1008,7 +1072,10 @@ class Parser {
     expect("(");
     const Token name = expect_identifier("a classical register");
     const auto it = cregs_.find(name.text);
-    if (it == cregs_.end()) fail(name, "undefined classical register '" + name.text + "'");
+    if (it == cregs_.end()) {
+      if (refused_.count(name.text)) throw Failure{ParseError(file_, name.line, name.column, "refused register"), true};
+      fail(name, "undefined classical register '" + name.text + "'");
+    }
     const Register& r = it->second;
     int first = r.offset, size = r.size;
     if (is_symbol("[")) {
@@ -1141,6 +1208,7 @@ class Parser {
   std::vector<const GateDef*> gate_stack_;
 
   std::map<std::string, Register> qregs_, cregs_;
+  std::set<std::string> refused_;  // names of declarations refused with an error
   std::vector<std::string> creg_order_;
   std::map<std::string, const GateDef*> gates_;
   std::vector<std::unique_ptr<GateDef>> gate_store_;  // every definition ever made (bodies point into it)

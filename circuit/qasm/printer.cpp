@@ -53,6 +53,8 @@ Euler euler(const Eigen::Matrix2cd& m) {
 }
 
 // The classical bits split into registers so that every condition compares one whole register.
+// With `bit_conditions` (OpenQASM 3.0, which can test one bit: `if (c[2] == 1)`), a condition on
+// one bit needs no register of its own and is written as that bit of the register holding it.
 struct ClassicalLayout {
   struct Reg {
     std::string name;
@@ -61,12 +63,14 @@ struct ClassicalLayout {
   std::vector<Reg> regs;
   std::vector<int> reg_of_bit;
 
-  ClassicalLayout(const Circuit& c, const char* who) {
+  bool bit_conditions;
+
+  ClassicalLayout(const Circuit& c, const char* who, bool bit_conditions) : bit_conditions(bit_conditions) {
     const int m = c.num_clbits();
     std::set<int> cuts = {0, m};
     std::vector<Condition> conds;
     for (const auto& g : c.ops())
-      if (g.condition) {
+      if (g.condition && !(bit_conditions && g.condition->size == 1)) {
         cuts.insert(g.condition->first);
         cuts.insert(g.condition->first + g.condition->size);
         conds.push_back(*g.condition);
@@ -95,6 +99,7 @@ struct ClassicalLayout {
   }
   std::string condition(const Condition& k) const {
     const Reg& r = regs[static_cast<std::size_t>(reg_of_bit[static_cast<std::size_t>(k.first)])];
+    if (bit_conditions && k.size == 1 && r.size != 1) return bit(k.first) + "==" + std::to_string(k.value);
     return r.name + "==" + std::to_string(k.value);
   }
 };
@@ -130,7 +135,7 @@ DecomposeResult decompose_alone(const Gate& g, int num_qubits, const char* write
 
 class Writer2 {
  public:
-  explicit Writer2(const Circuit& c) : c_(c), layout_(c, "to_qasm2") {}
+  explicit Writer2(const Circuit& c) : c_(c), layout_(c, "to_qasm2", false) {}
 
   std::string run() {
     for (const auto& g : c_.ops()) op(g);
@@ -293,7 +298,7 @@ class Writer2 {
 
 class Writer3 {
  public:
-  explicit Writer3(const Circuit& c) : c_(c), layout_(c, "to_qasm3"), phase_(c.global_phase()) {}
+  explicit Writer3(const Circuit& c) : c_(c), layout_(c, "to_qasm3", true), phase_(c.global_phase()) {}
 
   std::string run() {
     const auto& ops = c_.ops();

@@ -7,6 +7,7 @@
 // It returns a description of the problem otherwise. Any exception that is not a qlasim::Error
 // propagates to the caller, which treats it as a finding too.
 #include <optional>
+#include <utility>
 #include <string>
 #include <string_view>
 
@@ -23,11 +24,42 @@ namespace qlasim::fuzz {
 
 using Problem = std::optional<std::string>;
 
+// The text with every line end ("\r\n", lone "\r", "\n") written as `eol`.
+inline std::string with_line_ends(std::string_view text, std::string_view eol) {
+  std::string out;
+  out.reserve(text.size() + text.size() / 8);
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    if (text[i] == '\r' || text[i] == '\n') {
+      if (text[i] == '\r' && i + 1 < text.size() && text[i + 1] == '\n') ++i;
+      out += eol;
+    } else {
+      out += text[i];
+    }
+  }
+  return out;
+}
+
+// Differential check of line ends: `read` (text -> a comparable result, or the error message)
+// must give the same answer for the text with "\n", with "\r\n" and with "\r" line ends, and
+// with a UTF-8 byte-order mark in front.
+template <typename Read>
+Problem check_line_ends(std::string_view text, const Read& read) {
+  const std::string lf = with_line_ends(text, "\n");
+  const auto want = read(lf);
+  const std::pair<const char*, std::string> variants[] = {
+      {"\\r\\n line ends", with_line_ends(text, "\r\n")},
+      {"\\r line ends", with_line_ends(text, "\r")},
+      {"a byte-order mark", "\xEF\xBB\xBF" + lf}};
+  for (const auto& [what, variant] : variants)
+    if (read(variant) != want) return std::string("the text with ") + what + " reads differently from the text with \\n";
+  return std::nullopt;
+}
+
 #ifdef QLASIM_FUZZ_QASM
 // The OpenQASM importer. A circuit that parses is written back with to_qasm3 (which may refuse a
 // circuit it cannot express, with a qlasim::Error), and that text must parse again with the same
 // qubit and classical bit counts: the importer reads every text the exporter writes (qasm.hpp).
-inline Problem check_qasm(std::string_view text, const std::string& name, const qasm::Limits& limits = {}) {
+inline Problem check_qasm_once(std::string_view text, const std::string& name, const qasm::Limits& limits) {
   Circuit circuit;
   try {
     circuit = qasm::parse(text, name, limits);
@@ -48,6 +80,18 @@ inline Problem check_qasm(std::string_view text, const std::string& name, const 
     return std::string("to_qasm3 output does not parse again: ") + e.what() + "\n--- to_qasm3 output ---\n" + written;
   }
   return std::nullopt;
+}
+
+inline Problem check_qasm(std::string_view text, const std::string& name, const qasm::Limits& limits = {}) {
+  if (Problem p = check_qasm_once(text, name, limits)) return p;
+  // The same circuit, or the same messages (positions included), whatever the line ends.
+  return check_line_ends(text, [&](const std::string& t) -> std::pair<std::optional<Circuit>, std::string> {
+    try {
+      return {qasm::parse(t, name, limits), ""};
+    } catch (const Error& e) {
+      return {std::nullopt, e.what()};
+    }
+  });
 }
 #endif
 
@@ -76,6 +120,14 @@ inline Problem check_gridworld_map(const qla::Gridworld& g) {
 
 inline Problem check_gridworld(std::string_view text, const std::string& name) {
   for (const int actions : {4, 8}) {
+    Problem p = check_line_ends(text, [&](const std::string& t) -> std::string {
+      try {
+        return qla::Gridworld::parse(t, name, actions).to_text();
+      } catch (const Error& e) {
+        return std::string("error: ") + e.what();
+      }
+    });
+    if (p) return p;
     std::optional<qla::Gridworld> g;
     try {
       g = qla::Gridworld::parse(text, name, actions);

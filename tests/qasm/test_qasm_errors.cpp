@@ -158,9 +158,11 @@ TEST(QasmErrors, DeepNestingIsRefusedNotACrash) {
   EXPECT_EQ(error_of(Q + "rz(" + deep + "1) q[0];\n"), "t.qasm:5:505: expression is nested deeper than 500 levels");
   std::string minus(100000, '-');
   EXPECT_NE(error_of(Q + "rz(" + minus + "1) q[0];\n").find("nested deeper than 500 levels"), std::string::npos);
-  std::string sum = "1";
-  for (int i = 0; i < 100000; ++i) sum += "+1";
-  EXPECT_NE(error_of(Q + "rz(" + sum + ") q[0];\n").find("nested deeper than 500 levels"), std::string::npos);
+  // Real nesting through sums: each '(' is a level, whatever the chains in between.
+  std::string nested;
+  for (int i = 0; i < 600; ++i) nested += "1+(";
+  nested += "1" + std::string(600, ')');
+  EXPECT_EQ(error_of(Q + "rz(" + nested + ") q[0];\n"), "t.qasm:5:2006: expression is nested deeper than 500 levels");
 }
 
 TEST(QasmErrors, ExponentialGateExpansionHitsTheOperationLimit) {

@@ -10,6 +10,7 @@
 
 #include "circuit/error.hpp"
 #include "qla/checkpoint.hpp"
+#include "circuit/io.hpp"
 #include "qla/experiment.hpp"
 
 using namespace qlasim;
@@ -210,7 +211,7 @@ TEST(Checkpoint, OtherFormatVersionIsRefused) {
   const fs::path dir = finished_checkpoint("version", cfg);
   const fs::path f = dir / "td-seed-11.ckpt";
   const std::string payload = unseal_checkpoint(read_file_bytes(f.string()), f.string());
-  write_file_durable(f.string(), seal_checkpoint(payload, kCheckpointVersion + 1));
+  write_file_atomic(f.string(), seal_checkpoint(payload, kCheckpointVersion + 1));
   const std::string msg = refusal(cfg, dir);
   EXPECT_NE(msg.find("format version " + std::to_string(kCheckpointVersion + 1)), std::string::npos) << msg;
   fs::remove_all(dir);

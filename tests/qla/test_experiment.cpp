@@ -11,6 +11,7 @@
 #include "circuit/error.hpp"
 #include "circuit/qasm/qasm.hpp"
 #include "circuit/stats.hpp"
+#include "circuit/io.hpp"
 #include "qla/experiment.hpp"
 
 using namespace qlasim;
@@ -192,6 +193,7 @@ TEST(Experiment, WriteFileAtomicReplacesTheFile) {
   std::string s;
   in >> s;
   EXPECT_EQ(s, "two");
-  EXPECT_FALSE(std::filesystem::exists(p.string() + ".tmp"));
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(p.parent_path()), std::filesystem::directory_iterator()), 1)
+      << "a temporary file was left behind";
   std::filesystem::remove_all(p.parent_path());
 }

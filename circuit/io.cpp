@@ -1,0 +1,130 @@
+#include "circuit/io.hpp"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+
+#include "circuit/error.hpp"
+
+namespace qlasim {
+namespace {
+
+// Writes all of data to fd; 0 on success, else the errno of the failed write.
+int write_all(int fd, const char* data, std::size_t size) {
+  while (size > 0) {
+    const ssize_t n = ::write(fd, data, size);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return errno;
+    }
+    data += n;
+    size -= static_cast<std::size_t>(n);
+  }
+  return 0;
+}
+
+[[noreturn]] void fail(const std::string& path, int err) {
+  throw IoError("cannot write '" + path + "': " + std::strerror(err));
+}
+
+// Writes to an existing non-regular file (a device, a FIFO) in place.
+void write_in_place(const std::string& path, std::string_view content) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CLOEXEC);
+  if (fd < 0) fail(path, errno);
+  int err = write_all(fd, content.data(), content.size());
+  if (::close(fd) != 0 && err == 0) err = errno;
+  if (err != 0) fail(path, err);
+}
+
+}  // namespace
+
+void write_file_atomic(const std::string& path, std::string_view content, bool durable) {
+  namespace fs = std::filesystem;
+  fs::path target(path);
+  std::error_code ec;
+  const fs::file_status st = fs::status(target, ec);  // follows symbolic links
+  if (fs::exists(st) && !fs::is_regular_file(st)) {
+    if (fs::is_directory(st)) throw IoError("cannot write '" + path + "': it is a directory");
+    return write_in_place(path, content);
+  }
+  if (fs::is_symlink(fs::symlink_status(target, ec))) {  // replace what the link points to, not the link
+    const fs::path real = fs::canonical(target, ec);
+    if (!ec) target = real;
+  }
+  const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
+  fs::create_directories(dir, ec);
+  if (ec) throw IoError("cannot write '" + path + "': cannot create folder '" + dir.string() + "': " + ec.message());
+  // A name no other writer uses (threads and processes alike); O_EXCL refuses an existing file.
+  static std::atomic<unsigned> counter{0};
+  std::string tmp;
+  int fd = -1;
+  for (int attempt = 0; fd < 0; ++attempt) {
+    tmp = target.string() + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter.fetch_add(1));
+    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    if (fd < 0 && (errno != EEXIST || attempt > 100)) fail(path, errno);
+  }
+  int err = write_all(fd, content.data(), content.size());
+  if (err == 0 && durable && ::fsync(fd) != 0) err = errno;
+  if (::close(fd) != 0 && err == 0) err = errno;
+  if (err == 0 && ::rename(tmp.c_str(), target.c_str()) != 0) err = errno;
+  if (err != 0) {
+    ::unlink(tmp.c_str());
+    fail(path, err);
+  }
+  if (durable) {
+    const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (dfd >= 0) {  // makes the rename itself durable; best effort (some file systems refuse)
+      (void)::fsync(dfd);
+      ::close(dfd);
+    }
+  }
+}
+
+void check_folder_writable(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw IoError("cannot write into folder '" + dir + "': " + ec.message());
+  static std::atomic<unsigned> counter{0};
+  const std::string probe = (std::filesystem::path(dir) / (".qlasim-probe-" + std::to_string(::getpid()) + "-" +
+                                                           std::to_string(counter.fetch_add(1))))
+                                .string();
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+  if (fd < 0) throw IoError("cannot write into folder '" + dir + "': " + std::strerror(errno));
+  ::close(fd);
+  ::unlink(probe.c_str());
+}
+
+bool CheckedFdBuf::drain() {
+  const std::size_t n = static_cast<std::size_t>(pptr() - pbase());
+  setp(buf_, buf_ + sizeof buf_);
+  if (error_ != 0) return false;  // output after a failure is dropped; the failure is reported
+  error_ = write_all(fd_, buf_, n);
+  return error_ == 0;
+}
+
+CheckedFdBuf::int_type CheckedFdBuf::overflow(int_type c) {
+  if (!drain()) return traits_type::eof();
+  if (!traits_type::eq_int_type(c, traits_type::eof())) {
+    *pptr() = traits_type::to_char_type(c);
+    pbump(1);
+  }
+  return traits_type::not_eof(c);
+}
+
+int CheckedFdBuf::sync() { return drain() ? 0 : -1; }
+
+void CheckedFdBuf::finish(const std::string& name) {
+  drain();
+  if (error_ != 0) {
+    const int err = error_;
+    error_ = 0;  // reported once
+    fail(name, err);
+  }
+}
+
+}  // namespace qlasim

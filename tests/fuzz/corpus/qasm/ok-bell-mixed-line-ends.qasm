@@ -1,0 +1,5 @@
+OPENQASM 2.0;
+include "qelib1.inc";qreg q[2];
+// ccreg c[2];
+h q[0];
+cx q[0], q[1];measure q -> c;

@@ -1,0 +1,261 @@
+// Issue 16 through the real program: exact output, messages and exit codes for line ends, byte-order
+// marks, long chains, big registers, 3.0 conditions, and failed writes (files and standard output,
+// every command).
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Run {
+  int status = -1;
+  std::string out, err;
+};
+
+const fs::path kTmp = fs::path(QLASIM_TEST_TMP) / "cli_output";
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Runs `sh -c "<prefix> qlasim <args> <redirect>"`: stdout captured unless `redirect` sends it
+// elsewhere, stderr always captured.
+Run sh(const std::string& args, const std::string& redirect = "", const std::string& prefix = "") {
+  fs::create_directories(kTmp);
+  const fs::path err = kTmp / "stderr.txt";
+  const std::string cmd = prefix + " '" + QLASIM_EXE + "' " + args + " " + redirect + " 2>'" + err.string() + "'";
+  Run r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf{};
+  std::size_t n = 0;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+  const int st = pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  r.err = slurp(err);
+  return r;
+}
+
+std::string file(const std::string& name, const std::string& text) {
+  fs::create_directories(kTmp);
+  const fs::path p = kTmp / name;
+  std::ofstream(p, std::ios::binary) << text;
+  return p.string();
+}
+
+std::string q(const std::string& path) { return "'" + path + "'"; }
+
+std::string replace_all(std::string s, const std::string& from, const std::string& to) {
+  for (std::size_t at = 0; (at = s.find(from, at)) != std::string::npos; at += to.size()) s.replace(at, from.size(), to);
+  return s;
+}
+
+const std::string kBell =
+    "OPENQASM 2.0;\n// a Bell pair\ninclude \"qelib1.inc\";\nqreg q[2];\ncreg c[2];\nh q[0];\ncx q[0],q[1];\n"
+    "measure q -> c;\n";
+const std::string kBellTable =
+    "# 2 qubits; bitstrings are q[1]..q[0]; probabilities before the final measurements\n"
+    "bitstring  probability\n00         0.5\n11         0.5\n";
+
+}  // namespace
+
+TEST(CliLineEnds, CrCrlfLfAndAByteOrderMarkRunTheSameBellCircuit) {
+  for (const auto& [name, eol] : {std::pair<const char*, const char*>{"lf", "\n"}, {"crlf", "\r\n"}, {"cr", "\r"}}) {
+    for (const bool bom : {false, true}) {
+      const std::string text = (bom ? "\xEF\xBB\xBF" : "") + replace_all(kBell, "\n", eol);
+      const Run r = sh("run " + q(file(std::string("bell-") + name + (bom ? "-bom" : "") + ".qasm", text)));
+      EXPECT_EQ(r.status, 0) << name << " bom " << bom << ": " << r.err;
+      EXPECT_EQ(r.out, kBellTable) << name << " bom " << bom;
+      EXPECT_EQ(r.err, "");
+    }
+  }
+}
+
+TEST(CliLineEnds, ErrorPositionsWithCrLineEnds) {
+  const std::string f = file("bad-cr.qasm", "OPENQASM 2.0;\rinclude \"qelib1.inc\";\rqreg q[2];\rcreg c[2];\rfoo q[0];\r");
+  const Run r = sh("run " + q(f));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.out, "");
+  EXPECT_EQ(r.err, "qlasim: error: " + f + ":5:1: undefined gate 'foo'\n");
+}
+
+TEST(CliChains, AFlatSumOf600TermsRuns) {
+  std::string sum = "0.001";
+  for (int i = 1; i < 600; ++i) sum += "+0.001";
+  const std::string f = file("sum600.qasm", "OPENQASM 2.0;\ninclude \"qelib1.inc\";\nqreg q[1];\nrx(" + sum + ") q[0];\n");
+  const Run r = sh("run " + q(f));
+  EXPECT_EQ(r.status, 0) << r.err;
+  // rx(0.6): P(1) = sin^2(0.3) = 0.0873322...
+  EXPECT_EQ(r.out, "# 1 qubit; bitstrings are q[0]..q[0]\nbitstring  probability\n0          0.912668\n1          0.0873322\n");
+}
+
+TEST(CliLimits, MemoryRefusalOfA64QubitRegisterDoesNotOverflow) {
+  const std::string f = file("q64.qasm", "OPENQASM 2.0;\ninclude \"qelib1.inc\";\nqreg q[64];\nh q[0];\n");
+  const Run r = sh("run " + q(f));
+  EXPECT_EQ(r.status, 3);
+  const std::string want = "qlasim: error: StateVector: 64 qubits need 2^68 bytes (256.0 EiB), ";
+  EXPECT_EQ(r.err.substr(0, want.size()), want) << r.err;
+  EXPECT_NE(r.err.find(" available; allowed at most 40 qubits\n"), std::string::npos) << r.err;
+}
+
+TEST(CliLimits, MoreThan64QubitsIsAnErrorInTheFileWithExitCode1) {
+  // As the README says: the declaration is refused at its position (the width itself is issue 15's).
+  const std::string f = file("q65.qasm", "OPENQASM 2.0;\ninclude \"qelib1.inc\";\nqreg q[65];\nh q[0];\n");
+  const Run r = sh("run " + q(f));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.err, "qlasim: error: " + f + ":3:8: qubit register 'q' of size 65 makes 65 qubits, allowed at most 64\n");
+}
+
+TEST(CliConvert, Qasm3WritesOneBitAndWholeRegisterConditions) {
+  const std::string text =
+      "OPENQASM 3.0;\ninclude \"stdgates.inc\";\nqubit[2] q;\nbit[2] c;\nh q[0];\nc[0] = measure q[0];\n"
+      "if (c[0] == 1) x q[1];\nc[1] = measure q[1];\nif (c == 3) { x q[0]; }\n";
+  const std::string f = file("cond3.qasm", text);
+  const Run r = sh("convert " + q(f) + " --to qasm3");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.out,
+            "OPENQASM 3.0;\ninclude \"stdgates.inc\";\nqubit[2] q;\nbit[2] c;\nh q[0];\nc[0] = measure q[0];\n"
+            "if (c[0] == 1) x q[1];\nc[1] = measure q[1];\nif (c == 3) x q[0];\n");
+  // The written file runs to the same counts.
+  const std::string back = file("cond3-back.qasm", r.out);
+  const Run a = sh("run " + q(f) + " --shots 200 --seed 5"), b = sh("run " + q(back) + " --shots 200 --seed 5");
+  EXPECT_EQ(a.status, 0);
+  EXPECT_EQ(a.out, b.out);
+  // 2.0 cannot compare one bit of a register that is also compared whole.
+  const Run two = sh("convert " + q(f) + " --to qasm2");
+  EXPECT_EQ(two.status, 1);
+  EXPECT_EQ(two.err, "qlasim: error: to_qasm2: a condition on classical bits 0..1 overlaps another condition's register; "
+                     "OpenQASM compares whole registers, so conditions must use disjoint or identical bit ranges\n");
+}
+
+TEST(CliMessages, OneCauseOneMessage) {
+  const std::string measure =
+      file("measure-mix.qasm", "OPENQASM 3.0;\ninclude \"stdgates.inc\";\nqubit[1] q;\nbit c0;\nc0 = measure q;\n");
+  Run r = sh("run " + q(measure));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.err, "qlasim: error: " + measure +
+                       ":5:1: measure: cannot measure quantum register 'q' into bit 'c0'; measure a qubit into a bit "
+                       "or a register into a register of the same size\n");
+
+  const std::string inc = file("self.inc", "include \"self.inc\";\nqreg r[1];\n");
+  const std::string main = file("self-main.qasm", "OPENQASM 2.0;\ninclude \"self.inc\";\n");
+  r = sh("run " + q(main));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.err, "qlasim: error: " + inc + ":1:9: includes are nested deeper than 16 files\n");
+
+  const std::string decl = file("decl.qasm", "OPENQASM 3.0;\ninclude \"stdgates.inc\";\nqubit[2] q = 0;\nx q[0];\n");
+  r = sh("run " + q(decl));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.err, "qlasim: error: " + decl +
+                       ":3:12: initialising a declaration is not supported (qlasim reads OpenQASM 2.0 and the OpenQASM "
+                       "3.0 subset it writes)\n");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Failed writes.
+
+namespace {
+const std::string kFullReason = "No space left on device";
+bool have_dev_full() { return fs::exists("/dev/full"); }
+}  // namespace
+
+TEST(CliWrites, StandardOutputToDevFullFailsInEveryCommand) {
+  if (!have_dev_full()) GTEST_SKIP() << "no /dev/full on this machine";
+  const std::string bell = file("bell.qasm", kBell);
+  const std::string want = "qlasim: error: cannot write 'standard output': " + kFullReason + "\n";
+  const fs::path out = kTmp / "learn-stdout";
+  for (const std::string& args :
+       {"run " + q(bell), "run " + q(bell) + " --json", "run " + q(bell) + " --shots 10 --seed 1",
+        "convert " + q(bell) + " --to qasm2", "convert " + q(bell) + " --to qasm3 -o -",
+        std::string("compile --actions 4 --mark 3"), std::string("stats --actions 4 --mark 3 --json"),
+        std::string("info"), std::string("--help"),
+        "learn --map open13 --agent td --episodes 3 --seeds 1 --quiet --out " + q(out.string())}) {
+    const Run r = sh(args, ">/dev/full");
+    EXPECT_EQ(r.status, 1) << args;
+    EXPECT_EQ(r.err, want) << args;
+  }
+  // learn saved its files before failing to print the table.
+  EXPECT_TRUE(fs::exists(out / "learn.csv"));
+  EXPECT_TRUE(fs::exists(out / "summary.txt"));
+}
+
+TEST(CliWrites, OutputFileOnDevFull) {
+  if (!have_dev_full()) GTEST_SKIP() << "no /dev/full on this machine";
+  const Run r = sh("convert " + q(file("bell.qasm", kBell)) + " --to qasm2 -o /dev/full");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.err, "qlasim: error: cannot write '/dev/full': " + kFullReason + "\n");
+  EXPECT_TRUE(fs::is_character_file("/dev/full")) << "the device was replaced";
+}
+
+TEST(CliWrites, AFolderThatCannotBeWritten) {
+  // A path under a regular file cannot be created by anyone, root included (CI runs as root).
+  const std::string blocker = file("not-a-folder", "x");
+  const std::string bell = file("bell.qasm", kBell);
+  Run r = sh("convert " + q(bell) + " --to qasm3 -o " + q(blocker + "/out.qasm"));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.err, "qlasim: error: cannot write '" + blocker + "/out.qasm': cannot create folder '" + blocker +
+                       "': Not a directory\n");
+  r = sh("learn --map open13 --agent qla --episodes 3 --seeds 1 --quiet --out " + q(blocker + "/out"));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.err, "qlasim: error: cannot write into folder '" + blocker + "/out': Not a directory\n");
+  r = sh("learn --map open13 --agent qla --episodes 3 --seeds 1 --quiet --out " + q((kTmp / "l1").string()) +
+         " --dump-circuits " + q(blocker + "/dump"));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.err, "qlasim: error: cannot write into folder '" + blocker + "/dump': Not a directory\n");
+  r = sh("learn --map open13 --agent qla --episodes 3 --seeds 1 --quiet --out " + q((kTmp / "l2").string()) +
+         " --checkpoint " + q(blocker + "/ck"));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.err, "qlasim: error: cannot write '" + blocker + "/ck/run.ckpt': cannot create folder '" + blocker +
+                       "/ck': Not a directory\n");
+}
+
+TEST(CliWrites, AReadOnlyFolder) {
+  if (geteuid() == 0) GTEST_SKIP() << "running as root, which writes into read-only folders; AFolderThatCannotBeWritten "
+                                      "and TooLargeLeavesTheOldFile cover the failure for root";
+  const fs::path dir = kTmp / "read-only";
+  fs::create_directories(dir);
+  fs::permissions(dir, fs::perms::owner_read | fs::perms::owner_exec);
+  const Run r = sh("convert " + q(file("bell.qasm", kBell)) + " --to qasm3 -o " + q((dir / "out.qasm").string()));
+  fs::permissions(dir, fs::perms::owner_all);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.err, "qlasim: error: cannot write '" + (dir / "out.qasm").string() + "': Permission denied\n");
+  EXPECT_TRUE(fs::is_empty(dir));
+}
+
+TEST(CliWrites, AFailedWriteLeavesTheOldFileAndNoTemporary) {
+  // A file size limit makes the write fail half way (EFBIG), for root too; SIGXFSZ is ignored so
+  // that write() reports it.
+  const fs::path dir = kTmp / "fsize";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::string big = "OPENQASM 2.0;\ninclude \"qelib1.inc\";\nqreg q[2];\n";
+  for (int i = 0; i < 2000; ++i) big += "rz(0.123456789) q[0];\n";
+  const std::string in = file("big.qasm", big);
+  const std::string out = (dir / "out.qasm").string();
+  std::ofstream(out) << "old\n";
+  const std::string limit = "trap '' XFSZ; ulimit -f 8;";  // 8 blocks of 512 or 1024 bytes: at most 8 KiB
+  Run r = sh("convert " + q(in) + " --to qasm3 -o " + q(out), "", limit);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.err, "qlasim: error: cannot write '" + out + "': File too large\n");
+  EXPECT_EQ(slurp(out), "old\n");
+  r = sh("learn --map paper13 --agent qla --agent td --episodes 200 --seeds 2 --quiet --out " + q(dir.string()), "",
+         limit);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.err, "qlasim: error: cannot write '" + (dir / "learn.csv").string() + "': File too large\n");
+  EXPECT_FALSE(fs::exists(dir / "learn.csv"));
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(dir)) files += e.path().filename() != "out.qasm";
+  EXPECT_EQ(files, 0) << "a temporary file was left behind";
+}
