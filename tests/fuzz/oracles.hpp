@@ -40,18 +40,23 @@ inline std::string with_line_ends(std::string_view text, std::string_view eol) {
 }
 
 // Differential check of line ends: `read` (text -> a comparable result, or the error message)
-// must give the same answer for the text with "\n", with "\r\n" and with "\r" line ends, and
-// with a UTF-8 byte-order mark in front.
+// must give the same answer for the text (without a leading byte-order mark) with "\n", with
+// "\r\n" and with "\r" line ends, and with a UTF-8 byte-order mark in front.
 template <typename Read>
 Problem check_line_ends(std::string_view text, const Read& read) {
+  constexpr std::string_view kBom = "\xEF\xBB\xBF";
+  if (text.substr(0, kBom.size()) == kBom) text.remove_prefix(kBom.size());
   const std::string lf = with_line_ends(text, "\n");
   const auto want = read(lf);
   const std::pair<const char*, std::string> variants[] = {
       {"\\r\\n line ends", with_line_ends(text, "\r\n")},
       {"\\r line ends", with_line_ends(text, "\r")},
-      {"a byte-order mark", "\xEF\xBB\xBF" + lf}};
-  for (const auto& [what, variant] : variants)
+      {"a byte-order mark", std::string(kBom) + lf}};
+  const bool second_mark = lf.substr(0, kBom.size()) == kBom;  // a mark after the first one is text
+  for (const auto& [what, variant] : variants) {
+    if (second_mark && what == variants[2].first) continue;
     if (read(variant) != want) return std::string("the text with ") + what + " reads differently from the text with \\n";
+  }
   return std::nullopt;
 }
 
@@ -120,14 +125,14 @@ inline Problem check_gridworld_map(const qla::Gridworld& g) {
 
 inline Problem check_gridworld(std::string_view text, const std::string& name) {
   for (const int actions : {4, 8}) {
-    Problem p = check_line_ends(text, [&](const std::string& t) -> std::string {
+    Problem ends = check_line_ends(text, [&](const std::string& t) -> std::string {
       try {
         return qla::Gridworld::parse(t, name, actions).to_text();
       } catch (const Error& e) {
         return std::string("error: ") + e.what();
       }
     });
-    if (p) return p;
+    if (ends) return ends;
     std::optional<qla::Gridworld> g;
     try {
       g = qla::Gridworld::parse(text, name, actions);

@@ -16,7 +16,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Run {
+struct Outcome {
   int status = -1;
   std::string out, err;
 };
@@ -32,11 +32,11 @@ std::string slurp(const fs::path& p) {
 
 // Runs `sh -c "<prefix> qlasim <args> <redirect>"`: stdout captured unless `redirect` sends it
 // elsewhere, stderr always captured.
-Run sh(const std::string& args, const std::string& redirect = "", const std::string& prefix = "") {
+Outcome sh(const std::string& args, const std::string& redirect = "", const std::string& prefix = "") {
   fs::create_directories(kTmp);
   const fs::path err = kTmp / "stderr.txt";
   const std::string cmd = prefix + " '" + QLASIM_EXE + "' " + args + " " + redirect + " 2>'" + err.string() + "'";
-  Run r;
+  Outcome r;
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;
   std::array<char, 4096> buf{};
@@ -75,7 +75,7 @@ TEST(CliLineEnds, CrCrlfLfAndAByteOrderMarkRunTheSameBellCircuit) {
   for (const auto& [name, eol] : {std::pair<const char*, const char*>{"lf", "\n"}, {"crlf", "\r\n"}, {"cr", "\r"}}) {
     for (const bool bom : {false, true}) {
       const std::string text = (bom ? "\xEF\xBB\xBF" : "") + replace_all(kBell, "\n", eol);
-      const Run r = sh("run " + q(file(std::string("bell-") + name + (bom ? "-bom" : "") + ".qasm", text)));
+      const Outcome r = sh("run " + q(file(std::string("bell-") + name + (bom ? "-bom" : "") + ".qasm", text)));
       EXPECT_EQ(r.status, 0) << name << " bom " << bom << ": " << r.err;
       EXPECT_EQ(r.out, kBellTable) << name << " bom " << bom;
       EXPECT_EQ(r.err, "");
@@ -85,7 +85,7 @@ TEST(CliLineEnds, CrCrlfLfAndAByteOrderMarkRunTheSameBellCircuit) {
 
 TEST(CliLineEnds, ErrorPositionsWithCrLineEnds) {
   const std::string f = file("bad-cr.qasm", "OPENQASM 2.0;\rinclude \"qelib1.inc\";\rqreg q[2];\rcreg c[2];\rfoo q[0];\r");
-  const Run r = sh("run " + q(f));
+  const Outcome r = sh("run " + q(f));
   EXPECT_EQ(r.status, 1);
   EXPECT_EQ(r.out, "");
   EXPECT_EQ(r.err, "qlasim: error: " + f + ":5:1: undefined gate 'foo'\n");
@@ -95,7 +95,7 @@ TEST(CliChains, AFlatSumOf600TermsRuns) {
   std::string sum = "0.001";
   for (int i = 1; i < 600; ++i) sum += "+0.001";
   const std::string f = file("sum600.qasm", "OPENQASM 2.0;\ninclude \"qelib1.inc\";\nqreg q[1];\nrx(" + sum + ") q[0];\n");
-  const Run r = sh("run " + q(f));
+  const Outcome r = sh("run " + q(f));
   EXPECT_EQ(r.status, 0) << r.err;
   // rx(0.6): P(1) = sin^2(0.3) = 0.0873322...
   EXPECT_EQ(r.out, "# 1 qubit; bitstrings are q[0]..q[0]\nbitstring  probability\n0          0.912668\n1          0.0873322\n");
@@ -103,7 +103,7 @@ TEST(CliChains, AFlatSumOf600TermsRuns) {
 
 TEST(CliLimits, MemoryRefusalOfA64QubitRegisterDoesNotOverflow) {
   const std::string f = file("q64.qasm", "OPENQASM 2.0;\ninclude \"qelib1.inc\";\nqreg q[64];\nh q[0];\n");
-  const Run r = sh("run " + q(f));
+  const Outcome r = sh("run " + q(f));
   EXPECT_EQ(r.status, 3);
   const std::string want = "qlasim: error: StateVector: 64 qubits need 2^68 bytes (256.0 EiB), ";
   EXPECT_EQ(r.err.substr(0, want.size()), want) << r.err;
@@ -113,7 +113,7 @@ TEST(CliLimits, MemoryRefusalOfA64QubitRegisterDoesNotOverflow) {
 TEST(CliLimits, MoreThan64QubitsIsAnErrorInTheFileWithExitCode1) {
   // As the README says: the declaration is refused at its position (the width itself is issue 15's).
   const std::string f = file("q65.qasm", "OPENQASM 2.0;\ninclude \"qelib1.inc\";\nqreg q[65];\nh q[0];\n");
-  const Run r = sh("run " + q(f));
+  const Outcome r = sh("run " + q(f));
   EXPECT_EQ(r.status, 1);
   EXPECT_EQ(r.err, "qlasim: error: " + f + ":3:8: qubit register 'q' of size 65 makes 65 qubits, allowed at most 64\n");
 }
@@ -123,18 +123,18 @@ TEST(CliConvert, Qasm3WritesOneBitAndWholeRegisterConditions) {
       "OPENQASM 3.0;\ninclude \"stdgates.inc\";\nqubit[2] q;\nbit[2] c;\nh q[0];\nc[0] = measure q[0];\n"
       "if (c[0] == 1) x q[1];\nc[1] = measure q[1];\nif (c == 3) { x q[0]; }\n";
   const std::string f = file("cond3.qasm", text);
-  const Run r = sh("convert " + q(f) + " --to qasm3");
+  const Outcome r = sh("convert " + q(f) + " --to qasm3");
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(r.out,
             "OPENQASM 3.0;\ninclude \"stdgates.inc\";\nqubit[2] q;\nbit[2] c;\nh q[0];\nc[0] = measure q[0];\n"
             "if (c[0] == 1) x q[1];\nc[1] = measure q[1];\nif (c == 3) x q[0];\n");
   // The written file runs to the same counts.
   const std::string back = file("cond3-back.qasm", r.out);
-  const Run a = sh("run " + q(f) + " --shots 200 --seed 5"), b = sh("run " + q(back) + " --shots 200 --seed 5");
+  const Outcome a = sh("run " + q(f) + " --shots 200 --seed 5"), b = sh("run " + q(back) + " --shots 200 --seed 5");
   EXPECT_EQ(a.status, 0);
   EXPECT_EQ(a.out, b.out);
   // 2.0 cannot compare one bit of a register that is also compared whole.
-  const Run two = sh("convert " + q(f) + " --to qasm2");
+  const Outcome two = sh("convert " + q(f) + " --to qasm2");
   EXPECT_EQ(two.status, 1);
   EXPECT_EQ(two.err, "qlasim: error: to_qasm2: a condition on classical bits 0..1 overlaps another condition's register; "
                      "OpenQASM compares whole registers, so conditions must use disjoint or identical bit ranges\n");
@@ -143,7 +143,7 @@ TEST(CliConvert, Qasm3WritesOneBitAndWholeRegisterConditions) {
 TEST(CliMessages, OneCauseOneMessage) {
   const std::string measure =
       file("measure-mix.qasm", "OPENQASM 3.0;\ninclude \"stdgates.inc\";\nqubit[1] q;\nbit c0;\nc0 = measure q;\n");
-  Run r = sh("run " + q(measure));
+  Outcome r = sh("run " + q(measure));
   EXPECT_EQ(r.status, 1);
   EXPECT_EQ(r.err, "qlasim: error: " + measure +
                        ":5:1: measure: cannot measure quantum register 'q' into bit 'c0'; measure a qubit into a bit "
@@ -182,7 +182,7 @@ TEST(CliWrites, StandardOutputToDevFullFailsInEveryCommand) {
         std::string("compile --actions 4 --mark 3"), std::string("stats --actions 4 --mark 3 --json"),
         std::string("info"), std::string("--help"),
         "learn --map open13 --agent td --episodes 3 --seeds 1 --quiet --out " + q(out.string())}) {
-    const Run r = sh(args, ">/dev/full");
+    const Outcome r = sh(args, ">/dev/full");
     EXPECT_EQ(r.status, 1) << args;
     EXPECT_EQ(r.err, want) << args;
   }
@@ -193,7 +193,7 @@ TEST(CliWrites, StandardOutputToDevFullFailsInEveryCommand) {
 
 TEST(CliWrites, OutputFileOnDevFull) {
   if (!have_dev_full()) GTEST_SKIP() << "no /dev/full on this machine";
-  const Run r = sh("convert " + q(file("bell.qasm", kBell)) + " --to qasm2 -o /dev/full");
+  const Outcome r = sh("convert " + q(file("bell.qasm", kBell)) + " --to qasm2 -o /dev/full");
   EXPECT_EQ(r.status, 1);
   EXPECT_EQ(r.err, "qlasim: error: cannot write '/dev/full': " + kFullReason + "\n");
   EXPECT_TRUE(fs::is_character_file("/dev/full")) << "the device was replaced";
@@ -203,7 +203,7 @@ TEST(CliWrites, AFolderThatCannotBeWritten) {
   // A path under a regular file cannot be created by anyone, root included (CI runs as root).
   const std::string blocker = file("not-a-folder", "x");
   const std::string bell = file("bell.qasm", kBell);
-  Run r = sh("convert " + q(bell) + " --to qasm3 -o " + q(blocker + "/out.qasm"));
+  Outcome r = sh("convert " + q(bell) + " --to qasm3 -o " + q(blocker + "/out.qasm"));
   EXPECT_EQ(r.status, 1);
   EXPECT_EQ(r.err, "qlasim: error: cannot write '" + blocker + "/out.qasm': cannot create folder '" + blocker +
                        "': Not a directory\n");
@@ -223,11 +223,11 @@ TEST(CliWrites, AFolderThatCannotBeWritten) {
 
 TEST(CliWrites, AReadOnlyFolder) {
   if (geteuid() == 0) GTEST_SKIP() << "running as root, which writes into read-only folders; AFolderThatCannotBeWritten "
-                                      "and TooLargeLeavesTheOldFile cover the failure for root";
+                                      "and AFailedWriteLeavesTheOldFileAndNoTemporary cover the failure for root";
   const fs::path dir = kTmp / "read-only";
   fs::create_directories(dir);
   fs::permissions(dir, fs::perms::owner_read | fs::perms::owner_exec);
-  const Run r = sh("convert " + q(file("bell.qasm", kBell)) + " --to qasm3 -o " + q((dir / "out.qasm").string()));
+  const Outcome r = sh("convert " + q(file("bell.qasm", kBell)) + " --to qasm3 -o " + q((dir / "out.qasm").string()));
   fs::permissions(dir, fs::perms::owner_all);
   EXPECT_EQ(r.status, 1);
   EXPECT_EQ(r.err, "qlasim: error: cannot write '" + (dir / "out.qasm").string() + "': Permission denied\n");
@@ -246,7 +246,7 @@ TEST(CliWrites, AFailedWriteLeavesTheOldFileAndNoTemporary) {
   const std::string out = (dir / "out.qasm").string();
   std::ofstream(out) << "old\n";
   const std::string limit = "trap '' XFSZ; ulimit -f 8;";  // 8 blocks of 512 or 1024 bytes: at most 8 KiB
-  Run r = sh("convert " + q(in) + " --to qasm3 -o " + q(out), "", limit);
+  Outcome r = sh("convert " + q(in) + " --to qasm3 -o " + q(out), "", limit);
   EXPECT_EQ(r.status, 1);
   EXPECT_EQ(r.err, "qlasim: error: cannot write '" + out + "': File too large\n");
   EXPECT_EQ(slurp(out), "old\n");

@@ -78,8 +78,8 @@ std::vector<Case> cases() {
       {"UnclosedGateBody", H + "gate g a { h a;\n", "t.qasm:4:1: expected '}' to close gate 'g', found end of file"},
       {"DuplicateGate", H + "gate g a { h a; }\ngate g a { x a; }\n", "t.qasm:4:6: gate 'g' is already defined"},
       {"MeasureSizeMismatch", H + "qreg q[2];\ncreg c[3];\nmeasure q -> c;\n",
-       "t.qasm:5:14: measure: 'q' has 2 qubits but 'c' has 3 bits; measure a qubit into a bit or a register into a "
-       "register of the same size"},
+       "t.qasm:5:14: measure: quantum register 'q' has 2 qubits but classical register 'c' has 3 bits; registers "
+       "measured together must have the same size"},
       {"MeasureArrowMissing", Q + "measure q[0] c[0];\n", "t.qasm:5:14: expected '->', found 'c'"},
       {"IfValueTooLarge", Q + "if(c==4) x q[0];\n", "t.qasm:5:7: value 4 does not fit in the 2 bits of 'c'"},
       {"IfOnBitIn2", Q + "if(c[0]==1) x q[0];\n", "t.qasm:5:5: OpenQASM 2.0 compares a whole register: expected '==', found '['"},
@@ -162,7 +162,7 @@ TEST(QasmErrors, DeepNestingIsRefusedNotACrash) {
   std::string nested;
   for (int i = 0; i < 600; ++i) nested += "1+(";
   nested += "1" + std::string(600, ')');
-  EXPECT_EQ(error_of(Q + "rz(" + nested + ") q[0];\n"), "t.qasm:5:2006: expression is nested deeper than 500 levels");
+  EXPECT_EQ(error_of(Q + "rz(" + nested + ") q[0];\n"), "t.qasm:5:1507: expression is nested deeper than 500 levels");
 }
 
 TEST(QasmErrors, ExponentialGateExpansionHitsTheOperationLimit) {
