@@ -4,13 +4,12 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
-#include <sys/wait.h>
+
+#include "cli_helpers.hpp"
 
 namespace fs = std::filesystem;
 
@@ -21,7 +20,14 @@ struct Outcome {
   std::string out, err;
 };
 
-const fs::path kTmp = fs::path(QLASIM_TEST_TMP) / "cli_output";
+// One folder per process: ctest runs the tests of this file in parallel processes.
+const fs::path kTmp = fs::path(QLASIM_TEST_TMP) / ("cli_output-" + std::to_string(getpid()));
+const struct RemoveTmp {
+  ~RemoveTmp() {
+    std::error_code ec;
+    fs::remove_all(kTmp, ec);
+  }
+} kRemoveTmp;
 
 std::string slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -36,16 +42,8 @@ Outcome sh(const std::string& args, const std::string& redirect = "", const std:
   fs::create_directories(kTmp);
   const fs::path err = kTmp / "stderr.txt";
   const std::string cmd = prefix + " '" + QLASIM_EXE + "' " + args + " " + redirect + " 2>'" + err.string() + "'";
-  Outcome r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf{};
-  std::size_t n = 0;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  r.err = slurp(err);
-  return r;
+  const cli_test::Shell s = cli_test::shell(cmd);
+  return {s.status, s.out, slurp(err)};
 }
 
 std::string file(const std::string& name, const std::string& text) {

@@ -9,25 +9,15 @@
 #include <string>
 #include <sys/wait.h>
 
+#include "cli_helpers.hpp"
+
 namespace {
 
-struct Result {
-  int status = -1;
-  std::string out;
-};
+using Result = cli_test::Shell;
 
 // Runs the qlasim binary with `args` (stderr discarded unless `with_stderr`).
 Result qlasim(const std::string& args, bool with_stderr = false) {
-  const std::string cmd = std::string("'") + QLASIM_EXE + "' " + args + (with_stderr ? " 2>&1" : " 2>/dev/null");
-  Result r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf{};
-  std::size_t n = 0;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
+  return cli_test::shell(std::string("'") + QLASIM_EXE + "' " + args + (with_stderr ? " 2>&1" : " 2>/dev/null"));
 }
 
 std::string write(const std::string& name, const std::string& text) {
