@@ -21,6 +21,8 @@
 
 #include "circuit/qasm/lexer.hpp"
 #include "circuit/qasm/library.hpp"
+#include "circuit/qasm/parser3.hpp"
+#include "circuit/qasm/program.hpp"
 #include "circuit/qasm/qasm.hpp"
 
 namespace qlasim::qasm {
@@ -36,7 +38,6 @@ using detail::Token;
 // skips to the next statement.
 struct Failure {
   ParseError error;
-  bool quiet = false;  // a consequence of an error already reported: skip the statement silently
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -133,6 +134,7 @@ class Parser {
 
  private:
   struct StopParsing {};
+  struct Suppressed {};  // an error that follows only from an earlier, reported one
 
   // -------------------------------------------------------------------------------------------
   // Files and statements.
@@ -176,19 +178,49 @@ class Parser {
     const std::size_t start = pos_;
     try {
       statement();
+    } catch (const Suppressed&) {
+      // The statement uses a name whose declaration failed: that error is already reported.
+      note_failed_declaration(start);
+      reset_after_error();
+      synchronize(0);
+      return;
     } catch (const Failure& f) {
-      if (!f.quiet) errors_.push_back(f.error);
+      errors_.push_back(f.error);
       if (errors_.size() >= limits_.max_errors) throw StopParsing{};
+      note_failed_declaration(start);
       const int open = open_braces_;
-      params_ = nullptr;
-      gate_depth_ = 0;
-      gate_stack_.clear();
-      pending_ = 0;
-      open_braces_ = 0;
+      reset_after_error();
       // An error found after the statement's ';' (a semantic check) needs no skipping.
       const bool finished = open == 0 && pos_ > start && tokens_[pos_ - 1].kind == Tok::Symbol && tokens_[pos_ - 1].text == ";";
       if (!finished) synchronize(open);
     }
+  }
+
+  void reset_after_error() {
+    params_ = nullptr;
+    gate_depth_ = 0;
+    gate_stack_.clear();
+    pending_ = 0;
+    open_braces_ = 0;
+  }
+
+  // After a failed declaration (register or gate) starting at token `start`, remembers its name so
+  // that later uses of it are skipped silently instead of each reporting "undefined ...": one
+  // error per mistake.
+  void note_failed_declaration(std::size_t start) {
+    if (start + 1 >= tokens_.size() || tokens_[start].kind != Tok::Identifier) return;
+    const std::string& kw = tokens_[start].text;
+    std::size_t i = start + 1;
+    if (kw == "qubit" || kw == "bit") {
+      if (tokens_[i].kind == Tok::Symbol && tokens_[i].text == "[")
+        while (i < tokens_.size() && !(tokens_[i].kind == Tok::Symbol && (tokens_[i].text == "]" || tokens_[i].text == ";"))) ++i;
+      if (i < tokens_.size() && tokens_[i].text == "]") ++i;
+    } else if (kw != "qreg" && kw != "creg" && kw != "gate" && kw != "opaque") {
+      return;
+    }
+    if (i < tokens_.size() && tokens_[i].kind == Tok::Identifier && !qregs_.count(tokens_[i].text) &&
+        !cregs_.count(tokens_[i].text) && !(gates_.count(tokens_[i].text) && gates_.at(tokens_[i].text)->user))
+      failed_names_.insert(tokens_[i].text);
   }
 
   // Skips to just past the next ';' (or a whole { ... } block), or, when the error was inside
@@ -307,27 +339,7 @@ class Parser {
     --include_depth_;
   }
 
-  // A refused declaration's name is remembered, so that its uses are skipped without a message of
-  // their own ("undefined register"): one cause, one message.
   void declare_register(bool quantum, bool v3_style) {
-    const std::size_t start = pos_;
-    try {
-      declare_register_checked(quantum, v3_style);
-    } catch (const Failure&) {
-      // The name: after the keyword, or in 3.0 after `[size]`.
-      auto symbol_at = [&](std::size_t i, std::string_view s) { return tokens_[i].kind == Tok::Symbol && tokens_[i].text == s; };
-      std::size_t i = start + 1;
-      if (v3_style && symbol_at(i, "[")) {
-        while (tokens_[i].kind != Tok::End && !symbol_at(i, "]") && !symbol_at(i, ";")) ++i;
-        if (symbol_at(i, "]")) ++i;
-      }
-      const Token& name = tokens_[i];
-      if (name.kind == Tok::Identifier && !qregs_.count(name.text) && !cregs_.count(name.text)) refused_.insert(name.text);
-      throw;
-    }
-  }
-
-  void declare_register_checked(bool quantum, bool v3_style) {
     const Token kw = next();
     int size = 1;
     bool single = false;
@@ -514,6 +526,7 @@ class Parser {
   const GateDef* lookup_gate(const Token& name) {
     const auto it = gates_.find(name.text);
     if (it != gates_.end()) return it->second;
+    if (failed_names_.count(name.text)) throw Suppressed{};
     std::string hint;
     if (!library_loaded_) hint = version_ == 2 ? " (did you forget 'include \"qelib1.inc\";'?)" : " (did you forget 'include \"stdgates.inc\";'?)";
     if (gate_depth_ > 0) hint += "; a gate body can only call gates defined before it";
@@ -778,7 +791,7 @@ class Parser {
     const auto& regs = quantum ? qregs_ : cregs_;
     const auto it = regs.find(name.text);
     if (it == regs.end()) {
-      if (refused_.count(name.text)) throw Failure{ParseError(file_, name.line, name.column, "refused register"), true};
+      if (failed_names_.count(name.text)) throw Suppressed{};
       const auto& other = quantum ? cregs_ : qregs_;
       if (other.count(name.text))
         fail(name, "'" + name.text + "' is a " + (quantum ? "classical" : "quantum") + " register, expected a " +
@@ -880,8 +893,8 @@ class Parser {
     const std::vector<Qubit> own(qs.begin() + static_cast<std::ptrdiff_t>(next_q), qs.end());
     Sequence seq = expand(g, values, own, where, depth);
     for (std::size_t m = mods.size(); m-- > 0;) {
-      if (mods[m].kind == Modifier::Inv) invert(seq, where);
-      else add_controls(seq, controls[m]);
+      if (mods[m].kind == Modifier::Inv) detail::invert(seq);
+      else detail::add_controls(seq, controls[m]);
     }
     return seq;
   }
@@ -919,30 +932,6 @@ class Parser {
     }
     gate_stack_.pop_back();
     return seq;
-  }
-
-  void invert(Sequence& seq, const Token& where) {
-    std::reverse(seq.gates.begin(), seq.gates.end());
-    for (auto& g : seq.gates)
-      if (g.kind != GateKind::Barrier) g = inverse(g);
-    seq.phase = -seq.phase;
-    (void)where;
-  }
-
-  void add_controls(Sequence& seq, const std::vector<Control>& cs) {
-    for (auto& g : seq.gates)
-      if (g.kind != GateKind::Barrier) g.controls.insert(g.controls.begin(), cs.begin(), cs.end());  // outer first
-      else
-        for (const auto& c : cs) g.targets.push_back(c.qubit);
-    if (seq.phase != 0.0 && !cs.empty()) {
-      // A global phase under control is a phase on the control qubits.
-      const Control t = cs.back();
-      std::vector<Control> rest(cs.begin(), cs.end() - 1);
-      if (!t.value) seq.gates.push_back(gates::x(t.qubit));
-      seq.gates.push_back(gates::controlled(gates::p(seq.phase, t.qubit), rest));
-      if (!t.value) seq.gates.push_back(gates::x(t.qubit));
-      seq.phase = 0.0;
-    }
   }
 
   void count(std::size_t n, const Token& where) {
@@ -1072,10 +1061,8 @@ class Parser {
     expect("(");
     const Token name = expect_identifier("a classical register");
     const auto it = cregs_.find(name.text);
-    if (it == cregs_.end()) {
-      if (refused_.count(name.text)) throw Failure{ParseError(file_, name.line, name.column, "refused register"), true};
-      fail(name, "undefined classical register '" + name.text + "'");
-    }
+    if (it == cregs_.end() && failed_names_.count(name.text)) throw Suppressed{};
+    if (it == cregs_.end()) fail(name, "undefined classical register '" + name.text + "'");
     const Register& r = it->second;
     int first = r.offset, size = r.size;
     if (is_symbol("[")) {
@@ -1208,7 +1195,7 @@ class Parser {
   std::vector<const GateDef*> gate_stack_;
 
   std::map<std::string, Register> qregs_, cregs_;
-  std::set<std::string> refused_;  // names of declarations refused with an error
+  std::set<std::string> failed_names_;  // declarations that failed (their uses are not reported again)
   std::vector<std::string> creg_order_;
   std::map<std::string, const GateDef*> gates_;
   std::vector<std::unique_ptr<GateDef>> gate_store_;  // every definition ever made (bodies point into it)
@@ -1270,8 +1257,13 @@ std::string read_source(const std::string& path, std::size_t max_bytes) {
 }
 
 Circuit parse(std::string_view text, const std::string& filename, const Limits& limits) {
-  Parser p(limits, filename);
-  return p.run(text);
+  // OpenQASM 2.0 has its own reader; 3.0 (also a file without a header) goes to the 3.0 front end.
+  const std::string version = detail::declared_version(text);
+  if (version == "2.0" || version == "2") {
+    Parser p(limits, filename);
+    return p.run(text);
+  }
+  return load(text, filename, limits).circuit();
 }
 
 Circuit parse_file(const std::string& path, const Limits& limits) {
