@@ -112,6 +112,7 @@ class Parser3 {
           if (braces == 0) return;
           if (--braces == 0 && brackets == 0) {
             next();
+            accept(";");  // a braced initialiser `= {0, 1};` ends at its ';'
             return;
           }
         }

@@ -1140,11 +1140,16 @@ class Interpreter {
     if (target->kind == Expr::Index) std::tie(lo, hi) = bit_range(c, base->text, *target);
     const std::size_t nbits = static_cast<std::size_t>(hi - lo + 1);
     const bool qsingle = q.single, csingle = target->kind == Expr::Index ? (target->args[1]->kind != Expr::Range && target->args[1]->kind != Expr::Set) : !c.type.reg;
-    if (q.qubits.size() != nbits || qsingle != csingle) {
+    if (qsingle != csingle)  // the sizes may well be equal: the cause is mixing a register and a bit
+      fail(target->pos, "measure: cannot measure " + std::string(qsingle ? "qubit '" : "quantum register '") + q.name +
+                            "' into " + (csingle ? "bit '" : "classical register '") + base->text +
+                            "'; measure a qubit into a bit or a register into a register of the same size");
+    if (q.qubits.size() != nbits) {
       const std::size_t qn = q.qubits.size();
-      fail(target->pos, "measure: '" + q.name + "' has " + std::to_string(qn) + " qubit" + (qn == 1 ? "" : "s") + " but '" +
-                            base->text + "' has " + std::to_string(nbits) + " bit" + (nbits == 1 ? "" : "s") +
-                            "; measure a qubit into a bit or a register into a register of the same size");
+      fail(target->pos, "measure: quantum register '" + q.name + "' has " + std::to_string(qn) + " qubit" +
+                            (qn == 1 ? "" : "s") + " but classical register '" + base->text + "' has " +
+                            std::to_string(nbits) + " bit" + (nbits == 1 ? "" : "s") +
+                            "; registers measured together must have the same size");
     }
     if (cond_ && c.clbit >= 0 && cond_->first < c.clbit + hi + 1 && c.clbit + lo < cond_->first + cond_->size)
       dynamic(pos, "a measurement into the bits its own condition reads");

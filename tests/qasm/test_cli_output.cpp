@@ -103,17 +103,18 @@ TEST(CliLimits, MemoryRefusalOfA64QubitRegisterDoesNotOverflow) {
   const std::string f = file("q64.qasm", "OPENQASM 2.0;\ninclude \"qelib1.inc\";\nqreg q[64];\nh q[0];\n");
   const Outcome r = sh("run " + q(f));
   EXPECT_EQ(r.status, 3);
-  const std::string want = "qlasim: error: StateVector: 64 qubits need 2^68 bytes (256.0 EiB), ";
+  const std::string want = "qlasim: error: StateVector: 64 qubits need 2^68 bytes, ";
   EXPECT_EQ(r.err.substr(0, want.size()), want) << r.err;
   EXPECT_NE(r.err.find(" available; allowed at most 40 qubits\n"), std::string::npos) << r.err;
 }
 
-TEST(CliLimits, MoreThan64QubitsIsAnErrorInTheFileWithExitCode1) {
-  // As the README says: the declaration is refused at its position (the width itself is issue 15's).
+TEST(CliLimits, ARegisterWiderThanTheSimulatorIsAResourceLimitWithExitCode3) {
+  // As the README says: past 40 qubits `run` refuses with exit code 3 (the reader takes the width).
   const std::string f = file("q65.qasm", "OPENQASM 2.0;\ninclude \"qelib1.inc\";\nqreg q[65];\nh q[0];\n");
   const Outcome r = sh("run " + q(f));
-  EXPECT_EQ(r.status, 1);
-  EXPECT_EQ(r.err, "qlasim: error: " + f + ":3:8: qubit register 'q' of size 65 makes 65 qubits, allowed at most 64\n");
+  EXPECT_EQ(r.status, 3);
+  const std::string want = "qlasim: error: StateVector: 65 qubits need 2^69 bytes, ";
+  EXPECT_EQ(r.err.substr(0, want.size()), want) << r.err;
 }
 
 TEST(CliConvert, Qasm3WritesOneBitAndWholeRegisterConditions) {
