@@ -5,6 +5,7 @@ add_library(qlasim_circuit
   unitary.cpp
   io.cpp
   passes/decompose.cpp
+  qasm/ast_printer.cpp
   qasm/lexer.cpp
   qasm/library.cpp
   qasm/parser.cpp
