@@ -65,7 +65,7 @@ struct ClassicalLayout {
 
   bool bit_conditions;
 
-  ClassicalLayout(const Circuit& c, const char* who, bool bit_conditions) : bit_conditions(bit_conditions) {
+  ClassicalLayout(const Circuit& c, const char* who, bool one_bit) : bit_conditions(one_bit) {
     const int m = c.num_clbits();
     std::set<int> cuts = {0, m};
     std::vector<Condition> conds;

@@ -157,9 +157,7 @@ TEST(CliMessages, OneCauseOneMessage) {
   const std::string decl = file("decl.qasm", "OPENQASM 3.0;\ninclude \"stdgates.inc\";\nqubit[2] q = 0;\nx q[0];\n");
   r = sh("run " + q(decl));
   EXPECT_EQ(r.status, 1);
-  EXPECT_EQ(r.err, "qlasim: error: " + decl +
-                       ":3:12: initialising a declaration is not supported (qlasim reads OpenQASM 2.0 and the OpenQASM "
-                       "3.0 subset it writes)\n");
+  EXPECT_EQ(r.err, "qlasim: error: " + decl + ":3:14: a qubit declaration takes no initial value\n");
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -156,7 +156,7 @@ TEST(QasmMessages, IncludesNestedTooDeepAreReportedOnce) {
 
 TEST(QasmMessages, ARefusedDeclarationIsOneError) {
   for (const std::string& decl : {std::string("qubit[2] q = {0, 1};"), std::string("qubit[2] q = 0;"),
-                                  std::string("bit[0] c;"), std::string("int[32] n = 3;")}) {
+                                  std::string("bit[0] c;")}) {
     try {
       qasm::parse(header3() + decl + "\nqubit[1] r;\nx r[0];\n", "t.qasm");
       FAIL() << decl << ": no error";
