@@ -6,7 +6,8 @@ add_library(qlasim_simulator
   executor.cpp
   plan.cpp
   compiled.cpp
-  program_runner.cpp)
+  program_runner.cpp
+  run.cpp)
 add_library(qlasim::simulator ALIAS qlasim_simulator)
 target_link_libraries(qlasim_simulator PUBLIC qlasim::circuit qlasim::options OpenMP::OpenMP_CXX)
 add_subdirectory(noise)

@@ -20,3 +20,11 @@ add_subdirectory(passes)
 add_subdirectory(fuzz)
 add_subdirectory(qasm)
 add_subdirectory(noise)
+# Not under sanitizers: the installed package does not pass -fsanitize on (it is for qlasim's own
+# build only), so a consumer could not link the instrumented libraries.
+if(NOT QLASIM_SANITIZE)
+  add_subdirectory(cmake)
+endif()
+if(QLASIM_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
