@@ -3,6 +3,7 @@ add_library(qlasim_circuit
   circuit.cpp
   stats.cpp
   unitary.cpp
+  io.cpp
   passes/decompose.cpp
   qasm/ast_printer.cpp
   qasm/lexer.cpp

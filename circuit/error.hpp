@@ -25,6 +25,12 @@ class ResourceLimit : public Error {
   using Error::Error;
 };
 
+// Writing a file or standard output failed; the message names it and gives the system's reason.
+class IoError : public Error {
+ public:
+  using Error::Error;
+};
+
 // A long run was stopped on request (a cancel check returned true); nothing it computed is kept.
 class Cancelled : public Error {
  public:
