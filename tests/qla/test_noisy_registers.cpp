@@ -51,7 +51,9 @@ TEST(NoisyRegisters, TransferEqualsTheGatePath) {
         double worst = 0.0;
         for (std::uint64_t i = 0; i < d2; ++i) worst = std::max(worst, std::abs(rho.vector()[i] - bank.noisy()->rho(s)[i]));
         EXPECT_LT(worst, 1e-12) << actions << " actions, register " << s;
-        if (bank.info(s).updates > 0) EXPECT_LT(bank.noisy()->purity(s), 0.999);
+        if (bank.info(s).updates > 0) {
+          EXPECT_LT(bank.noisy()->purity(s), 0.999);
+        }
         if (text == native) {  // in the native basis the accumulated circuit is exactly those gates
           noise::DensityMatrix whole(bank.num_qubits());
           noise::NoisyCircuit(bank.accumulated_circuit(s), *m).run_density(whole);
@@ -92,7 +94,9 @@ TEST(NoisyRegisters, SelectionReadsThroughTheReadoutError) {
     double chi = 0.0;
     for (int a = 0; a < 4; ++a) chi += std::pow(counts[a] - expected[a] * n, 2) / (expected[a] * n);
     EXPECT_LT(chi, 16.27) << (shots ? "shots" : "probabilities");  // chi-square, df 3, 0.1%
-    if (shots) EXPECT_GT(gates, 0u);
+    if (shots) {
+      EXPECT_GT(gates, 0u);
+    }
   }
 }
 
@@ -121,7 +125,9 @@ TEST(NoisyLearning, RunsAndReportsPurity) {
   ASSERT_FALSE(res.runs[0].purity.empty());
   double lowest = 1.0;
   for (const auto& [updates, p] : res.runs[0].purity) {
-    if (updates == 0) EXPECT_NEAR(p, 1.0 - 0.0, 0.05);  // only the noisy preparation
+    if (updates == 0) {
+      EXPECT_NEAR(p, 1.0 - 0.0, 0.05);  // only the noisy preparation
+    }
     lowest = std::min(lowest, p);
   }
   EXPECT_LT(lowest, 0.9);
