@@ -641,7 +641,7 @@ class Interpreter {
     }
     for (long long i = lo; i <= hi; ++i) {
       std::int8_t& b = clbit_[static_cast<std::size_t>(s.clbit + i)];
-      const std::int8_t nb = !v.known ? -1 : static_cast<std::int8_t>((v.u >> (i - lo)) & 1U);
+      const std::int8_t nb = static_cast<std::int8_t>(!v.known ? -1 : static_cast<int>((v.u >> (i - lo)) & 1U));
       if (mode_ == Mode::Lower && nb != b) dynamic(pos, "assigning a computed value to classical bit '" + name + "'");
       b = nb;
     }
