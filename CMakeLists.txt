@@ -60,6 +60,9 @@ configure_file(cmake/version.hpp.in ${PROJECT_BINARY_DIR}/generated/qlasim_versi
 
 add_subdirectory(circuit)
 add_subdirectory(simulator)
+if(QLASIM_MPI)
+  add_subdirectory(simulator/distributed)
+endif()
 add_subdirectory(qla)
 add_subdirectory(tools)
 if(QLASIM_BUILD_PYTHON)

@@ -18,3 +18,11 @@ endif()
 if(QLASIM_BUILD_BENCH)
   qlasim_require(benchmark libbenchmark-dev CONFIG)
 endif()
+
+# MPI (OpenMPI from Debian) for simulator/distributed/: on by default when FindMPI finds it.
+find_package(MPI COMPONENTS CXX QUIET)
+option(QLASIM_MPI "Build the distributed state vector over MPI (simulator/distributed/, docs/distributed.md)" ${MPI_CXX_FOUND})
+if(QLASIM_MPI AND NOT MPI_CXX_FOUND)
+  message(FATAL_ERROR "qlasim: QLASIM_MPI is ON but MPI was not found. Install the Debian packages "
+                      "'libopenmpi-dev openmpi-bin' (run tools/install-deps), or configure with -DQLASIM_MPI=OFF.")
+endif()

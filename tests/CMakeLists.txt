@@ -20,6 +20,9 @@ add_subdirectory(passes)
 add_subdirectory(fuzz)
 add_subdirectory(qasm)
 add_subdirectory(noise)
+if(QLASIM_MPI)
+  add_subdirectory(distributed)
+endif()
 # Not under sanitizers: the installed package does not pass -fsanitize on (it is for qlasim's own
 # build only), so a consumer could not link the instrumented libraries.
 if(NOT QLASIM_SANITIZE)

@@ -1,0 +1,187 @@
+#include "simulator/distributed/comm.hpp"
+
+#include <mpi.h>
+
+#include <algorithm>
+#include <cstdlib>
+
+#include "circuit/error.hpp"
+
+namespace qlasim::distributed {
+namespace {
+
+// Largest message of one MPI call, in elements (counts are int): 2^26 amplitudes = 1 GiB.
+constexpr std::size_t kMaxMessage = std::size_t{1} << 26;
+
+void check(int rc, const char* call) {
+  if (rc == MPI_SUCCESS) return;
+  char text[MPI_MAX_ERROR_STRING];
+  int len = 0;
+  MPI_Error_string(rc, text, &len);
+  throw Error(std::string("MPI: ") + call + " failed: " + std::string(text, static_cast<std::size_t>(len)));
+}
+
+int to_int(std::size_t n) { return static_cast<int>(n); }
+
+}  // namespace
+
+Comm::Comm(int* argc, char*** argv) {
+  if (!initialized()) {
+    int provided = 0;
+    check(MPI_Init_thread(argc, argv, MPI_THREAD_FUNNELED, &provided), "MPI_Init_thread");
+    owns_ = true;
+    // Errors come back as return codes (turned into exceptions) instead of aborting silently.
+    MPI_Comm_set_errhandler(MPI_COMM_WORLD, MPI_ERRORS_RETURN);
+  }
+  check(MPI_Comm_rank(MPI_COMM_WORLD, &rank_), "MPI_Comm_rank");
+  check(MPI_Comm_size(MPI_COMM_WORLD, &size_), "MPI_Comm_size");
+}
+
+Comm::~Comm() {
+  if (!owns_) return;
+  int finalized = 0;
+  MPI_Finalized(&finalized);
+  if (!finalized) MPI_Finalize();
+}
+
+bool Comm::initialized() noexcept {
+  int flag = 0;
+  MPI_Initialized(&flag);
+  return flag != 0;
+}
+
+bool Comm::launched_by_mpirun() noexcept {
+  return std::getenv("OMPI_COMM_WORLD_SIZE") != nullptr || std::getenv("PMIX_RANK") != nullptr ||
+         std::getenv("PMI_SIZE") != nullptr;
+}
+
+std::string Comm::library_version() {
+  char text[MPI_MAX_LIBRARY_VERSION_STRING];
+  int len = 0;
+  MPI_Get_library_version(text, &len);
+  std::string s(text, static_cast<std::size_t>(len));
+  const auto nl = s.find_first_of("\n,");
+  return nl == std::string::npos ? s : s.substr(0, nl);
+}
+
+void Comm::barrier() const { check(MPI_Barrier(MPI_COMM_WORLD), "MPI_Barrier"); }
+
+void Comm::allreduce_sum(std::span<double> values) const {
+  // Gathered and summed in rank order on every rank: MPI_Allreduce may associate differently per
+  // rank, and every rank must take the same branch on the result (a measurement outcome).
+  const std::size_t k = values.size();
+  std::vector<double> all(k * static_cast<std::size_t>(size_));
+  check(MPI_Allgather(values.data(), to_int(k), MPI_DOUBLE, all.data(), to_int(k), MPI_DOUBLE, MPI_COMM_WORLD),
+        "MPI_Allgather");
+  for (std::size_t i = 0; i < k; ++i) {
+    double s = 0.0;
+    for (std::size_t r = 0; r < static_cast<std::size_t>(size_); ++r) s += all[r * k + i];
+    values[i] = s;
+  }
+}
+
+std::uint64_t Comm::allreduce_sum(std::uint64_t value) const {
+  std::uint64_t out = 0;
+  check(MPI_Allreduce(&value, &out, 1, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD), "MPI_Allreduce");
+  return out;
+}
+
+std::uint64_t Comm::allreduce_max(std::uint64_t value) const {
+  std::uint64_t out = 0;
+  check(MPI_Allreduce(&value, &out, 1, MPI_UINT64_T, MPI_MAX, MPI_COMM_WORLD), "MPI_Allreduce");
+  return out;
+}
+
+std::vector<double> Comm::allgather(double value) const {
+  std::vector<double> out(static_cast<std::size_t>(size_));
+  check(MPI_Allgather(&value, 1, MPI_DOUBLE, out.data(), 1, MPI_DOUBLE, MPI_COMM_WORLD), "MPI_Allgather");
+  return out;
+}
+
+void Comm::sendrecv(std::span<const std::complex<double>> send, std::span<std::complex<double>> recv,
+                    int partner) const {
+  if (send.size() != recv.size()) throw InvalidArgument("Comm::sendrecv: send and receive sizes differ");
+  for (std::size_t off = 0; off < send.size(); off += kMaxMessage) {
+    const std::size_t len = std::min(kMaxMessage, send.size() - off);
+    check(MPI_Sendrecv(send.data() + off, to_int(len), MPI_CXX_DOUBLE_COMPLEX, partner, 17, recv.data() + off,
+                       to_int(len), MPI_CXX_DOUBLE_COMPLEX, partner, 17, MPI_COMM_WORLD, MPI_STATUS_IGNORE),
+          "MPI_Sendrecv");
+  }
+}
+
+void Comm::bcast(std::string& bytes, int root) const {
+  std::uint64_t n = bytes.size();
+  check(MPI_Bcast(&n, 1, MPI_UINT64_T, root, MPI_COMM_WORLD), "MPI_Bcast");
+  bytes.resize(n);
+  for (std::size_t off = 0; off < n; off += kMaxMessage) {
+    const std::size_t len = std::min<std::size_t>(kMaxMessage, n - off);
+    check(MPI_Bcast(bytes.data() + off, to_int(len), MPI_CHAR, root, MPI_COMM_WORLD), "MPI_Bcast");
+  }
+}
+
+namespace {
+
+// Rank-ordered gather of variable-length arrays of `T` at `root`, one message per rank and piece.
+template <class T>
+std::vector<T> gather_impl(std::span<const T> values, int root, int rank, int size, MPI_Datatype type) {
+  std::uint64_t n = values.size();
+  std::vector<std::uint64_t> counts(static_cast<std::size_t>(size));
+  check(MPI_Gather(&n, 1, MPI_UINT64_T, counts.data(), 1, MPI_UINT64_T, root, MPI_COMM_WORLD), "MPI_Gather");
+  if (rank != root) {
+    for (std::size_t off = 0; off < values.size(); off += kMaxMessage) {
+      const std::size_t len = std::min(kMaxMessage, values.size() - off);
+      check(MPI_Send(values.data() + off, to_int(len), type, root, 23, MPI_COMM_WORLD), "MPI_Send");
+    }
+    return {};
+  }
+  std::uint64_t total = 0;
+  for (auto c : counts) total += c;
+  std::vector<T> out(total);
+  std::size_t at = 0;
+  for (int r = 0; r < size; ++r) {
+    const std::size_t cnt = counts[static_cast<std::size_t>(r)];
+    if (r == root) {
+      std::copy(values.begin(), values.end(), out.begin() + static_cast<std::ptrdiff_t>(at));
+    } else {
+      for (std::size_t off = 0; off < cnt; off += kMaxMessage) {
+        const std::size_t len = std::min<std::size_t>(kMaxMessage, cnt - off);
+        check(MPI_Recv(out.data() + at + off, to_int(len), type, r, 23, MPI_COMM_WORLD, MPI_STATUS_IGNORE), "MPI_Recv");
+      }
+    }
+    at += cnt;
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::string> Comm::gather(const std::string& bytes, int root) const {
+  const std::span<const char> in(bytes.data(), bytes.size());
+  std::uint64_t n = bytes.size();
+  std::vector<std::uint64_t> counts(static_cast<std::size_t>(size_));
+  check(MPI_Gather(&n, 1, MPI_UINT64_T, counts.data(), 1, MPI_UINT64_T, root, MPI_COMM_WORLD), "MPI_Gather");
+  const std::vector<char> all = gather_impl<char>(in, root, rank_, size_, MPI_CHAR);
+  if (rank_ != root) return {};
+  std::vector<std::string> out;
+  std::size_t at = 0;
+  for (auto c : counts) {
+    out.emplace_back(all.data() + at, c);
+    at += c;
+  }
+  return out;
+}
+
+std::vector<std::complex<double>> Comm::gather(std::span<const std::complex<double>> values, int root) const {
+  return gather_impl<std::complex<double>>(values, root, rank_, size_, MPI_CXX_DOUBLE_COMPLEX);
+}
+
+std::vector<std::uint64_t> Comm::gather(std::span<const std::uint64_t> values, int root) const {
+  return gather_impl<std::uint64_t>(values, root, rank_, size_, MPI_UINT64_T);
+}
+
+void Comm::abort(int code) noexcept {
+  MPI_Abort(MPI_COMM_WORLD, code);
+  std::_Exit(code);
+}
+
+}  // namespace qlasim::distributed

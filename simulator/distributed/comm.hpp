@@ -1,0 +1,62 @@
+#pragma once
+// Comm: a thin RAII wrapper over MPI_COMM_WORLD for the distributed state (docs/distributed.md).
+// mpi.h stays inside comm.cpp, so no other header of qlasim depends on MPI.
+//
+// Every call is collective or pairwise as documented; an MPI error is turned into
+// qlasim::Error naming the call. Failure policy: a rank that throws calls Comm::abort (via
+// tools/), which ends every rank with MPI_Abort, never a hang.
+#include <complex>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace qlasim::distributed {
+
+class Comm {
+ public:
+  // Initialises MPI if it is not yet (MPI_THREAD_FUNNELED: only the calling thread talks to MPI;
+  // OpenMP threads work on the slices in between). Finalises on destruction if it initialised.
+  Comm(int* argc = nullptr, char*** argv = nullptr);
+  ~Comm();
+  Comm(const Comm&) = delete;
+  Comm& operator=(const Comm&) = delete;
+
+  // True if MPI has been initialised in this process (by any Comm).
+  static bool initialized() noexcept;
+  // True if the process was started by mpirun (OpenMPI's or PMIx's environment variables).
+  static bool launched_by_mpirun() noexcept;
+
+  int rank() const noexcept { return rank_; }
+  int size() const noexcept { return size_; }
+  // The MPI library's version string.
+  static std::string library_version();
+
+  void barrier() const;
+  // Sums over all ranks, in rank order on every rank (the result is the same on every rank).
+  void allreduce_sum(std::span<double> values) const;
+  std::uint64_t allreduce_sum(std::uint64_t value) const;
+  std::uint64_t allreduce_max(std::uint64_t value) const;
+  // Every rank's `value`, indexed by rank.
+  std::vector<double> allgather(double value) const;
+  // Sends `send` to `partner` and receives as many amplitudes from it into `recv` (pairwise,
+  // MPI_Sendrecv). Both spans must have the same length on both ranks.
+  void sendrecv(std::span<const std::complex<double>> send, std::span<std::complex<double>> recv, int partner) const;
+  // Broadcasts bytes from `root` (the size is broadcast first).
+  void bcast(std::string& bytes, int root) const;
+  // Gathers every rank's bytes at `root` (indexed by rank there, empty elsewhere).
+  std::vector<std::string> gather(const std::string& bytes, int root) const;
+  // Gathers every rank's amplitudes at `root`, concatenated in rank order (empty elsewhere); the
+  // counts may differ. Sent in bounded messages.
+  std::vector<std::complex<double>> gather(std::span<const std::complex<double>> values, int root) const;
+  std::vector<std::uint64_t> gather(std::span<const std::uint64_t> values, int root) const;
+
+  // Ends every rank (MPI_Abort) with `code`; never returns.
+  [[noreturn]] static void abort(int code) noexcept;
+
+ private:
+  bool owns_ = false;
+  int rank_ = 0, size_ = 1;
+};
+
+}  // namespace qlasim::distributed

@@ -1,0 +1,534 @@
+#include "simulator/distributed/distributed_state.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <numeric>
+#include <string>
+
+#include "circuit/error.hpp"
+#include "simulator/classical.hpp"
+#include "simulator/distributed/comm.hpp"
+#include "simulator/kernels.hpp"
+#include "simulator/measure.hpp"
+#include "simulator/plan.hpp"
+
+namespace qlasim::distributed {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+bool is_power_of_two(int x) { return x > 0 && (x & (x - 1)) == 0; }
+
+// Does `gate` need its targets local (a non-diagonal action on them)?
+bool needs_local_targets(const Gate& g) {
+  if (!g.is_unitary() || g.kind == GateKind::Barrier || g.kind == GateKind::I) return false;
+  if (kind_is_diagonal(g.kind)) return false;
+  if (g.kind == GateKind::Swap && g.controls.empty()) return false;  // a relabelling
+  return true;
+}
+
+std::uint64_t insert_zero(std::uint64_t i, int pos) {
+  const std::uint64_t low = (std::uint64_t{1} << pos) - 1;
+  return (i & low) | ((i & ~low) << 1);
+}
+
+}  // namespace
+
+int max_local_targets(const Circuit& c) {
+  int k = 1;
+  for (const Gate& g : c.ops())
+    if (needs_local_targets(g)) k = std::max(k, static_cast<int>(g.targets.size()));
+  return k;
+}
+
+int global_qubits_for(int n, int ranks, int max_targets) {
+  if (!is_power_of_two(ranks))
+    throw InvalidArgument("distributed: " + std::to_string(ranks) +
+                          " ranks; the state vector splits over a power of two of ranks (1, 2, 4, 8, ...)");
+  const int g = std::countr_zero(static_cast<unsigned>(ranks));
+  const int need = std::max(1, max_targets);
+  if (n - g < need) {
+    const int most = n - need >= 0 ? (1 << (n - need)) : 0;
+    throw InvalidArgument("distributed: " + std::to_string(ranks) + " ranks for " + std::to_string(n) +
+                          " qubits leave " + std::to_string(std::max(0, n - g)) + " local qubits per rank; " +
+                          (need > 1 ? "a gate of the circuit needs " : "each rank needs at least ") +
+                          std::to_string(need) + " local, so at most " + std::to_string(most) +
+                          " ranks are allowed");
+  }
+  return g;
+}
+
+DistributedState::DistributedState(const Comm& comm, int n, DistributedOptions options, int max_targets)
+    : comm_(&comm),
+      opt_(options),
+      n_(n),
+      g_(global_qubits_for(n, comm.size(), max_targets)),
+      l_(n - g_),
+      slice_(l_, opt_.parallel),
+      pending_(l_) {
+  if (opt_.chunk_amplitudes == 0 || !std::has_single_bit(opt_.chunk_amplitudes))
+    throw InvalidArgument("distributed: chunk_amplitudes is " + std::to_string(opt_.chunk_amplitudes) +
+                          ", allowed a power of two");
+  perm_.resize(static_cast<std::size_t>(n));
+  std::iota(perm_.begin(), perm_.end(), 0);
+  inv_ = perm_;
+  if (comm.rank() != 0) slice_[0] = 0.0;
+}
+
+bool DistributedState::global_bit(int pos) const noexcept { return ((comm_->rank() >> (pos - l_)) & 1) != 0; }
+
+void DistributedState::check_qubit(int q, const char* what) const {
+  if (q < 0 || q >= n_)
+    throw InvalidArgument(std::string(what) + ": qubit " + std::to_string(q) + " is out of range, allowed 0.." +
+                          std::to_string(n_ - 1));
+}
+
+const StateVector& DistributedState::slice() {
+  flush();
+  return slice_;
+}
+
+void DistributedState::flush() {
+  if (pending_.empty() && pending_.global_phase() == 0.0) return;
+  if (opt_.use_plan) {
+    Plan(pending_, l_).run(slice_, opt_.parallel);
+  } else {
+    Executor(opt_.parallel).run(pending_, slice_);
+  }
+  pending_.clear();
+}
+
+void DistributedState::assign(std::span<const Amp> amps) {
+  if (amps.size() != (std::uint64_t{1} << n_))
+    throw InvalidArgument("distributed assign: " + std::to_string(amps.size()) + " amplitudes for " +
+                          std::to_string(n_) + " qubits, expected 2^" + std::to_string(n_));
+  pending_.clear();
+  std::iota(perm_.begin(), perm_.end(), 0);
+  inv_ = perm_;
+  const std::uint64_t base = static_cast<std::uint64_t>(comm_->rank()) << l_;
+  slice_.assign(amps.subspan(base, slice_.size()));
+  fresh_ = false;
+}
+
+void DistributedState::set_basis_state(std::uint64_t index) {
+  if (n_ < 64 && index >> n_)
+    throw InvalidArgument("distributed set_basis_state: index " + std::to_string(index) + " has more than " +
+                          std::to_string(n_) + " bits");
+  pending_.clear();
+  std::iota(perm_.begin(), perm_.end(), 0);
+  inv_ = perm_;
+  std::fill(slice_.data(), slice_.data() + slice_.size(), Amp(0.0));
+  if ((index >> l_) == static_cast<std::uint64_t>(comm_->rank())) slice_[index & (slice_.size() - 1)] = 1.0;
+  fresh_ = index == 0;
+}
+
+// ---- the exchanges ----------------------------------------------------------------------------
+
+// Swaps local position p with global position G. Rank r (bit b at G) keeps its amplitudes whose bit
+// p reads b and exchanges those whose bit p reads !b with partner r ^ (1 << (G - l)): the partner's
+// have bit p == b there, and both sides store what they receive at the positions they sent from.
+void DistributedState::exchange(int p, int G) {
+  flush();
+  const auto t0 = Clock::now();
+  const int partner = comm_->rank() ^ (1 << (G - l_));
+  const bool b = global_bit(G);
+  const std::uint64_t half = slice_.size() / 2;
+  const std::uint64_t chunk = std::min<std::uint64_t>(half, opt_.chunk_amplitudes);
+  const std::uint64_t run = std::uint64_t{1} << p;  // contiguous amplitudes with bit p fixed
+  const std::uint64_t flip = b ? 0 : run;           // the half that leaves: bit p == !b
+  Amp* a = slice_.data();
+  if (rbuf_.size() < chunk) rbuf_.resize(chunk);
+  if (run < chunk && sbuf_.size() < chunk) sbuf_.resize(chunk);
+  for (std::uint64_t off = 0; off < half; off += chunk) {
+    if (run >= chunk) {
+      // The chunk is contiguous in the slice: send it from there.
+      Amp* at = a + (insert_zero(off, p) | flip);
+      comm_->sendrecv({at, chunk}, {rbuf_.data(), chunk}, partner);
+      std::memcpy(static_cast<void*>(at), rbuf_.data(), chunk * sizeof(Amp));
+    } else {
+      for (std::uint64_t i = 0; i < chunk; i += run)
+        std::memcpy(static_cast<void*>(sbuf_.data() + i), a + (insert_zero(off + i, p) | flip), run * sizeof(Amp));
+      comm_->sendrecv({sbuf_.data(), chunk}, {rbuf_.data(), chunk}, partner);
+      for (std::uint64_t i = 0; i < chunk; i += run)
+        std::memcpy(static_cast<void*>(a + (insert_zero(off + i, p) | flip)), rbuf_.data() + i, run * sizeof(Amp));
+    }
+  }
+  const int qa = inv_[static_cast<std::size_t>(p)], qb = inv_[static_cast<std::size_t>(G)];
+  perm_[static_cast<std::size_t>(qa)] = G;
+  perm_[static_cast<std::size_t>(qb)] = p;
+  inv_[static_cast<std::size_t>(p)] = qb;
+  inv_[static_cast<std::size_t>(G)] = qa;
+  ++stats_.exchanges;
+  stats_.bytes_sent += half * sizeof(Amp);
+  stats_.seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// X on global position G: ranks r and r ^ (1 << (G - l)) swap their whole slices.
+void DistributedState::exchange_whole(int G) {
+  flush();
+  const auto t0 = Clock::now();
+  const int partner = comm_->rank() ^ (1 << (G - l_));
+  const std::uint64_t size = slice_.size();
+  const std::uint64_t chunk = std::min<std::uint64_t>(size, opt_.chunk_amplitudes);
+  if (rbuf_.size() < chunk) rbuf_.resize(chunk);
+  Amp* a = slice_.data();
+  for (std::uint64_t off = 0; off < size; off += chunk) {
+    comm_->sendrecv({a + off, chunk}, {rbuf_.data(), chunk}, partner);
+    std::memcpy(static_cast<void*>(a + off), rbuf_.data(), chunk * sizeof(Amp));
+  }
+  ++stats_.full_exchanges;
+  stats_.bytes_sent += size * sizeof(Amp);
+  stats_.seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// The local position to give up, not one of `keep`: the one whose logical qubit is next needed
+// local furthest ahead (never needed: at once), ties to the highest position (longest runs to
+// exchange). Without look-ahead, the highest position not kept.
+int DistributedState::choose_victim(const std::vector<int>& keep, std::span<const Gate> ahead) const {
+  std::vector<std::size_t> next(static_cast<std::size_t>(l_), std::numeric_limits<std::size_t>::max());
+  if (opt_.lookahead) {
+    std::vector<bool> seen(static_cast<std::size_t>(l_), false);
+    int unseen = l_;
+    const std::size_t horizon = std::min(ahead.size(), opt_.lookahead_ops);
+    for (std::size_t j = 0; j < horizon && unseen > 0; ++j) {
+      const Gate& g = ahead[j];
+      if (!needs_local_targets(g)) continue;
+      for (Qubit q : g.targets) {
+        const int pos = perm_[static_cast<std::size_t>(q)];
+        if (pos < l_ && !seen[static_cast<std::size_t>(pos)]) {
+          seen[static_cast<std::size_t>(pos)] = true;
+          next[static_cast<std::size_t>(pos)] = j;
+          --unseen;
+        }
+      }
+    }
+  }
+  int best = -1;
+  for (int p = l_ - 1; p >= 0; --p) {
+    if (std::find(keep.begin(), keep.end(), p) != keep.end()) continue;
+    if (best < 0 || next[static_cast<std::size_t>(p)] > next[static_cast<std::size_t>(best)]) best = p;
+  }
+  return best;
+}
+
+void DistributedState::ensure_local(const std::vector<Qubit>& targets, std::span<const Gate> ahead) {
+  if (static_cast<int>(targets.size()) > l_)
+    throw InvalidArgument("distributed: a gate on " + std::to_string(targets.size()) + " targets needs them local; " +
+                          std::to_string(comm_->size()) + " ranks leave " + std::to_string(l_) +
+                          " local qubits; run with at most 2^" + std::to_string(n_ - static_cast<int>(targets.size())) +
+                          " ranks");
+  std::vector<int> keep;
+  for (Qubit q : targets) keep.push_back(perm_[static_cast<std::size_t>(q)]);
+  for (std::size_t i = 0; i < targets.size(); ++i) {
+    const int G = perm_[static_cast<std::size_t>(targets[i])];
+    if (G < l_) continue;
+    const int p = choose_victim(keep, ahead);
+    exchange(p, G);
+    keep[i] = p;
+  }
+}
+
+// ---- gates -------------------------------------------------------------------------------------
+
+// Multiplies by e^{i angle} the amplitudes whose local bits match `locals` (on physical positions).
+void DistributedState::push_phase(std::vector<Literal> locals, double angle) {
+  if (locals.empty()) {
+    pending_.add_global_phase(angle);
+    return;
+  }
+  auto one = std::find_if(locals.begin(), locals.end(), [](const Literal& x) { return x.value; });
+  bool sandwich = false;
+  if (one == locals.end()) {  // only |0> conditions: flip one to |1>, phase it, flip it back
+    sandwich = true;
+    one = locals.begin();
+  }
+  const int target = one->pos;
+  Gate p = gates::p(angle, target);
+  for (const Literal& x : locals)
+    if (x.pos != target) p.controls.push_back({x.pos, x.value});
+  if (sandwich) pending_.append(gates::x(target));
+  pending_.append(std::move(p));
+  if (sandwich) pending_.append(gates::x(target));
+}
+
+void DistributedState::apply_diagonal(const Gate& g) {
+  const int tq = g.targets[0];
+  const int tpos = perm_[static_cast<std::size_t>(tq)];
+  std::vector<Literal> locals;
+  for (const Control& c : g.controls) {
+    const int pos = perm_[static_cast<std::size_t>(c.qubit)];
+    if (pos >= l_) {
+      if (global_bit(pos) != c.value) return;  // the control fails on this whole rank
+    } else {
+      locals.push_back({pos, c.value});
+    }
+  }
+  if (g.kind == GateKind::I) return;
+  const Eigen::Matrix2cd m = one_qubit_matrix(g.kind, g.params);
+  if (tpos < l_) {
+    Gate local = g;
+    local.condition.reset();
+    local.targets = {tpos};
+    local.controls.clear();
+    for (const Literal& x : locals) local.controls.push_back({x.pos, x.value});
+    pending_.append(std::move(local));
+    return;
+  }
+  // Target global: this rank sees one diagonal entry, a phase on the amplitudes its local controls select.
+  const Amp d = global_bit(tpos) ? m(1, 1) : m(0, 0);
+  if (d == Amp(1.0)) return;
+  push_phase(std::move(locals), std::arg(d));
+}
+
+void DistributedState::apply_at(const Gate& g, std::span<const Gate> ahead) {
+  fresh_ = false;
+  switch (g.kind) {
+    case GateKind::Barrier:
+    case GateKind::I:
+      return;
+    case GateKind::Measure:
+    case GateKind::Reset:
+      throw InvalidArgument("apply: '" + g.name() + "' needs a random generator; run the circuit instead");
+    default:
+      break;
+  }
+  for (Qubit q : g.qubits()) check_qubit(q, "apply");
+  if (g.kind == GateKind::Swap && g.controls.empty()) {  // relabel: no data moves
+    const int a = g.targets[0], b = g.targets[1];
+    std::swap(perm_[static_cast<std::size_t>(a)], perm_[static_cast<std::size_t>(b)]);
+    inv_[static_cast<std::size_t>(perm_[static_cast<std::size_t>(a)])] = a;
+    inv_[static_cast<std::size_t>(perm_[static_cast<std::size_t>(b)])] = b;
+    return;
+  }
+  if (kind_is_diagonal(g.kind)) {
+    apply_diagonal(g);
+    return;
+  }
+  // Every rank makes the same exchanges (the layout stays the same everywhere); then controls on
+  // global positions decide for the whole rank.
+  ensure_local(g.targets, ahead);
+  Gate local = g;
+  local.condition.reset();
+  for (Qubit& t : local.targets) t = perm_[static_cast<std::size_t>(t)];
+  local.controls.clear();
+  for (const Control& c : g.controls) {
+    const int pos = perm_[static_cast<std::size_t>(c.qubit)];
+    if (pos >= l_) {
+      if (global_bit(pos) != c.value) return;
+    } else {
+      local.controls.push_back({pos, c.value});
+    }
+  }
+  pending_.append(std::move(local));
+}
+
+void DistributedState::apply(const Gate& g) { apply_at(g, {}); }
+
+// |0...0> is the same state under any layout: put on the global positions the qubits that are
+// needed local last (or never), so the first exchanges can evict qubits already done with.
+void DistributedState::place_initial(std::span<const Gate> ops) {
+  const auto never = std::numeric_limits<std::size_t>::max();
+  std::vector<std::size_t> first(static_cast<std::size_t>(n_), never);
+  const std::size_t horizon = std::min(ops.size(), opt_.lookahead_ops);
+  for (std::size_t j = 0; j < horizon; ++j) {
+    const Gate& g = ops[j];
+    if (g.kind == GateKind::Measure || g.kind == GateKind::Reset || g.condition) break;  // the state is no longer known
+    if (!needs_local_targets(g)) continue;
+    for (Qubit q : g.targets) first[static_cast<std::size_t>(q)] = std::min(first[static_cast<std::size_t>(q)], j);
+  }
+  std::vector<int> order(static_cast<std::size_t>(n_));
+  std::iota(order.begin(), order.end(), 0);
+  // Needed first -> lowest positions; ties keep the identity order.
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return first[static_cast<std::size_t>(a)] < first[static_cast<std::size_t>(b)];
+  });
+  for (int pos = 0; pos < n_; ++pos) {
+    perm_[static_cast<std::size_t>(order[static_cast<std::size_t>(pos)])] = pos;
+    inv_[static_cast<std::size_t>(pos)] = order[static_cast<std::size_t>(pos)];
+  }
+  fresh_ = false;
+}
+
+void DistributedState::run(const Circuit& c, Rng& rng, std::vector<std::uint8_t>& clbits, const CancelCheck& cancel) {
+  if (c.num_qubits() > n_)
+    throw InvalidArgument("run: circuit has " + std::to_string(c.num_qubits()) + " qubits, the state only " +
+                          std::to_string(n_));
+  clbits.assign(static_cast<std::size_t>(c.num_clbits()), 0);
+  const std::span<const Gate> ops(c.ops());
+  if (fresh_ && g_ > 0 && opt_.lookahead) place_initial(ops);
+  for (std::size_t i = 0; i < ops.size(); ++i) {
+    const Gate& g = ops[i];
+    if (cancel && cancel()) throw Cancelled("run: cancelled");
+    if (!condition_holds(g, clbits)) continue;
+    if (g.kind == GateKind::Measure) {
+      for (std::size_t k = 0; k < g.targets.size(); ++k)
+        clbits[static_cast<std::size_t>(g.clbits[k])] = measure(g.targets[k], rng) ? 1 : 0;
+    } else if (g.kind == GateKind::Reset) {
+      for (Qubit q : g.targets) reset(q, rng);
+    } else {
+      apply_at(g, ops.subspan(i + 1));
+    }
+  }
+  if (c.global_phase() != 0.0) pending_.add_global_phase(c.global_phase());
+  flush();
+}
+
+void DistributedState::run(const Circuit& c) {
+  if (!c.is_unitary())
+    throw InvalidArgument("run: the circuit measures, resets or is conditioned; pass a generator and classical bits");
+  Rng unused(0);
+  std::vector<std::uint8_t> bits;
+  run(c, unused, bits);
+}
+
+// ---- reading -----------------------------------------------------------------------------------
+
+double DistributedState::norm_squared() {
+  flush();
+  double v[1] = {qlasim::norm_squared(slice_, opt_.parallel)};
+  comm_->allreduce_sum(v);
+  return v[0];
+}
+
+double DistributedState::probability_one(int q) {
+  check_qubit(q, "probability_one");
+  flush();
+  const int pos = perm_[static_cast<std::size_t>(q)];
+  double v[1] = {pos < l_ ? qlasim::probability_one(slice_, pos, opt_.parallel)
+                          : (global_bit(pos) ? qlasim::norm_squared(slice_, opt_.parallel) : 0.0)};
+  comm_->allreduce_sum(v);
+  return v[0];
+}
+
+double DistributedState::expectation_z(int q) { return 1.0 - 2.0 * probability_one(q); }
+
+bool DistributedState::measure(int q, Rng& rng) {
+  check_qubit(q, "measure");
+  fresh_ = false;
+  flush();
+  const int pos = perm_[static_cast<std::size_t>(q)];
+  const double local_total = qlasim::norm_squared(slice_, opt_.parallel);
+  double v[2] = {pos < l_ ? qlasim::probability_one(slice_, pos, opt_.parallel)
+                          : (global_bit(pos) ? local_total : 0.0),
+                 local_total};
+  comm_->allreduce_sum(v);
+  const double p1 = v[0], total = v[1];
+  const bool one = uniform01(rng) * total < p1;  // the draw of measure.hpp's measure()
+  const double kept = one ? p1 : total - p1;
+  const Amp factor = kept > 0.0 ? 1.0 / std::sqrt(kept) : 0.0;
+  Amp* a = slice_.data();
+  if (pos >= l_) {
+    const Amp f = global_bit(pos) == one ? factor : Amp(0.0);
+    for_each_index(slice_.size(), opt_.parallel, [=](std::uint64_t i) { a[i] *= f; });
+    return one;
+  }
+  const std::uint64_t b = std::uint64_t{1} << pos;
+  const auto fixed = kernels::BitPositions::from_mask(b);
+  for_each_index(slice_.size() / 2, opt_.parallel, [=](std::uint64_t i) {
+    const std::uint64_t i0 = fixed.insert_zeros(i);
+    a[i0] = one ? Amp(0.0) : a[i0] * factor;
+    a[i0 | b] = one ? a[i0 | b] * factor : Amp(0.0);
+  });
+  return one;
+}
+
+void DistributedState::reset(int q, Rng& rng) {
+  if (!measure(q, rng)) return;
+  const int pos = perm_[static_cast<std::size_t>(q)];
+  if (pos < l_) {
+    pending_.append(gates::x(pos));
+  } else {
+    exchange_whole(pos);
+  }
+}
+
+void DistributedState::canonicalize() {
+  // Global positions first: logical qubit G belongs at position G.
+  for (int G = l_; G < n_; ++G) {
+    const int at = perm_[static_cast<std::size_t>(G)];
+    if (at == G) continue;
+    if (at < l_) {
+      exchange(at, G);
+    } else {  // on another global position: through a local one
+      const int v = l_ - 1;
+      exchange(v, at);
+      exchange(v, G);
+    }
+  }
+  // Then the local positions, by local swaps.
+  for (int p = 0; p < l_; ++p) {
+    const int at = perm_[static_cast<std::size_t>(p)];
+    if (at == p) continue;
+    pending_.append(gates::swap(p, at));
+    const int other = inv_[static_cast<std::size_t>(p)];
+    perm_[static_cast<std::size_t>(p)] = p;
+    perm_[static_cast<std::size_t>(other)] = at;
+    inv_[static_cast<std::size_t>(p)] = p;
+    inv_[static_cast<std::size_t>(at)] = other;
+  }
+  flush();
+}
+
+std::vector<Amp> DistributedState::gather(int root) {
+  canonicalize();
+  return comm_->gather(std::span<const Amp>(slice_.data(), slice_.size()), root);
+}
+
+std::vector<std::uint64_t> DistributedState::sample(std::uint64_t shots, Rng& rng, int root) {
+  if (shots > kMaxShots)
+    throw ResourceLimit("sample: " + std::to_string(shots) + " shots requested, allowed at most " +
+                        std::to_string(kMaxShots));
+  canonicalize();
+  const Amp* a = slice_.data();
+  const std::uint64_t size = slice_.size();
+  double mine = 0.0;
+  for (std::uint64_t i = 0; i < size; ++i) mine += std::norm(a[i]);
+  const std::vector<double> sums = comm_->allgather(mine);
+  const auto r = static_cast<std::size_t>(comm_->rank());
+  double total = 0.0, lo = 0.0;
+  int last = -1;
+  for (std::size_t k = 0; k < sums.size(); ++k) {
+    if (k == r) lo = total;
+    total += sums[k];
+    if (sums[k] > 0.0) last = static_cast<int>(k);
+  }
+  if (!(total > 0.0)) throw InvalidArgument("sample: the state has zero norm");
+  // The draws of measure.hpp's sample(): the same generator calls on every rank.
+  std::vector<double> u(shots);
+  for (auto& x : u) x = uniform01(rng) * total;
+  std::vector<std::uint64_t> order(shots);
+  std::iota(order.begin(), order.end(), std::uint64_t{0});
+  std::sort(order.begin(), order.end(), [&](std::uint64_t x, std::uint64_t y) { return u[x] < u[y]; });
+  // This rank owns the draws in [lo, lo + sums[r]) (the last non-empty rank everything above).
+  const double hi = static_cast<int>(r) == last ? std::numeric_limits<double>::infinity() : lo + sums[r];
+  std::vector<std::uint64_t> mine_pairs;  // (draw, logical index)
+  if (sums[r] > 0.0) {
+    const std::uint64_t base = static_cast<std::uint64_t>(r) << l_;
+    auto first = std::lower_bound(order.begin(), order.end(), lo, [&](std::uint64_t k, double v) { return u[k] < v; });
+    double cumulative = lo;
+    std::uint64_t index = 0, last_nonzero = 0;
+    for (auto it = first; it != order.end() && u[*it] < hi; ++it) {
+      const double target = u[*it];
+      while (index < size) {
+        const double p = std::norm(a[index]);
+        if (p > 0.0) last_nonzero = index;
+        if (cumulative + p > target) break;
+        cumulative += p;
+        ++index;
+      }
+      mine_pairs.push_back(*it);
+      mine_pairs.push_back(base + (index < size ? index : last_nonzero));
+    }
+  }
+  const std::vector<std::uint64_t> all = comm_->gather(std::span<const std::uint64_t>(mine_pairs), root);
+  if (comm_->rank() != root) return {};
+  std::vector<std::uint64_t> out(shots);
+  for (std::size_t i = 0; i + 1 < all.size(); i += 2) out[all[i]] = all[i + 1];
+  return out;
+}
+
+}  // namespace qlasim::distributed

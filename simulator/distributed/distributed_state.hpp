@@ -1,0 +1,130 @@
+#pragma once
+// DistributedState: a state vector of n qubits split over 2^g MPI ranks (docs/distributed.md).
+//
+// The top g physical qubits are global: rank r holds the 2^(n-g) amplitudes whose global bits
+// read r, as an ordinary StateVector of l = n - g qubits that the existing kernels and Plan run on.
+// Logical qubits map to physical positions lazily (layout()): a gate whose non-diagonal target
+// sits on a global position first swaps that position with a local one by a pairwise exchange
+// (MPI_Sendrecv of half the slice in bounded chunks), and the qubit stays local afterwards, so a
+// run of gates on the same qubits costs one exchange. The local position given up is chosen by a
+// look-ahead over the coming gates (the one needed furthest in the future). Diagonal gates and
+// controls on global qubits need no communication (a rank knows its global bits); an uncontrolled
+// SWAP only relabels. A state still at |0...0> starts from the layout that keeps global the qubits
+// needed local last. Results (probabilities, sampling, gathered amplitudes) are in logical order.
+//
+// Every member function is collective: all ranks call it with the same arguments, the same
+// generator state and the same circuit.
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "circuit/circuit.hpp"
+#include "simulator/executor.hpp"
+#include "simulator/parallel.hpp"
+#include "simulator/random.hpp"
+#include "simulator/state_vector.hpp"
+
+namespace qlasim::distributed {
+
+class Comm;
+
+struct DistributedOptions {
+  bool lookahead = true;            // choose the evicted local qubit by the coming gates (else the highest free one)
+  std::size_t lookahead_ops = 4096; // how far ahead the look-ahead reads
+  std::size_t chunk_amplitudes = std::size_t{1} << 18;  // per MPI message (4 MiB): the extra buffers of an exchange
+  bool use_plan = true;             // run local gates through Plan (fused, cache-blocked), else gate by gate
+  Parallel parallel{};              // the kernels' thread policy on each rank's slice
+};
+
+struct ExchangeStats {
+  std::uint64_t exchanges = 0;      // pairwise half-slice exchanges (a global/local qubit swap)
+  std::uint64_t full_exchanges = 0; // whole-slice exchanges (X on a global qubit after a reset)
+  std::uint64_t bytes_sent = 0;     // by this rank
+  double seconds = 0.0;             // in exchanges, this rank
+};
+
+// The number of global qubits g for `ranks` ranks and an n-qubit state whose gates have at most
+// `max_targets` non-diagonal targets. Throws InvalidArgument, before anything is allocated, if
+// `ranks` is not a power of two or leaves fewer than max(1, max_targets) local qubits.
+int global_qubits_for(int num_qubits, int ranks, int max_targets = 1);
+// The largest number of non-diagonal targets of one gate of `circuit` (what must be local at once).
+int max_local_targets(const Circuit& circuit);
+
+class DistributedState {
+ public:
+  // |0...0> on n qubits over comm.size() ranks. Throws as global_qubits_for, and ResourceLimit if
+  // a rank's slice does not fit in its memory.
+  DistributedState(const Comm& comm, int num_qubits, DistributedOptions options = {}, int max_targets = 1);
+
+  int num_qubits() const noexcept { return n_; }
+  int num_global() const noexcept { return g_; }
+  int num_local() const noexcept { return l_; }
+  const Comm& comm() const noexcept { return *comm_; }
+  const DistributedOptions& options() const noexcept { return opt_; }
+  // logical qubit -> physical position (< num_local() is local).
+  const std::vector<int>& layout() const noexcept { return perm_; }
+  // This rank's slice (pending local gates are applied first).
+  const StateVector& slice();
+  const ExchangeStats& stats() const noexcept { return stats_; }
+  void reset_stats() noexcept { stats_ = {}; }
+
+  // Sets the state to `amplitudes` (2^n entries in logical order, the same on every rank); the
+  // layout becomes the identity.
+  void assign(std::span<const Amp> amplitudes);
+  void set_basis_state(std::uint64_t index);
+
+  // One unitary gate of a circuit on at most num_qubits() qubits (no look-ahead).
+  void apply(const Gate& gate);
+  // A whole circuit, as Executor::run: measurements write `clbits` (resized, zeroed), conditions
+  // read them, `rng` (the same on every rank) drives measurement and reset; the global phase is
+  // applied. The look-ahead reads the circuit's coming ops.
+  void run(const Circuit& circuit, Rng& rng, std::vector<std::uint8_t>& clbits, const CancelCheck& cancel = {});
+  // A unitary circuit (throws InvalidArgument otherwise).
+  void run(const Circuit& circuit);
+
+  // As measure.hpp, by reductions over the ranks; the draws equal the single-process ones.
+  bool measure(int qubit, Rng& rng);
+  void reset(int qubit, Rng& rng);
+  double norm_squared();
+  double probability_one(int qubit);
+  // <Z_q> = 1 - 2 P(q = 1) for a normalised state.
+  double expectation_z(int qubit);
+
+  // Brings the layout back to the identity: rank r then holds logical indices [r 2^l, (r+1) 2^l).
+  void canonicalize();
+  // The whole state in logical order at `root` (empty on the other ranks).
+  std::vector<Amp> gather(int root = 0);
+  // `shots` basis indices (logical) drawn as measure.hpp's sample() draws them: the same indices
+  // for the same generator state whatever the rank count, up to draws within rounding of a
+  // boundary between two indices. At `root`, in draw order; empty elsewhere.
+  std::vector<std::uint64_t> sample(std::uint64_t shots, Rng& rng, int root = 0);
+
+ private:
+  struct Literal {
+    int pos;
+    bool value;
+  };
+  void apply_at(const Gate& gate, std::span<const Gate> ahead);
+  void place_initial(std::span<const Gate> ops);
+  void apply_diagonal(const Gate& gate);
+  void push_phase(std::vector<Literal> locals, double angle);
+  void ensure_local(const std::vector<Qubit>& targets, std::span<const Gate> ahead);
+  int choose_victim(const std::vector<int>& keep, std::span<const Gate> ahead) const;
+  bool global_bit(int pos) const noexcept;
+  void flush();
+  void exchange(int local_pos, int global_pos);
+  void exchange_whole(int global_pos);
+  void check_qubit(int q, const char* what) const;
+
+  const Comm* comm_;
+  DistributedOptions opt_;
+  int n_, g_, l_;
+  std::vector<int> perm_, inv_;  // logical -> physical, physical -> logical
+  StateVector slice_;
+  Circuit pending_;              // local gates on physical positions, not yet applied
+  std::vector<Amp> sbuf_, rbuf_;
+  ExchangeStats stats_;
+  bool fresh_ = true;            // still |0...0> (any layout is then free to choose)
+};
+
+}  // namespace qlasim::distributed

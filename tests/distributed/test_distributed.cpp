@@ -1,0 +1,336 @@
+// The distributed state vector against the single-process simulator (which tests/simulator checks
+// against the dense reference), under mpirun with 1, 2 and 4 ranks: every gate kind with targets
+// and controls on global qubits, random circuits of 8 to 16 qubits, QFT, Grover, mid-circuit
+// measurement, reset and if, sampling, the layout and the exchange counts. Tolerance 1e-12.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "circuit/error.hpp"
+#include "reference/dense_reference.hpp"
+#include "simulator/distributed/comm.hpp"
+#include "simulator/distributed/distributed_run.hpp"
+#include "simulator/distributed/distributed_state.hpp"
+#include "simulator/executor.hpp"
+#include "simulator/measure.hpp"
+#include "simulator/run.hpp"
+
+namespace qlasim::distributed {
+namespace {
+
+constexpr double kTol = 1e-12;
+
+const Comm& comm() {
+  static const Comm c;
+  return c;
+}
+
+// The largest |a - b| over the whole state, the same on every rank.
+double max_error(DistributedState& st, const StateVector& ref) {
+  st.canonicalize();
+  const StateVector& s = st.slice();
+  const std::uint64_t base = static_cast<std::uint64_t>(comm().rank()) << st.num_local();
+  double err = 0.0;
+  for (std::uint64_t i = 0; i < s.size(); ++i) err = std::max(err, std::abs(s[i] - ref[base + i]));
+  const auto all = comm().allgather(err);
+  return *std::max_element(all.begin(), all.end());
+}
+
+StateVector random_state(int n, ref::RefRng& rng) {
+  const ref::Vec v = ref::random_state(n, rng);
+  StateVector s(n);
+  s.assign({v.data(), static_cast<std::size_t>(v.size())});
+  return s;
+}
+
+// A random state, the gate run on both, compared; with several gates to move the layout first.
+double gate_error(int n, const Gate& g, ref::RefRng& rng, const Circuit* before = nullptr) {
+  StateVector ref = random_state(n, rng);
+  DistributedState st(comm(), n, {}, 3);
+  st.assign(ref.amplitudes());
+  const Executor ex(Parallel::serial());
+  if (before) {
+    st.run(*before);
+    ex.run(*before, ref);
+  }
+  st.apply(g);
+  ex.apply(ref, g);
+  return max_error(st, ref);
+}
+
+int ranks() { return comm().size(); }
+
+TEST(DistributedLayout, GlobalQubitsForRankCounts) {
+  EXPECT_EQ(global_qubits_for(10, 1), 0);
+  EXPECT_EQ(global_qubits_for(10, 4), 2);
+  EXPECT_THROW(global_qubits_for(10, 3), InvalidArgument);
+  EXPECT_THROW(global_qubits_for(10, 6), InvalidArgument);
+  EXPECT_THROW(global_qubits_for(3, 8), InvalidArgument);   // no local qubit left
+  EXPECT_THROW(global_qubits_for(4, 4, 3), InvalidArgument);  // a 3-target gate needs 3 local qubits
+  try {
+    global_qubits_for(10, 3);
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("3 ranks"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("power of two"), std::string::npos) << e.what();
+  }
+}
+
+// Every kind on every placement of its targets and of up to two controls (global and local, both
+// control values) on 6 qubits, from a random state.
+TEST(DistributedGates, EveryKindOnEveryPlacement) {
+  ref::RefRng rng(11);
+  const int n = 6;
+  double worst = 0.0;
+  int checked = 0;
+  for (GateKind kind : ref::unitary_kinds()) {
+    const int k = kind == GateKind::Swap ? 2 : 1;
+    for (const auto& targets : ref::ordered_choices(n, k)) {
+      for (int c0 = -1; c0 < n; ++c0) {
+        if (std::find(targets.begin(), targets.end(), c0) != targets.end()) continue;
+        std::vector<Control> cs;
+        if (c0 >= 0) cs.push_back({c0, (c0 + checked) % 3 != 0});
+        const Gate g = ref::make_gate(kind, targets, cs, rng);
+        const double e = gate_error(n, g, rng);
+        worst = std::max(worst, e);
+        ++checked;
+      }
+    }
+  }
+  // Dense unitaries on 2 and 3 targets, global ones among them, with a global control.
+  for (const auto& targets : std::vector<std::vector<Qubit>>{{5, 0}, {4, 5}, {5, 4, 1}, {0, 1, 2}}) {
+    const Gate g = ref::make_gate(GateKind::Unitary, targets, {{3, true}}, rng);
+    worst = std::max(worst, gate_error(n, g, rng));
+    const Gate u = ref::make_gate(GateKind::Unitary, targets, {}, rng);
+    worst = std::max(worst, gate_error(n, u, rng));
+  }
+  EXPECT_GT(checked, 500);
+  EXPECT_LT(worst, kTol);
+}
+
+// Gates after the layout has been permuted (swaps relabel, exchanges move qubits), multi-controlled.
+TEST(DistributedGates, AfterPermutedLayout) {
+  ref::RefRng rng(12);
+  const int n = 7;
+  Circuit before(n);
+  before.append(gates::swap(0, 6)).append(gates::h(5)).append(gates::swap(6, 2)).append(gates::h(6)).append(gates::x(4));
+  double worst = 0.0;
+  for (int i = 0; i < 200; ++i) worst = std::max(worst, gate_error(n, ref::random_gate(n, rng, 4, 3), rng, &before));
+  EXPECT_LT(worst, kTol);
+}
+
+TEST(DistributedCircuits, RandomCircuits8To16Qubits) {
+  ref::RefRng rng(13);
+  for (int n : {8, 10, 12, 14, 16}) {
+    const Circuit c = ref::random_circuit(n, n == 16 ? 120 : 200, rng, 3);
+    for (bool plan : {true, false}) {
+      DistributedOptions opt;
+      opt.use_plan = plan;
+      opt.chunk_amplitudes = 64;  // many chunks per exchange
+      StateVector ref(n);
+      Executor().run(c, ref);
+      DistributedState st(comm(), n, opt, 3);
+      st.run(c);
+      EXPECT_LT(max_error(st, ref), kTol) << "n=" << n << " plan=" << plan;
+      EXPECT_NEAR(st.norm_squared(), 1.0, 1e-12);
+      if (ranks() == 1) {
+        EXPECT_EQ(st.stats().exchanges, 0u);
+      } else {
+        EXPECT_GT(st.stats().exchanges, 0u);
+      }
+    }
+  }
+}
+
+Circuit qft(int n) {
+  Circuit c(n);
+  for (int j = n - 1; j >= 0; --j) {
+    c.append(gates::h(j));
+    for (int k = j - 1; k >= 0; --k) c.append(gates::cp(std::numbers::pi / static_cast<double>(1 << (j - k)), k, j));
+  }
+  for (int i = 0; i < n / 2; ++i) c.append(gates::swap(i, n - 1 - i));
+  return c;
+}
+
+// QFT on 2^g ranks from |0...0> needs at most g exchanges with the look-ahead (the swapped qubits
+// stay put), at most 2g from a random state (the first evictions cannot pick a finished qubit).
+TEST(DistributedCircuits, QftExchanges) {
+  const int n = 12;
+  ref::RefRng rng(14);
+  {
+    StateVector ref(n);
+    Executor().run(qft(n), ref);
+    DistributedState st(comm(), n);
+    st.run(qft(n));
+    EXPECT_LE(st.stats().exchanges, static_cast<std::uint64_t>(st.num_global()));
+    EXPECT_LT(max_error(st, ref), kTol);
+  }
+  const StateVector input = random_state(n, rng);
+  StateVector ref = input;
+  Executor().run(qft(n), ref);
+  DistributedState st(comm(), n);
+  st.assign(input.amplitudes());
+  st.run(qft(n));
+  EXPECT_LE(st.stats().exchanges, static_cast<std::uint64_t>(2 * st.num_global()));
+  EXPECT_LT(max_error(st, ref), kTol);
+}
+
+Circuit grover(int n, std::uint64_t marked, int iterations) {
+  Circuit c(n);
+  std::vector<Qubit> all(static_cast<std::size_t>(n));
+  for (int q = 0; q < n; ++q) all[static_cast<std::size_t>(q)] = q;
+  std::vector<Qubit> rest(all.begin(), all.end() - 1);
+  for (int q = 0; q < n; ++q) c.append(gates::h(q));
+  for (int it = 0; it < iterations; ++it) {
+    for (int q = 0; q < n; ++q)
+      if (!((marked >> q) & 1U)) c.append(gates::x(q));
+    c.append(gates::mcz(rest, n - 1));
+    for (int q = 0; q < n; ++q)
+      if (!((marked >> q) & 1U)) c.append(gates::x(q));
+    for (int q = 0; q < n; ++q) c.append(gates::h(q));
+    for (int q = 0; q < n; ++q) c.append(gates::x(q));
+    c.append(gates::mcz(rest, n - 1));
+    for (int q = 0; q < n; ++q) c.append(gates::x(q));
+    for (int q = 0; q < n; ++q) c.append(gates::h(q));
+  }
+  return c;
+}
+
+TEST(DistributedCircuits, Grover) {
+  const int n = 10;
+  const Circuit c = grover(n, 613, 25);
+  StateVector ref(n);
+  Executor().run(c, ref);
+  DistributedState st(comm(), n);
+  st.run(c);
+  EXPECT_LT(max_error(st, ref), kTol);
+  EXPECT_NEAR(st.probability_one(0), probability_one(ref, 0), 1e-12);
+  EXPECT_NEAR(st.expectation_z(9), 1.0 - 2.0 * probability_one(ref, 9), 1e-12);
+  const std::vector<Amp> all = st.gather(0);
+  if (comm().rank() == 0) {
+    ASSERT_EQ(all.size(), ref.size());
+    EXPECT_GT(std::norm(all[613]), 0.99);
+  } else {
+    EXPECT_TRUE(all.empty());
+  }
+}
+
+// The look-ahead needs no more exchanges than evicting the highest free qubit, and on a circuit
+// that alternates between a few qubits, fewer.
+TEST(DistributedCircuits, LookaheadSavesExchanges) {
+  if (ranks() < 2) GTEST_SKIP() << "needs global qubits";
+  const int n = 10;
+  Circuit c(n);
+  for (int rep = 0; rep < 20; ++rep) c.append(gates::h(9)).append(gates::h(8)).append(gates::h(7)).append(gates::h(6));
+  std::uint64_t with = 0, without = 0;
+  for (bool look : {true, false}) {
+    DistributedOptions opt;
+    opt.lookahead = look;
+    DistributedState st(comm(), n, opt);
+    st.run(c);
+    (look ? with : without) = st.stats().exchanges;
+    StateVector ref(n);
+    Executor().run(c, ref);
+    EXPECT_LT(max_error(st, ref), kTol);
+  }
+  EXPECT_LE(with, static_cast<std::uint64_t>(ranks() == 2 ? 1 : 2));
+  EXPECT_GT(without, with);
+}
+
+// Measurement and reset on local and global qubits draw as measure.hpp does: the same outcomes and
+// the same collapsed states for the same generator.
+TEST(DistributedMeasure, SameOutcomesAndStates) {
+  ref::RefRng rng(15);
+  const int n = 8;
+  for (int trial = 0; trial < 8; ++trial) {
+    StateVector ref = random_state(n, rng);
+    DistributedState st(comm(), n);
+    st.assign(ref.amplitudes());
+    Rng a(100 + static_cast<std::uint64_t>(trial)), b(100 + static_cast<std::uint64_t>(trial));
+    for (int q : {7, 0, 6, 3}) {
+      EXPECT_EQ(st.measure(q, a), measure(ref, q, b));
+      EXPECT_LT(max_error(st, ref), kTol);
+    }
+    st.reset(5, a);
+    reset(ref, 5, b);
+    st.reset(1, a);
+    reset(ref, 1, b);
+    EXPECT_LT(max_error(st, ref), kTol);
+  }
+}
+
+TEST(DistributedMeasure, SampleEqualsSingleProcess) {
+  ref::RefRng rng(16);
+  const int n = 10;
+  const Circuit c = ref::random_circuit(n, 40, rng);  // leaves a permuted layout before sampling
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    StateVector ref = random_state(n, rng);
+    DistributedState st(comm(), n);
+    st.assign(ref.amplitudes());
+    st.run(c);
+    Executor().run(c, ref);
+    Rng a(seed), b(seed);
+    const auto got = st.sample(5000, a);
+    const auto want = sample(ref, 5000, b);
+    if (comm().rank() == 0) {
+      EXPECT_EQ(got, want);
+    }
+    EXPECT_EQ(a(), b());  // the generators advanced alike
+  }
+}
+
+// run_circuit_distributed against run_circuit: static circuits (state and counts) and dynamic
+// ones (mid-circuit measurement, reset, if), same seed, identical counts.
+Circuit dynamic_circuit(int n, ref::RefRng& rng) {
+  Circuit c(n, 4);
+  for (int i = 0; i < 30; ++i) c.append(ref::random_gate(n, rng, 2, 2));
+  c.append(gates::measure(n - 1, 0));
+  c.append(gates::measure(0, 1));
+  c.append(gates::reset(n - 2));
+  Gate x = gates::x(n - 1);
+  x.condition = Condition{0, 1, 1};
+  c.append(x);
+  Gate h = gates::h(1);
+  h.condition = Condition{1, 1, 0};
+  c.append(h);
+  for (int i = 0; i < 10; ++i) c.append(ref::random_gate(n, rng, 2, 2));
+  c.append(gates::measure(n - 1, 2));
+  c.append(gates::measure(n - 2, 3));
+  return c;
+}
+
+TEST(DistributedRunCircuit, StaticAndDynamicCountsEqual) {
+  ref::RefRng rng(17);
+  for (int n : {8, 12}) {
+    const Circuit stat = ref::random_circuit(n, 60, rng, 2);
+    Circuit measured(n, n);
+    measured.compose(stat);
+    for (int q = 0; q < n; ++q) measured.append(gates::measure(q, q));
+    for (const Circuit* c : {&stat, static_cast<const Circuit*>(&measured)}) {
+      Rng a(7), b(7);
+      const DistributedRun d = run_circuit_distributed(comm(), *c, 2000, a);
+      const CircuitRun s = run_circuit(*c, 2000, b);
+      if (comm().rank() == 0) {
+        EXPECT_EQ(d.run.counts, s.counts);
+        ASSERT_TRUE(d.run.state.has_value());
+        double err = 0.0;
+        for (std::uint64_t i = 0; i < s.state->size(); ++i) err = std::max(err, std::abs((*d.run.state)[i] - (*s.state)[i]));
+        EXPECT_LT(err, kTol);
+      }
+    }
+    const Circuit dyn = dynamic_circuit(n, rng);
+    Rng a(9), b(9);
+    const DistributedRun d = run_circuit_distributed(comm(), dyn, 300, a);
+    const CircuitRun s = run_circuit(dyn, 300, b);
+    EXPECT_TRUE(d.run.dynamic);
+    if (comm().rank() == 0) {
+      EXPECT_EQ(d.run.counts, s.counts);
+      EXPECT_GT(d.run.counts.size(), 1u);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace qlasim::distributed
