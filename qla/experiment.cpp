@@ -348,8 +348,9 @@ ExperimentResult run_experiment(const ExperimentConfig& cfg, const Progress& pro
   return run_experiment(cfg, progress, dump_dir, CheckpointOptions{});
 }
 
-ExperimentResult run_experiment(const ExperimentConfig& cfg, const Progress& progress, const std::string& dump_dir,
-                                const CheckpointOptions& cko) {
+namespace {
+
+void validate_config(const ExperimentConfig& cfg, const CheckpointOptions& cko) {
   if (cko.resume && cko.dir.empty()) throw InvalidArgument("learn: resume needs a checkpoint folder");
   if (cko.every < 1)
     throw InvalidArgument("learn: checkpoint-every is " + std::to_string(cko.every) + ", allowed at least 1 episode");
@@ -374,7 +375,9 @@ ExperimentResult run_experiment(const ExperimentConfig& cfg, const Progress& pro
                           " MiB of episode records; allowed at most half of the " +
                           std::to_string(static_cast<std::uint64_t>(avail / (1 << 20))) + " MiB available");
   }
-  const Gridworld world = Gridworld::load(cfg.map, cfg.actions);
+}
+
+std::vector<AgentSettings> agent_settings(const ExperimentConfig& cfg, const Gridworld& world, const std::string& dump_dir) {
   std::vector<AgentSettings> settings;
   for (const auto& name : cfg.agents) {
     AgentSettings st = settings_for(name, cfg);
@@ -382,6 +385,53 @@ ExperimentResult run_experiment(const ExperimentConfig& cfg, const Progress& pro
     make_agent(name, world, st);  // validates the name and the settings before any run starts
     settings.push_back(st);
   }
+  return settings;
+}
+
+// Creates DIR/run.ckpt, or on resume checks it against this run's description.
+void manifest(const CheckpointOptions& cko, const std::string& description) {
+  const std::string path = (std::filesystem::path(cko.dir) / "run.ckpt").string();
+  if (cko.resume) {
+    if (!std::filesystem::exists(path)) throw InvalidArgument("resume: '" + cko.dir + "' holds no checkpoint (no run.ckpt)");
+    const std::string payload = unseal_checkpoint(read_file_bytes(path), path);
+    StateReader rd(payload, path);
+    check_same_run(rd.str(), description, path);
+  } else {
+    if (std::filesystem::exists(path))
+      throw InvalidArgument("checkpoint: '" + cko.dir + "' already holds a checkpoint (run.ckpt); continue it with "
+                            "--resume " + cko.dir + " or choose another folder");
+    StateWriter w;
+    w.str(description);
+    write_file_atomic(path, seal_checkpoint(w.bytes()));
+  }
+}
+
+}  // namespace
+
+void prepare_checkpoint(const ExperimentConfig& cfg, const std::string& dump_dir, const CheckpointOptions& cko) {
+  validate_config(cfg, cko);
+  const Gridworld world = Gridworld::load(cfg.map, cfg.actions);
+  const std::vector<AgentSettings> settings = agent_settings(cfg, world, dump_dir);
+  if (!cko.dir.empty()) manifest(cko, describe_run(cfg, world, settings));
+}
+
+ExperimentResult run_experiment(const ExperimentConfig& cfg, const Progress& progress, const std::string& dump_dir,
+                                const CheckpointOptions& cko) {
+  ExperimentResult res = run_experiment(cfg, progress, dump_dir, cko, RunShare{});
+  const auto t0 = Clock::now();
+  summarise_experiment(cfg, res, dump_dir);
+  res.wall_seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+  return res;
+}
+
+ExperimentResult run_experiment(const ExperimentConfig& cfg, const Progress& progress, const std::string& dump_dir,
+                                const CheckpointOptions& cko, const RunShare& share) {
+  validate_config(cfg, cko);
+  if (share.count < 1 || share.index >= share.count)
+    throw InvalidArgument("learn: share " + std::to_string(share.index) + " of " + std::to_string(share.count) +
+                          "; allowed index 0..count-1");
+  const Gridworld world = Gridworld::load(cfg.map, cfg.actions);
+  const std::vector<AgentSettings> settings = agent_settings(cfg, world, dump_dir);
 
   RunCheckpoint ck;
   ck.stop = cko.stop;
@@ -391,28 +441,18 @@ ExperimentResult run_experiment(const ExperimentConfig& cfg, const Progress& pro
     ck.description = describe_run(cfg, world, settings);
     ck.resume = cko.resume;
     ck.every = cko.every;
-    const std::string manifest = (ck.dir / "run.ckpt").string();
-    if (cko.resume) {
-      if (!std::filesystem::exists(manifest))
-        throw InvalidArgument("resume: '" + cko.dir + "' holds no checkpoint (no run.ckpt)");
-      const std::string payload = unseal_checkpoint(read_file_bytes(manifest), manifest);
-      StateReader rd(payload, manifest);
-      check_same_run(rd.str(), ck.description, manifest);
-    } else {
-      if (std::filesystem::exists(manifest))
-        throw InvalidArgument("checkpoint: '" + cko.dir + "' already holds a checkpoint (run.ckpt); continue it with "
-                              "--resume " + cko.dir + " or choose another folder");
-      StateWriter w;
-      w.str(ck.description);
-      write_file_atomic(manifest, seal_checkpoint(w.bytes()));
-    }
+    if (!share.checkpoint_prepared) manifest(cko, ck.description);
   }
   if (cko.stop_after < 0)
     throw InvalidArgument("learn: stop-after is " + std::to_string(cko.stop_after) + ", allowed 0 (off) or more");
   const RunCheckpoint* ckp = (!cko.dir.empty() || cko.stop || cko.stop_after > 0) ? &ck : nullptr;
 
   const auto t0 = Clock::now();
-  const std::size_t tasks = cfg.agents.size() * static_cast<std::size_t>(cfg.seeds);
+  const std::size_t all_tasks = cfg.agents.size() * static_cast<std::size_t>(cfg.seeds);
+  std::vector<std::size_t> owned;
+  for (std::size_t i = 0; i < all_tasks; ++i)
+    if (share.owns(i)) owned.push_back(i);
+  const std::size_t tasks = owned.size();
   ExperimentResult res;
   res.map = world.name();
   res.rows = world.rows();
@@ -421,7 +461,7 @@ ExperimentResult run_experiment(const ExperimentConfig& cfg, const Progress& pro
   res.optimal_steps = world.shortest_path();
   res.episodes = cfg.episodes;
   res.max_steps = cfg.max_steps;
-  res.runs.resize(tasks);
+  res.runs.resize(all_tasks);
 
   std::atomic<std::size_t> next_task{0}, finished_workers{0}, finished_runs{0};
   std::atomic<bool> stopped{false};
@@ -430,8 +470,9 @@ ExperimentResult run_experiment(const ExperimentConfig& cfg, const Progress& pro
   std::exception_ptr error;
   auto worker = [&] {
     for (;;) {
-      const std::size_t i = next_task.fetch_add(1);
-      if (i >= tasks) break;
+      const std::size_t k = next_task.fetch_add(1);
+      if (k >= tasks) break;
+      const std::size_t i = owned[k];
       if (stop_requested(cko.stop)) {  // runs not started yet start afresh on resume
         stopped.store(true);
         continue;
@@ -451,8 +492,8 @@ ExperimentResult run_experiment(const ExperimentConfig& cfg, const Progress& pro
     finished_workers.fetch_add(1);
   };
   unsigned hw = std::max(1u, std::thread::hardware_concurrency());
-  const std::size_t nthreads =
-      std::min<std::size_t>(tasks, cfg.threads > 0 ? static_cast<std::size_t>(cfg.threads) : hw);
+  const std::size_t nthreads = std::max<std::size_t>(
+      1, std::min<std::size_t>(tasks, cfg.threads > 0 ? static_cast<std::size_t>(cfg.threads) : hw));
   std::vector<std::thread> pool;
   for (std::size_t t = 1; t < nthreads; ++t) pool.emplace_back(worker);
   if (progress) {
@@ -481,15 +522,113 @@ ExperimentResult run_experiment(const ExperimentConfig& cfg, const Progress& pro
       msg += "; no checkpoint (no --checkpoint folder)";
     throw Interrupted(sig, msg);
   }
+  res.wall_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  return res;
+}
 
+void summarise_experiment(const ExperimentConfig& cfg, ExperimentResult& res, const std::string& dump_dir) {
+  const Gridworld world = Gridworld::load(cfg.map, cfg.actions);
+  const std::vector<AgentSettings> settings = agent_settings(cfg, world, dump_dir);
+  const std::size_t all_tasks = cfg.agents.size() * static_cast<std::size_t>(cfg.seeds);
+  if (res.runs.size() != all_tasks)
+    throw InvalidArgument("learn: " + std::to_string(res.runs.size()) + " runs to summarise, the sweep has " +
+                          std::to_string(all_tasks));
+  for (std::size_t i = 0; i < all_tasks; ++i)
+    if (res.runs[i].agent.empty() || res.runs[i].episodes.size() != static_cast<std::size_t>(cfg.episodes))
+      throw InvalidArgument("learn: run " + std::to_string(i) + " of the sweep is missing or incomplete; merge every share first");
+  res.agents.clear();
   for (std::size_t ag = 0; ag < cfg.agents.size(); ++ag) {
     std::vector<const RunResult*> runs;
     for (int sd = 0; sd < cfg.seeds; ++sd)
       runs.push_back(&res.runs[ag * static_cast<std::size_t>(cfg.seeds) + static_cast<std::size_t>(sd)]);
     res.agents.push_back(summarise(cfg.agents[ag], settings[ag], runs, cfg.episodes));
   }
-  res.wall_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-  return res;
+}
+
+std::string serialize_runs(const ExperimentResult& res, const RunShare& share) {
+  StateWriter w;
+  std::uint64_t count = 0;
+  for (std::size_t i = 0; i < res.runs.size(); ++i)
+    if (share.owns(i) && !res.runs[i].agent.empty()) ++count;
+  w.u64(res.runs.size());
+  w.u64(count);
+  for (std::size_t i = 0; i < res.runs.size(); ++i) {
+    const RunResult& r = res.runs[i];
+    if (!share.owns(i) || r.agent.empty()) continue;
+    w.u64(i);
+    w.str(r.agent);
+    w.u64(r.seed);
+    w.u64(r.episodes.size());
+    for (const EpisodeRecord& e : r.episodes) {
+      w.i64(e.steps);
+      w.f64(e.ret);
+      w.u64(e.iterations);
+      w.u64(e.gates);
+    }
+    w.i64(r.converged ? *r.converged : -1);
+    w.f64(r.wall_seconds);
+    w.u64(r.totals.updates);
+    w.u64(r.totals.iterations);
+    w.u64(r.totals.gates);
+    w.u64(r.totals.update_gates);
+    w.u64(r.totals.update_depth);
+    w.i64(r.largest.state);
+    w.u64(r.largest.info.updates);
+    w.u64(r.largest.info.iterations);
+    w.u64(r.largest.info.gates);
+    w.u64(r.largest.info.depth);
+    w.str(r.dump_error);
+    w.u64(r.purity.size());
+    for (const auto& [u, p] : r.purity) {
+      w.u64(u);
+      w.f64(p);
+    }
+  }
+  return w.bytes();
+}
+
+void merge_runs(ExperimentResult& into, std::string_view bytes, const std::string& source) {
+  StateReader rd(bytes, source);
+  rd.expect(into.runs.size(), "run count of the sweep");
+  const std::uint64_t count = rd.u64();
+  for (std::uint64_t k = 0; k < count; ++k) {
+    const std::uint64_t i = rd.u64();
+    if (i >= into.runs.size()) rd.fail("run index " + std::to_string(i) + " is out of range");
+    RunResult r;
+    r.agent = rd.str();
+    r.seed = rd.u64();
+    const std::uint64_t episodes = rd.u64();
+    if (episodes > 10'000'000) rd.fail("episode count " + std::to_string(episodes) + " is out of range");
+    r.episodes.resize(static_cast<std::size_t>(episodes));
+    for (EpisodeRecord& e : r.episodes) {
+      e.steps = static_cast<int>(rd.i64());
+      e.ret = rd.f64();
+      e.iterations = rd.u64();
+      e.gates = rd.u64();
+    }
+    const std::int64_t conv = rd.i64();
+    if (conv >= 0) r.converged = static_cast<int>(conv);
+    r.wall_seconds = rd.f64();
+    r.totals.updates = rd.u64();
+    r.totals.iterations = rd.u64();
+    r.totals.gates = rd.u64();
+    r.totals.update_gates = rd.u64();
+    r.totals.update_depth = rd.u64();
+    r.largest.state = static_cast<int>(rd.i64());
+    r.largest.info.updates = rd.u64();
+    r.largest.info.iterations = rd.u64();
+    r.largest.info.gates = rd.u64();
+    r.largest.info.depth = rd.u64();
+    r.dump_error = rd.str();
+    const std::uint64_t np = rd.u64();
+    if (np > 100'000'000) rd.fail("purity count " + std::to_string(np) + " is out of range");
+    for (std::uint64_t j = 0; j < np; ++j) {
+      const std::uint64_t u = rd.u64();
+      r.purity.emplace_back(u, rd.f64());
+    }
+    into.runs[static_cast<std::size_t>(i)] = std::move(r);
+  }
+  if (!rd.at_end()) rd.fail("bytes left over after the runs");
 }
 
 std::string to_csv(const ExperimentResult& res) {

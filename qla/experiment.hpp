@@ -9,6 +9,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "circuit/error.hpp"
@@ -122,6 +123,34 @@ class Interrupted : public Error {
 
 ExperimentResult run_experiment(const ExperimentConfig& config, const Progress& progress, const std::string& dump_dir,
                                 const CheckpointOptions& checkpoint);
+
+// Spreading one sweep over several processes (tools/cmd_learn_mpi.cpp runs one share per MPI rank;
+// qla itself knows nothing of MPI). A share owns the (agent, seed) runs i (agent-major: agent *
+// seeds + seed - first seed) with i % count == index; every run owns its Rng, so a run's results
+// do not depend on which share ran it, and merging the shares gives the results of one process.
+struct RunShare {
+  std::size_t index = 0, count = 1;
+  // The caller created or checked DIR/run.ckpt already (prepare_checkpoint) for every share.
+  bool checkpoint_prepared = false;
+  bool owns(std::size_t run) const noexcept { return run % count == index; }
+};
+
+// Validates the configuration and creates (or, on resume, checks) DIR/run.ckpt, as run_experiment
+// does before its runs. Throws as run_experiment.
+void prepare_checkpoint(const ExperimentConfig& config, const std::string& dump_dir, const CheckpointOptions& checkpoint);
+
+// Runs only the share's runs: the others are left default (agent empty) and `agents` (the
+// summaries) is empty; merge the shares' runs with merge_runs and call summarise_experiment.
+// progress counts the share's own episodes. Throws as run_experiment (Interrupted counts the share's runs).
+ExperimentResult run_experiment(const ExperimentConfig& config, const Progress& progress, const std::string& dump_dir,
+                                const CheckpointOptions& checkpoint, const RunShare& share);
+// The share's runs as bytes (exact: doubles by their bit patterns), and back: merge_runs copies
+// every run found in `bytes` into its slot of `into` (which has the sweep's size); throws
+// InvalidArgument naming `source` if the bytes do not parse or do not fit.
+std::string serialize_runs(const ExperimentResult& result, const RunShare& share);
+void merge_runs(ExperimentResult& into, std::string_view bytes, const std::string& source);
+// Fills `agents` from `runs` (every run must be present), as run_experiment does at its end.
+void summarise_experiment(const ExperimentConfig& config, ExperimentResult& result, const std::string& dump_dir = {});
 
 // Does the greedy policy lead from start to goal in exactly the shortest-path length?
 bool greedy_is_optimal(const Agent& agent, const Gridworld& world);

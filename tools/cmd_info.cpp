@@ -6,6 +6,7 @@
 #include "simulator/parallel.hpp"
 #include "simulator/state_vector.hpp"
 #include "tools/commands.hpp"
+#include "tools/mpi_hooks.hpp"
 
 namespace qlasim::cli {
 namespace {
@@ -43,6 +44,7 @@ void add_info_command(CLI::App& app) {
     std::cout << '\n';
     std::cout << "max qubits: " << StateVector::kMaxQubits << " (memory available: "
               << StateVector::bytes_available() / (1024 * 1024) << " MiB)\n";
+    print_mpi_info(std::cout);
     std::cout << "bit order: qubit 0 is the least significant bit of a basis index\n";
   });
 }

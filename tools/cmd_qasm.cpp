@@ -24,6 +24,7 @@
 #include "simulator/program_runner.hpp"
 #include "simulator/state_vector.hpp"
 #include "tools/commands.hpp"
+#include "tools/mpi_hooks.hpp"
 #include "tools/noise_cli.hpp"
 
 namespace qlasim::cli {
@@ -170,7 +171,8 @@ void run_command(const RunOptions& o) {
       run_noise_command(c, o.noise, (dynamic && o.shots == 0) ? kDefaultDynamicShots : o.shots, o.statevector, o.json,
                         o.threshold, rng))
     return;
-  const CircuitRun r = run_circuit(c, o.shots, rng);
+  const CircuitRun r = cli_run_circuit(c, o.shots, rng);  // split over the ranks under mpirun
+  if (!is_output_rank()) return;
   const std::optional<StateVector>& state = r.state;
   const std::uint64_t shots = r.shots;
   const std::map<std::string, std::uint64_t>& counts = r.counts;

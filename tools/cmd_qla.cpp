@@ -15,6 +15,7 @@
 #include "qla/experiment.hpp"
 #include "simulator/noise/model.hpp"
 #include "tools/commands.hpp"
+#include "tools/mpi_hooks.hpp"
 
 namespace qlasim::cli {
 namespace {
@@ -127,8 +128,9 @@ void run_learn(const LearnOptions& o, const CLI::App& cmd) {
     ck.stop = &g_stop;
   }
   const qla::ExperimentResult res =
-      qla::run_experiment(cfg, [&](std::uint64_t d, std::uint64_t t) { printer(d, t); }, o.dump, ck);
+      cli_run_experiment(cfg, [&](std::uint64_t d, std::uint64_t t) { printer(d, t); }, o.dump, ck);  // spread over ranks under mpirun
   signals.reset();
+  if (!is_output_rank()) return;
   const std::string csv = o.out + "/learn.csv";
   const std::string json = qla::to_json(res);
   const std::string table = qla::to_table(res);

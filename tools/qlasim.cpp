@@ -14,6 +14,7 @@
 #include "qla/experiment.hpp"
 #include "qlasim_version.hpp"
 #include "tools/commands.hpp"
+#include "tools/mpi_hooks.hpp"
 
 namespace {
 
@@ -59,7 +60,7 @@ int main(int argc, char** argv) {
   // /dev/full, a closed descriptor) is an error with exit code 1, never a silent loss.
   qlasim::CheckedFdBuf out(STDOUT_FILENO);
   std::streambuf* const old = std::cout.rdbuf(&out);
-  int code = run(argc, argv);
+  int code = qlasim::cli::run_maybe_distributed(argc, argv, run);  // under mpirun: tools/cmd_run_mpi.cpp
   try {
     std::cout.flush();
     out.finish("standard output");

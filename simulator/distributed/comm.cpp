@@ -3,6 +3,8 @@
 #include <mpi.h>
 
 #include <algorithm>
+#include <chrono>
+#include <thread>
 #include <cstdlib>
 
 #include "circuit/error.hpp"
@@ -90,6 +92,23 @@ std::uint64_t Comm::allreduce_max(std::uint64_t value) const {
   std::uint64_t out = 0;
   check(MPI_Allreduce(&value, &out, 1, MPI_UINT64_T, MPI_MAX, MPI_COMM_WORLD), "MPI_Allreduce");
   return out;
+}
+
+bool Comm::allreduce_max_within(std::span<std::uint64_t> values, double seconds) const {
+  std::vector<std::uint64_t> out(values.size());
+  MPI_Request req;
+  check(MPI_Iallreduce(values.data(), out.data(), to_int(values.size()), MPI_UINT64_T, MPI_MAX, MPI_COMM_WORLD, &req),
+        "MPI_Iallreduce");
+  const double start = MPI_Wtime();
+  for (;;) {
+    int done = 0;
+    check(MPI_Test(&req, &done, MPI_STATUS_IGNORE), "MPI_Test");
+    if (done) break;
+    if (seconds >= 0 && MPI_Wtime() - start > seconds) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  std::copy(out.begin(), out.end(), values.begin());
+  return true;
 }
 
 std::vector<double> Comm::allgather(double value) const {

@@ -37,6 +37,9 @@ class Comm {
   void allreduce_sum(std::span<double> values) const;
   std::uint64_t allreduce_sum(std::uint64_t value) const;
   std::uint64_t allreduce_max(std::uint64_t value) const;
+  // Element-wise maximum over all ranks, waiting at most `seconds` (< 0: forever); false if some
+  // rank did not take part in time (the values are then unchanged).
+  bool allreduce_max_within(std::span<std::uint64_t> values, double seconds) const;
   // Every rank's `value`, indexed by rank.
   std::vector<double> allgather(double value) const;
   // Sends `send` to `partner` and receives as many amplitudes from it into `recv` (pairwise,

@@ -11,3 +11,8 @@ foreach(np 1 2 4)
   set_tests_properties(distributed_np${np} PROPERTIES TIMEOUT 120 ENVIRONMENT "${QLASIM_MPI_TEST_ENV}"
                        LABELS distributed)
 endforeach()
+# The command line under mpirun: run (JSON equal to one process), refusals, a killed rank, learn.
+add_test(NAME distributed_cli
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:qlasim> ${MPIEXEC_EXECUTABLE}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/data ${CMAKE_CURRENT_BINARY_DIR}/cli_work)
+set_tests_properties(distributed_cli PROPERTIES TIMEOUT 180 LABELS distributed)

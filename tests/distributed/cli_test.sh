@@ -1,0 +1,117 @@
+#!/bin/sh
+# Process-level test of qlasim under mpirun (registered in tests/distributed/CMakeLists.txt):
+#  - `mpirun -np 2|4 qlasim run --json` equals `qlasim run --json` (probabilities and amplitudes
+#    within 1e-12, counts identical for the same seed), static and dynamic circuits;
+#  - a rank count that is not a power of two is refused (exit 1, naming the count);
+#  - a rank killed with SIGKILL mid-run: mpirun exits non-zero within seconds, no hang;
+#  - `mpirun -np 2|3 qlasim learn` writes the files one process writes (timing fields aside), and a
+#    run checkpointed on 2 ranks resumes on 3 to the same files.
+# Usage: cli_test.sh QLASIM MPIEXEC DATA_DIR WORKDIR
+set -u
+Q=$1
+MPI=$2
+DATA=$3
+W=$4
+rm -rf "$W"
+mkdir -p "$W"
+fail() { echo "FAIL: $*"; exit 1; }
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS=1
+mpi() { np=$1; shift; "$MPI" -np "$np" --oversubscribe "$@"; }
+
+# same_json A B: equal keys, numbers within 1e-12, everything else equal.
+same_json() {
+  python3 - "$1" "$2" <<'PY' || fail "$3: outputs differ"
+import json, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:3])
+def same(x, y, path):
+    if isinstance(x, (int, float)) and isinstance(y, (int, float)) and not isinstance(x, bool):
+        if abs(x - y) > 1e-12: sys.exit(f"{path}: {x} vs {y}")
+    elif isinstance(x, list) and isinstance(y, list):
+        if len(x) != len(y): sys.exit(f"{path}: lengths {len(x)} vs {len(y)}")
+        for i, (u, v) in enumerate(zip(x, y)): same(u, v, f"{path}[{i}]")
+    elif isinstance(x, dict) and isinstance(y, dict):
+        if x.keys() != y.keys(): sys.exit(f"{path}: keys {sorted(x)} vs {sorted(y)}")
+        for k in x: same(x[k], y[k], f"{path}.{k}")
+    elif x != y: sys.exit(f"{path}: {x!r} vs {y!r}")
+same(a, b, "$")
+PY
+}
+
+for args in "every_gate14.qasm --json --statevector" "every_gate14.qasm --json --shots 3000 --seed 5" \
+            "dynamic10.qasm --json --shots 400 --seed 2"; do
+  set -- $args
+  f=$1; shift
+  "$Q" run "$DATA/$f" "$@" > "$W/one.json" 2> /dev/null || fail "one process: run $args"
+  for np in 2 4; do
+    mpi "$np" "$Q" run "$DATA/$f" "$@" > "$W/np$np.json" 2> "$W/err" || fail "np $np: run $args: $(cat "$W/err")"
+    same_json "$W/one.json" "$W/np$np.json" "np $np: run $args"
+  done
+  echo "ok: run $args on 2 and 4 ranks"
+done
+
+mpi 3 "$Q" run "$DATA/every_gate14.qasm" > /dev/null 2> "$W/err"
+rc=$?
+[ "$rc" -ne 0 ] || fail "3 ranks were accepted"
+grep -q "3 ranks; the state vector splits over a power of two" "$W/err" || fail "3 ranks: message: $(cat "$W/err")"
+echo "ok: 3 ranks refused"
+
+# A rank killed in the middle of a long run (a 22-qubit circuit repeated many times).
+python3 - "$W/long.qasm" <<'PY'
+import sys
+n = 22
+lines = ['OPENQASM 2.0;', 'include "qelib1.inc";', f'qreg q[{n}];']
+for rep in range(400):
+    lines += [f'h q[{q}];' for q in range(n)] + [f'cx q[{q}],q[{(q + 1) % n}];' for q in range(n)]
+open(sys.argv[1], 'w').write('\n'.join(lines) + '\n')
+PY
+"$MPI" -np 2 --oversubscribe "$Q" run "$W/long.qasm" --top 1 > /dev/null 2> "$W/err" &
+mpirun_pid=$!
+victim=""
+for i in 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20; do
+  sleep 0.25
+  victim=$(pgrep -P "$mpirun_pid" -x qlasim | tail -n 1)
+  [ -n "$victim" ] && break
+done
+[ -n "$victim" ] || fail "no rank process found under mpirun $mpirun_pid"
+sleep 1
+kill -KILL "$victim"
+start=$(date +%s)
+wait "$mpirun_pid"
+rc=$?
+took=$(( $(date +%s) - start ))
+[ "$rc" -ne 0 ] || fail "mpirun exited 0 after a rank was killed"
+[ "$took" -le 10 ] || fail "mpirun took $took s to end after a rank was killed"
+echo "ok: a killed rank ends the run (mpirun exit $rc after ${took}s)"
+
+# learn over 1, 2 and 3 ranks.
+untimed() { sed -e '/"wall_seconds"/d' -e 's/[0-9.]* M steps\/s per thread//' -e 's/ *[0-9.]*$//' "$1"; }
+same_learn() {
+  cmp "$1/learn.csv" "$2/learn.csv" || fail "$3: learn.csv differs"
+  untimed "$1/summary.json" > "$W/a.tmp"; untimed "$2/summary.json" > "$W/b.tmp"
+  cmp "$W/a.tmp" "$W/b.tmp" || fail "$3: summary.json differs"
+  untimed "$1/summary.txt" > "$W/a.tmp"; untimed "$2/summary.txt" > "$W/b.tmp"
+  cmp "$W/a.tmp" "$W/b.tmp" || fail "$3: summary.txt differs"
+}
+L="learn --map paper20 --agent qla-parallel --agent sarsa --episodes 1500 --seeds 3 --threads 1 --quiet"
+"$Q" $L --out "$W/l1" > /dev/null || fail "learn, one process"
+for np in 2 3; do
+  mpi "$np" "$Q" $L --out "$W/l$np" > "$W/log" 2> "$W/err" || fail "learn on $np ranks: $(cat "$W/err")"
+  same_learn "$W/l1" "$W/l$np" "learn on $np ranks"
+done
+echo "ok: learn on 1, 2, 3 ranks writes the same files"
+
+"$MPI" -np 2 --oversubscribe "$Q" $L --out "$W/lr" --checkpoint "$W/ck" --checkpoint-every 25 > /dev/null 2> "$W/err" &
+pid=$!
+sleep 1.5
+kill -TERM "$pid" 2> /dev/null
+wait "$pid"
+rc=$?
+if [ "$rc" -eq 0 ]; then
+  echo "note: the checkpointed run finished before SIGTERM"
+else
+  grep -q "checkpoint saved in" "$W/err" || fail "learn on 2 ranks, SIGTERM: $(cat "$W/err")"
+  mpi 3 "$Q" $L --out "$W/lr" --resume "$W/ck" --checkpoint-every 25 > /dev/null 2> "$W/err" ||
+    fail "resume on 3 ranks: $(cat "$W/err")"
+fi
+same_learn "$W/l1" "$W/lr" "learn checkpointed on 2 ranks, resumed on 3"
+echo "ok: learn checkpointed on 2 ranks resumes on 3 (exit $rc at the signal)"

@@ -1,0 +1,117 @@
+// The MPI session of the command line (QLASIM_MPI builds, docs/distributed.md): started by mpirun,
+// `qlasim` initialises MPI, runs `run` on a state split over the ranks (simulator/distributed/),
+// spreads `learn`'s runs over them (tools/cmd_learn_mpi.cpp), prints only on rank 0, and agrees on
+// the exit code. Option parsing and printing stay in cmd_qasm.cpp / cmd_qla.cpp.
+#include <unistd.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <streambuf>
+#include <string>
+
+#include "circuit/error.hpp"
+#include "simulator/distributed/comm.hpp"
+#include "simulator/distributed/distributed_run.hpp"
+#include "simulator/state_vector.hpp"
+#include "tools/mpi_hooks.hpp"
+
+namespace qlasim::cli {
+
+qla::ExperimentResult learn_under_mpi(const distributed::Comm& comm, const qla::ExperimentConfig& cfg,
+                                      const qla::Progress& progress, const std::string& dump_dir,
+                                      const qla::CheckpointOptions& ck);  // tools/cmd_learn_mpi.cpp
+
+namespace {
+
+// Seconds a failed rank waits for the others to reach the end before it ends them all.
+constexpr double kAgreeSeconds = 3.0;
+
+class NullBuf : public std::streambuf {
+ protected:
+  int overflow(int c) override { return c == traits_type::eof() ? 0 : c; }
+  std::streamsize xsputn(const char*, std::streamsize n) override { return n; }
+};
+
+// Ranks on this node (OpenMPI sets it), for the memory each rank can count on.
+int local_ranks(int fallback) {
+  if (const char* v = std::getenv("OMPI_COMM_WORLD_LOCAL_SIZE")) {
+    const int n = std::atoi(v);
+    if (n > 0) return n;
+  }
+  return fallback;
+}
+
+void print_info(const distributed::Comm& comm, std::ostream& out) {
+  const std::uint64_t avail = StateVector::bytes_available();
+  const int here = local_ranks(comm.size());
+  const std::uint64_t per_rank = avail / static_cast<std::uint64_t>(here);
+  out << "mpi: built in, " << distributed::Comm::library_version() << '\n';
+  out << "mpi ranks: " << comm.size() << " (" << here << " on this node)\n";
+  out << "memory per rank: " << (per_rank >> 20) << " MiB (available on this node / its ranks)\n";
+  int g = 0;
+  while ((1 << (g + 1)) <= comm.size()) ++g;
+  int local = 0;
+  while (local < StateVector::kMaxQubits && StateVector::bytes_needed(local + 1) <= per_rank) ++local;
+  const bool power = (comm.size() & (comm.size() - 1)) == 0;
+  if (power) {
+    out << "largest distributed state: " << std::min(StateVector::kMaxQubits, local + g) << " qubits ("
+        << local << " local per rank, " << g << " global)\n";
+  } else {
+    out << "largest distributed state: none (" << comm.size()
+        << " ranks; `run` needs a power of two of ranks, `learn` takes any count)\n";
+  }
+}
+
+}  // namespace
+
+int run_under_mpi(int argc, char** argv, int (*run)(int, char**)) {
+  if (!distributed::Comm::launched_by_mpirun()) return run(argc, argv);
+  distributed::Comm comm(&argc, &argv);
+  MpiHooks& hooks = mpi_hooks();
+  hooks.output_rank = comm.rank() == 0;
+  hooks.run_circuit = [&comm](const Circuit& c, std::uint64_t shots, Rng& rng) {
+    distributed::DistributedRun d = distributed::run_circuit_distributed(comm, c, shots, rng);
+    if (std::getenv("QLASIM_MPI_STATS") && comm.rank() == 0)
+      std::cerr << "qlasim: mpi: " << comm.size() << " ranks, " << d.global_qubits << " global qubits, "
+                << d.stats.exchanges << " exchanges, " << (d.stats.bytes_sent >> 20) << " MiB sent by rank 0 in "
+                << d.stats.seconds << " s\n";
+    return std::move(d.run);
+  };
+  hooks.run_experiment = [&comm](const qla::ExperimentConfig& cfg, const qla::Progress& progress,
+                                 const std::string& dump_dir, const qla::CheckpointOptions& ck) {
+    return learn_under_mpi(comm, cfg, progress, dump_dir, ck);
+  };
+  hooks.info = [&comm](std::ostream& out) { print_info(comm, out); };
+
+  // Only rank 0 prints; the others' standard error is kept until the ranks agree on the outcome.
+  NullBuf null;
+  std::ostringstream captured;
+  std::streambuf* const old_out = std::cout.rdbuf();
+  std::streambuf* const old_err = std::cerr.rdbuf();
+  if (comm.rank() != 0) {
+    std::cout.rdbuf(&null);
+    std::cerr.rdbuf(captured.rdbuf());
+  }
+  const int code = run(argc, argv);
+  std::cout.flush();
+  std::cout.rdbuf(old_out);
+  std::cerr.rdbuf(old_err);
+  hooks = MpiHooks{};
+
+  // [the largest exit code, rank 0's]: a rank that failed alone (the others wait in a collective
+  // it left) does not get an answer in time and ends every rank with its message.
+  std::uint64_t v[2] = {static_cast<std::uint64_t>(code), comm.rank() == 0 ? static_cast<std::uint64_t>(code) : 0};
+  if (!comm.allreduce_max_within(v, code == 0 ? -1.0 : kAgreeSeconds)) {
+    if (comm.rank() != 0) std::cerr << "qlasim: rank " << comm.rank() << " of " << comm.size() << ": " << captured.str();
+    std::cerr.flush();
+    distributed::Comm::abort(code);
+  }
+  // Every rank got here. Rank 0 printed its own errors; another rank's error shows when rank 0 had none.
+  if (comm.rank() != 0 && code != 0 && v[1] == 0)
+    std::cerr << "qlasim: rank " << comm.rank() << " of " << comm.size() << ": " << captured.str();
+  return static_cast<int>(v[0]);
+}
+
+}  // namespace qlasim::cli

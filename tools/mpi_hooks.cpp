@@ -1,0 +1,47 @@
+#include "tools/mpi_hooks.hpp"
+
+namespace qlasim::cli {
+
+#if defined(QLASIM_WITH_MPI)
+int run_under_mpi(int argc, char** argv, int (*run)(int, char**));  // tools/cmd_run_mpi.cpp
+#endif
+
+MpiHooks& mpi_hooks() {
+  static MpiHooks hooks;
+  return hooks;
+}
+
+CircuitRun cli_run_circuit(const Circuit& c, std::uint64_t shots, Rng& rng) {
+  if (mpi_hooks().run_circuit) return mpi_hooks().run_circuit(c, shots, rng);
+  return run_circuit(c, shots, rng);
+}
+
+qla::ExperimentResult cli_run_experiment(const qla::ExperimentConfig& cfg, const qla::Progress& progress,
+                                         const std::string& dump_dir, const qla::CheckpointOptions& ck) {
+  if (mpi_hooks().run_experiment) return mpi_hooks().run_experiment(cfg, progress, dump_dir, ck);
+  return qla::run_experiment(cfg, progress, dump_dir, ck);
+}
+
+bool is_output_rank() { return mpi_hooks().output_rank; }
+
+void print_mpi_info(std::ostream& out) {
+  if (mpi_hooks().info) {
+    mpi_hooks().info(out);
+    return;
+  }
+#if defined(QLASIM_WITH_MPI)
+  out << "mpi: built in; not started by mpirun (1 rank)\n";
+#else
+  out << "mpi: not built in (configure with -DQLASIM_MPI=ON and libopenmpi-dev)\n";
+#endif
+}
+
+int run_maybe_distributed(int argc, char** argv, int (*run)(int, char**)) {
+#if defined(QLASIM_WITH_MPI)
+  return run_under_mpi(argc, argv, run);
+#else
+  return run(argc, argv);
+#endif
+}
+
+}  // namespace qlasim::cli

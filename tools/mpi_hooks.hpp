@@ -1,0 +1,41 @@
+#pragma once
+// The seam between the commands and MPI (docs/distributed.md). The commands call these instead of
+// the libraries' run_circuit / run_experiment; in one process (or a build without QLASIM_MPI) they
+// are exactly those. Under mpirun, tools/cmd_run_mpi.cpp installs the distributed versions: `run`
+// splits the state over the ranks, `learn` spreads the (agent, seed) runs over them, and only rank
+// 0 writes output (is_output_rank()).
+#include <cstdint>
+#include <functional>
+#include <ostream>
+#include <string>
+
+#include "circuit/circuit.hpp"
+#include "qla/experiment.hpp"
+#include "simulator/random.hpp"
+#include "simulator/run.hpp"
+
+namespace qlasim::cli {
+
+struct MpiHooks {
+  std::function<CircuitRun(const Circuit&, std::uint64_t shots, Rng&)> run_circuit;
+  std::function<qla::ExperimentResult(const qla::ExperimentConfig&, const qla::Progress&, const std::string& dump_dir,
+                                      const qla::CheckpointOptions&)>
+      run_experiment;
+  std::function<void(std::ostream&)> info;  // `qlasim info`'s MPI lines
+  bool output_rank = true;                  // false on ranks other than 0
+};
+MpiHooks& mpi_hooks();
+
+CircuitRun cli_run_circuit(const Circuit& circuit, std::uint64_t shots, Rng& rng);
+qla::ExperimentResult cli_run_experiment(const qla::ExperimentConfig& config, const qla::Progress& progress,
+                                         const std::string& dump_dir, const qla::CheckpointOptions& checkpoint);
+// False on MPI ranks other than 0: they compute but write neither output nor files.
+bool is_output_rank();
+void print_mpi_info(std::ostream& out);
+
+// main's entry: runs `run` directly, or, started by mpirun in an MPI build, inside an MPI session
+// (tools/cmd_run_mpi.cpp) that installs the hooks and agrees on the exit code: an error on one
+// rank ends every rank with that rank's message (MPI_Abort), never a hang.
+int run_maybe_distributed(int argc, char** argv, int (*run)(int, char**));
+
+}  // namespace qlasim::cli
