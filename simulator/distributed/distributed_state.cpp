@@ -141,20 +141,20 @@ void DistributedState::exchange(int p, int G) {
   const std::uint64_t run = std::uint64_t{1} << p;  // contiguous amplitudes with bit p fixed
   const std::uint64_t flip = b ? 0 : run;           // the half that leaves: bit p == !b
   Amp* a = slice_.data();
-  if (rbuf_.size() < chunk) rbuf_.resize(chunk);
-  if (run < chunk && sbuf_.size() < chunk) sbuf_.resize(chunk);
+  if (buf_.recv.size() < chunk) buf_.recv.resize(chunk);
+  if (run < chunk && buf_.send.size() < chunk) buf_.send.resize(chunk);
   for (std::uint64_t off = 0; off < half; off += chunk) {
     if (run >= chunk) {
       // The chunk is contiguous in the slice: send it from there.
       Amp* at = a + (insert_zero(off, p) | flip);
-      comm_->sendrecv({at, chunk}, {rbuf_.data(), chunk}, partner);
-      std::memcpy(static_cast<void*>(at), rbuf_.data(), chunk * sizeof(Amp));
+      comm_->sendrecv({at, chunk}, {buf_.recv.data(), chunk}, partner);
+      std::memcpy(static_cast<void*>(at), buf_.recv.data(), chunk * sizeof(Amp));
     } else {
       for (std::uint64_t i = 0; i < chunk; i += run)
-        std::memcpy(static_cast<void*>(sbuf_.data() + i), a + (insert_zero(off + i, p) | flip), run * sizeof(Amp));
-      comm_->sendrecv({sbuf_.data(), chunk}, {rbuf_.data(), chunk}, partner);
+        std::memcpy(static_cast<void*>(buf_.send.data() + i), a + (insert_zero(off + i, p) | flip), run * sizeof(Amp));
+      comm_->sendrecv({buf_.send.data(), chunk}, {buf_.recv.data(), chunk}, partner);
       for (std::uint64_t i = 0; i < chunk; i += run)
-        std::memcpy(static_cast<void*>(a + (insert_zero(off + i, p) | flip)), rbuf_.data() + i, run * sizeof(Amp));
+        std::memcpy(static_cast<void*>(a + (insert_zero(off + i, p) | flip)), buf_.recv.data() + i, run * sizeof(Amp));
     }
   }
   const int qa = inv_[static_cast<std::size_t>(p)], qb = inv_[static_cast<std::size_t>(G)];
@@ -174,11 +174,11 @@ void DistributedState::exchange_whole(int G) {
   const int partner = comm_->rank() ^ (1 << (G - l_));
   const std::uint64_t size = slice_.size();
   const std::uint64_t chunk = std::min<std::uint64_t>(size, opt_.chunk_amplitudes);
-  if (rbuf_.size() < chunk) rbuf_.resize(chunk);
+  if (buf_.recv.size() < chunk) buf_.recv.resize(chunk);
   Amp* a = slice_.data();
   for (std::uint64_t off = 0; off < size; off += chunk) {
-    comm_->sendrecv({a + off, chunk}, {rbuf_.data(), chunk}, partner);
-    std::memcpy(static_cast<void*>(a + off), rbuf_.data(), chunk * sizeof(Amp));
+    comm_->sendrecv({a + off, chunk}, {buf_.recv.data(), chunk}, partner);
+    std::memcpy(static_cast<void*>(a + off), buf_.recv.data(), chunk * sizeof(Amp));
   }
   ++stats_.full_exchanges;
   stats_.bytes_sent += size * sizeof(Amp);

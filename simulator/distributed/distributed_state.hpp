@@ -122,7 +122,17 @@ class DistributedState {
   std::vector<int> perm_, inv_;  // logical -> physical, physical -> logical
   StateVector slice_;
   Circuit pending_;              // local gates on physical positions, not yet applied
-  std::vector<Amp> sbuf_, rbuf_;
+  // Exchange buffers (at most two chunks); a copy of the state starts without them.
+  struct Scratch {
+    std::vector<Amp> send, recv;
+    Scratch() = default;
+    Scratch(const Scratch&) {}
+    Scratch& operator=(const Scratch&) { return *this; }
+    Scratch(Scratch&&) noexcept = default;
+    Scratch& operator=(Scratch&&) noexcept = default;
+    ~Scratch() = default;
+  };
+  Scratch buf_;
   ExchangeStats stats_;
   bool fresh_ = true;            // still |0...0> (any layout is then free to choose)
 };

@@ -8,3 +8,8 @@ target_link_libraries(bench_run_call PRIVATE qlasim::options qlasim::simulator b
 # The noise targets (issue 13): tools/bench/noise runs it.
 add_executable(bench_noise bench_noise.cpp)
 target_link_libraries(bench_noise PRIVATE qlasim::options qlasim::noise qlasim::qla benchmark::benchmark)
+# The distributed state vector under mpirun (docs/distributed.md): tools/bench/distributed runs it.
+if(QLASIM_MPI)
+  add_executable(bench_distributed bench_distributed.cpp)
+  target_link_libraries(bench_distributed PRIVATE qlasim::options qlasim::distributed benchmark::benchmark)
+endif()
