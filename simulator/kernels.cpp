@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cstring>
 #include <type_traits>
 #include <utility>
 
@@ -311,6 +312,153 @@ void avx_dense(Amp* a, int n, const std::uint64_t* off, int k, const Amp* m, Con
   });
 }
 
+// Dense k-qubit matrix (k <= kMaxRegisterDense) on any targets, the group's 2^H vectors (H =
+// targets >= 2) loaded once and kept in registers. Targets 0 and 1 live inside the vectors: output
+// lane l of vector i is the sum over input vectors j and lane permutations p (flips of the target
+// lane bits) of C[i][j][p][l] * perm_p(in[j])[l], with lane-wise coefficients built per call. With
+// no lane target (TL = 0) the coefficients are the matrix entries themselves, broadcast. Controls
+// on qubits 0 and 1 become a lane mask: failing lanes keep their old value.
+template <int H, int TL>
+void dense_groups(Amp* p, std::uint64_t len, const std::uint64_t* off, const V* cre, const V* cim, const Amp* m,
+                  __mmask8 k) noexcept {
+  constexpr int R = 1 << H;
+  constexpr int NP = TL == 0 ? 1 : (TL == 3 ? 4 : 2);
+  constexpr int C = R * NP;
+  for (std::uint64_t j = 0; j < len; j += 4) {
+    Amp* base = p + j;
+    V x[C], xs[C];
+#pragma GCC unroll 32
+    for (int r = 0; r < R; ++r) {
+      const V v = load(base + off[r]);
+      x[r * NP] = v;
+      if constexpr (TL == 1) x[r * NP + 1] = partner(v, 0);
+      if constexpr (TL == 2) x[r * NP + 1] = partner(v, 1);
+      if constexpr (TL == 3) {
+        const V p0 = partner(v, 0);
+        x[r * NP + 1] = p0;
+        x[r * NP + 2] = partner(v, 1);
+        x[r * NP + 3] = partner(p0, 1);
+      }
+    }
+#pragma GCC unroll 32
+    for (int c = 0; c < C; ++c) xs[c] = swap_ri(x[c]);
+    V out[R];
+    for (int i = 0; i < R; ++i) {
+      V re = _mm512_setzero_pd(), im = _mm512_setzero_pd();
+      if constexpr (TL == 0) {
+        const Amp* row = m + i * R;
+#pragma GCC unroll 32
+        for (int c = 0; c < C; ++c) {
+          re = _mm512_fmadd_pd(_mm512_set1_pd(row[c].real()), x[c], re);
+          im = _mm512_fmadd_pd(_mm512_set1_pd(row[c].imag()), xs[c], im);
+        }
+      } else {
+        const V* cr = cre + i * C;
+        const V* ci = cim + i * C;
+#pragma GCC unroll 32
+        for (int c = 0; c < C; ++c) {
+          re = _mm512_fmadd_pd(cr[c], x[c], re);
+          im = _mm512_fmadd_pd(ci[c], xs[c], im);
+        }
+      }
+      out[i] = _mm512_fmaddsub_pd(_mm512_set1_pd(1.0), re, im);
+    }
+#pragma GCC unroll 32
+    for (int i = 0; i < R; ++i) store(base + off[i], k == 0xFF ? out[i] : _mm512_mask_blend_pd(k, x[i * NP], out[i]));
+  }
+}
+
+void avx_dense_lanes(Amp* a, int n, std::span<const int> targets, const Amp* m, ControlSet cs, const Parallel& par) {
+  const int k = static_cast<int>(targets.size());
+  const std::uint64_t dim = std::uint64_t{1} << k;
+  int tl = 0, h = 0;
+  int high_pos[kMaxRegisterDense] = {};
+  int mbit_of_lane[2] = {-1, -1};
+  int mbit_of_high[kMaxRegisterDense] = {};
+  std::uint64_t hmask = cs.mask & ~std::uint64_t{3};
+  for (int t = 0; t < k; ++t) {
+    const int q = targets[static_cast<std::size_t>(t)];
+    if (q < 2) {
+      tl |= 1 << q;
+      mbit_of_lane[q] = t;
+    } else {
+      high_pos[h] = q;
+      mbit_of_high[h] = t;
+      ++h;
+      hmask |= bit(q);
+    }
+  }
+  std::uint64_t off[32] = {};
+  const int R = 1 << h;
+  for (int r = 0; r < R; ++r)
+    for (int j = 0; j < h; ++j)
+      if ((r >> j) & 1) off[r] |= bit(high_pos[j]);
+  const int np = tl == 0 ? 1 : (tl == 3 ? 4 : 2);
+  const int plist[4] = {0, tl == 2 ? 2 : 1, 2, 3};
+  // Matrix index of (vector r, lane l).
+  auto index = [&](int r, unsigned l) {
+    std::uint64_t idx = 0;
+    for (int j = 0; j < h; ++j)
+      if ((r >> j) & 1) idx |= bit(mbit_of_high[j]);
+    for (int b = 0; b < 2; ++b)
+      if (mbit_of_lane[b] >= 0 && ((l >> b) & 1U)) idx |= bit(mbit_of_lane[b]);
+    return idx;
+  };
+  struct alignas(64) Slot {
+    double d[8];
+  };
+  thread_local std::vector<Slot> table;
+  const V* cre = nullptr;
+  const V* cim = nullptr;
+  if (tl != 0) {
+    const std::size_t entries = static_cast<std::size_t>(R) * static_cast<std::size_t>(R * np);
+    if (table.size() < 2 * entries) table.resize(2 * entries);
+    for (int i = 0; i < R; ++i)
+      for (int j = 0; j < R; ++j)
+        for (int pi = 0; pi < np; ++pi) {
+          double re[8], im[8];
+          for (unsigned l = 0; l < 4; ++l) {
+            const Amp c = m[index(i, l) * dim + index(j, l ^ static_cast<unsigned>(plist[pi]))];
+            re[2 * l] = re[2 * l + 1] = c.real();
+            im[2 * l] = im[2 * l + 1] = c.imag();
+          }
+          const std::size_t e = static_cast<std::size_t>((i * R + j) * np + pi);
+          std::memcpy(table[e].d, re, sizeof re);
+          std::memcpy(table[entries + e].d, im, sizeof im);
+        }
+    cre = reinterpret_cast<const V*>(table.data());
+    cim = reinterpret_cast<const V*>(table.data() + entries);
+  }
+  // With TL = 0 the kernel reads the matrix rows directly: the matrix index is the vector index.
+  const __mmask8 lk = lane_mask(cs.mask & 3, cs.values & 3);
+  const std::uint64_t hvals = cs.values & ~std::uint64_t{3};
+  auto run = [&](auto hc, auto tc) {
+    constexpr int HH = decltype(hc)::value, TT = decltype(tc)::value;
+    if constexpr (HH + (TT == 0 ? 0 : (TT == 3 ? 2 : 1)) <= kMaxRegisterDense) {
+      const std::uint64_t* o = off;
+      for_runs(n, hmask, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
+        dense_groups<HH, TT>(a + s, len, o, cre, cim, m, lk);
+      });
+    }
+  };
+  auto by_h = [&](auto tc) {
+    switch (h) {
+      case 0: run(std::integral_constant<int, 0>{}, tc); break;
+      case 1: run(std::integral_constant<int, 1>{}, tc); break;
+      case 2: run(std::integral_constant<int, 2>{}, tc); break;
+      case 3: run(std::integral_constant<int, 3>{}, tc); break;
+      case 4: run(std::integral_constant<int, 4>{}, tc); break;
+      default: run(std::integral_constant<int, 5>{}, tc); break;
+    }
+  };
+  switch (tl) {
+    case 0: by_h(std::integral_constant<int, 0>{}); break;
+    case 1: by_h(std::integral_constant<int, 1>{}); break;
+    case 2: by_h(std::integral_constant<int, 2>{}); break;
+    default: by_h(std::integral_constant<int, 3>{}); break;
+  }
+}
+
 // A sequence of uncontrolled one-qubit gates on qubits 0, 1 and at most three qubits >= 2, in one
 // pass: the 2^K vectors of a group (K = number of qubits >= 2) are loaded once, every gate is
 // applied in registers, and they are stored once. An exact Hadamard is applied as the butterfly
@@ -545,6 +693,7 @@ void apply_dense(Amp* a, int n, std::span<const int> targets, const Amp* m, Cont
       if ((r >> j) & 1U) offsets[r] |= bit(targets[static_cast<std::size_t>(j)]);
   const std::uint64_t* off = offsets.data();
 #if defined(QLASIM_AVX512)
+  if (use_simd(n, par) && k <= kMaxRegisterDense && k >= 1) return avx_dense_lanes(a, n, targets, m, cs, par);
   if (use_simd(n, par) && k <= 6 && ((cs.mask | tmask) & 3) == 0)
     return avx_dense(a, n, off, k, m, cs, tmask, par);
 #endif
@@ -575,6 +724,87 @@ void apply_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* matri
   }
 #endif
   for (std::size_t i = 0; i < qubits.size(); ++i) apply_1q(a, n, qubits[i], matrices + 4 * i, ControlSet{}, par);
+}
+
+void apply_phase_terms(Amp* a, int n, std::span<const PhaseTerm> terms, const Parallel& par) {
+  const int L = std::min(n, 8);
+  const std::size_t lo_n = std::size_t{1} << L;
+  const std::uint64_t lomask = lo_n - 1;
+  // Terms on the low L bits only: one table A[lo]. The others: per block of 2^L amplitudes, a
+  // term whose high bits match is a scalar (no low bits), a factor on one low bit, or (rare) a
+  // factor on a pattern of several low bits.
+  std::vector<Amp> low_table(lo_n, Amp(1.0, 0.0));
+  struct HighTerm {
+    std::uint64_t hmask, hvals, lmask, lvals;
+    Amp factor;
+    int lbits;  // popcount(lmask)
+  };
+  std::vector<HighTerm> high;
+  bool any_low = false;
+  for (const PhaseTerm& t : terms) {
+    if ((t.mask & ~lomask) == 0) {
+      any_low = true;
+      for (std::size_t lo = 0; lo < lo_n; ++lo)
+        if ((lo & t.mask) == t.values) low_table[lo] = mul(low_table[lo], t.factor);
+    } else {
+      high.push_back({t.mask & ~lomask, t.values & ~lomask, t.mask & lomask, t.values & lomask, t.factor,
+                      std::popcount(t.mask & lomask)});
+    }
+  }
+  const std::uint64_t blocks = std::uint64_t{1} << (n - L);
+  Parallel bp = par;
+  bp.threshold = par.threshold >> L;
+  if (bp.threshold == 0 && par.threshold != 0) bp.threshold = 1;
+  const Amp* A = low_table.data();
+  const HighTerm* ht = high.data();
+  const std::size_t nh = high.size();
+  for_each_chunk(blocks, bp, [=](std::uint64_t begin, std::uint64_t end) {
+    Amp f[256], p0[8], p1[8];
+    for (std::uint64_t b = begin; b < end; ++b) {
+      const std::uint64_t base = b << L;
+      Amp s(1.0, 0.0);
+      bool bits = false;
+      for (int q = 0; q < L; ++q) p0[q] = p1[q] = Amp(1.0, 0.0);
+      for (std::size_t i = 0; i < nh; ++i) {
+        const HighTerm& t = ht[i];
+        if ((base & t.hmask) != t.hvals) continue;
+        if (t.lbits == 0) {
+          s = mul(s, t.factor);
+        } else if (t.lbits == 1) {
+          const int q = std::countr_zero(t.lmask);
+          Amp& slot = t.lvals ? p1[q] : p0[q];
+          slot = mul(slot, t.factor);
+          bits = true;
+        }
+      }
+      if (bits) {
+        f[0] = s;
+        for (int q = 0; q < L; ++q) {
+          const std::size_t w = std::size_t{1} << q;
+          for (std::size_t j = 0; j < w; ++j) {
+            f[j | w] = mul(f[j], p1[q]);
+            f[j] = mul(f[j], p0[q]);
+          }
+        }
+      } else if (!any_low) {
+        for (std::size_t lo = 0; lo < lo_n; ++lo) f[lo] = s;
+      }
+      if (any_low) {
+        if (bits)
+          for (std::size_t lo = 0; lo < lo_n; ++lo) f[lo] = mul(f[lo], A[lo]);
+        else
+          for (std::size_t lo = 0; lo < lo_n; ++lo) f[lo] = mul(s, A[lo]);
+      }
+      for (std::size_t i = 0; i < nh; ++i) {
+        const HighTerm& t = ht[i];
+        if (t.lbits < 2 || (base & t.hmask) != t.hvals) continue;
+        for (std::size_t lo = 0; lo < lo_n; ++lo)
+          if ((lo & t.lmask) == t.lvals) f[lo] = mul(f[lo], t.factor);
+      }
+      Amp* p = a + base;
+      for (std::size_t lo = 0; lo < lo_n; ++lo) p[lo] = mul(p[lo], f[lo]);
+    }
+  });
 }
 
 void scale(Amp* a, int n, Amp factor, const Parallel& par) {

@@ -65,6 +65,21 @@ void apply_swap(Amp* a, int n, int q0, int q1, ControlSet controls, const Parall
 // index), k = targets.size() <= 10.
 void apply_dense(Amp* a, int n, std::span<const int> targets, const Amp* matrix, ControlSet controls,
                  const Parallel& par);
+// Targets the register-resident dense kernel (AVX-512, any targets, the group's amplitudes kept in
+// registers) handles; larger matrices run on the generic loop.
+inline constexpr int kMaxRegisterDense = 5;
+// A phase on the basis states of some qubits: amplitudes with (index & mask) == values are
+// multiplied by factor.
+struct PhaseTerm {
+  std::uint64_t mask = 0;
+  std::uint64_t values = 0;
+  Amp factor = 1.0;
+};
+// Every term of a run of diagonal gates in one pass over the state: each amplitude is multiplied
+// by the product of the factors of the terms it satisfies. The low 8 index bits are handled by
+// tables built per run of 256 amplitudes, so the cost per amplitude hardly depends on the number
+// of terms (a QFT's controlled phases, CZ layers, ...).
+void apply_phase_terms(Amp* a, int n, std::span<const PhaseTerm> terms, const Parallel& par);
 // Most distinct qubits >= 2 one sequence pass handles (2^4 vectors of amplitudes in registers).
 inline constexpr int kMaxSequenceRows = 4;
 // The uncontrolled one-qubit gates matrices[4i .. 4i+3] on qubits[i], in order, in one pass over

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <bit>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <memory>
@@ -25,6 +26,8 @@ constexpr int kMinLowQubits = 4;
 constexpr std::size_t kWindow = 4096;
 
 using M2 = std::array<Amp, 4>;
+
+void apply_op(const Op& op, Amp* a, int n, std::uint64_t gbase, const Parallel& par);
 
 M2 mat_mul(const M2& a, const M2& b) {  // a * b
   return {a[0] * b[0] + a[1] * b[2], a[0] * b[1] + a[1] * b[3], a[2] * b[0] + a[3] * b[2], a[2] * b[1] + a[3] * b[3]};
@@ -95,11 +98,18 @@ void decode(const Gate& g, std::vector<Op>& out) {
   out.push_back(std::move(op));
 }
 
-bool is_diagonal(const Op& op) noexcept { return op.kind == Kind::Phase || op.kind == Kind::Diagonal1; }
+bool is_diagonal(const Op& op) noexcept {
+  return op.kind == Kind::Phase || op.kind == Kind::Diagonal1 || op.kind == Kind::DiagRun;
+}
 
 std::uint64_t qubit_mask(const Op& op) noexcept {
   switch (op.kind) {
     case Kind::Phase: return op.cmask;
+    case Kind::DiagRun: {
+      std::uint64_t m = 0;
+      for (std::size_t t = 0; t < op.terms.size(); t += 4) m |= op.terms[t];
+      return m;
+    }
     case Kind::Swap: return op.cmask | bit(op.t0) | bit(op.t1);
     case Kind::Dense:
     case Kind::Sequence: {
@@ -233,10 +243,11 @@ std::vector<Op> fuse_one_qubit_runs(const std::vector<Op>& ops, int n, double gl
 
 // ---- grouping into cache-blocked stages ----
 
-// Which ops, in order, can run in a stage on `S`: each must have its targets in S and commute
-// with every op it is moved past.
-std::vector<std::size_t> scan(const std::vector<Op>& ops, const std::vector<bool>& done, std::size_t first,
-                              std::uint64_t S, std::uint64_t all) {
+// Which ops, in order, can run in a stage whose qubit set S starts as given and grows by the
+// targets of each op that can move to the front (commuting with every op it passes) while S has
+// at most b qubits.
+std::vector<std::size_t> grow(const std::vector<Op>& ops, const std::vector<bool>& done, std::size_t first,
+                              std::uint64_t& S, int b, std::uint64_t all) {
   std::vector<std::size_t> take;
   std::uint64_t blocked_nd = 0, blocked_d = 0;
   const std::size_t last = std::min(ops.size(), first + kWindow);
@@ -246,12 +257,16 @@ std::vector<std::size_t> scan(const std::vector<Op>& ops, const std::vector<bool
     const std::uint64_t q = qubit_mask(op);
     const bool diag = is_diagonal(op);
     const bool conflict = diag ? (q & blocked_nd) != 0 : (q & (blocked_nd | blocked_d)) != 0;
-    if (!conflict && (target_mask(op) & ~S) == 0) {
-      take.push_back(i);
-    } else {
-      (diag ? blocked_d : blocked_nd) |= q;
-      if (blocked_nd == all) break;
+    if (!conflict) {
+      const std::uint64_t grown = S | target_mask(op);
+      if (std::popcount(grown) <= b) {
+        S = grown;
+        take.push_back(i);
+        continue;
+      }
     }
+    (diag ? blocked_d : blocked_nd) |= q;
+    if (blocked_nd == all) break;
   }
   return take;
 }
@@ -345,43 +360,25 @@ std::vector<Step> schedule(const std::vector<Op>& ops, int n, const std::vector<
     return steps;
   }
   const int b = levels[level];
-  // Candidate qubit sets: the low qubits, and for each chunk of the high qubits the chunk plus as
-  // many low qubits as fit.
-  std::vector<std::vector<int>> candidates;
-  {
-    std::vector<int> low(static_cast<std::size_t>(b));
-    for (int q = 0; q < b; ++q) low[static_cast<std::size_t>(q)] = q;
-    candidates.push_back(low);
-    const int high = n - b, width = b - kMinLowQubits;
-    const int chunks = (high + width - 1) / width;
-    for (int c = 0; c < chunks; ++c) {
-      const int from = b + high * c / chunks, to = b + high * (c + 1) / chunks;
-      std::vector<int> s;
-      for (int q = 0; q < b - (to - from); ++q) s.push_back(q);
-      for (int q = from; q < to; ++q) s.push_back(q);
-      candidates.push_back(s);
-    }
-  }
   const std::uint64_t all = n >= 64 ? ~std::uint64_t{0} : bit(n) - 1;
+  const std::uint64_t low_reserve = bit(std::min(kMinLowQubits, b)) - 1;
   std::vector<bool> done(ops.size(), false);
   std::size_t first = 0;
   while (true) {
     while (first < ops.size() && done[first]) ++first;
     if (first >= ops.size()) break;
-    std::vector<std::size_t> best;
-    std::size_t best_c = 0;
-    for (std::size_t c = 0; c < candidates.size(); ++c) {
-      std::uint64_t S = 0;
-      for (int q : candidates[c]) S |= bit(q);
-      auto take = scan(ops, done, first, S, all);
-      if (take.size() > best.size()) best = std::move(take), best_c = c;
-    }
+    // The stage's qubit set grows greedily from the targets of the next operations that can move
+    // to the front (commuting with every operation they pass), until it holds b qubits.
+    std::uint64_t S_mask = low_reserve;
+    std::vector<std::size_t> best = grow(ops, done, first, S_mask, b, all);
     if (best.size() < 2) {
       steps.push_back(Step{ops[first], {}, {}, 0, {}, {}, {}});
       done[first] = true;
       continue;
     }
-    const std::vector<int>& S = candidates[best_c];
+    for (int q = 0; q < n && std::popcount(S_mask) < b; ++q) S_mask |= bit(q);
+    std::vector<int> S;
+    for (std::uint64_t m = S_mask; m; m &= m - 1) S.push_back(std::countr_zero(m));
     std::vector<int> loc(static_cast<std::size_t>(n), -1), inner_gmap(S.size());
     for (std::size_t j = 0; j < S.size(); ++j) {
       loc[static_cast<std::size_t>(S[j])] = static_cast<int>(j);
@@ -435,6 +432,271 @@ void merge_sequences(std::vector<Step>& steps, int max_rows) {
   steps = std::move(out);
 }
 
+// ---- dense fusion and diagonal runs (inside a stage, or on a whole untiled state) ----
+//
+// Cost model, per amplitude of the array an op runs on, in units of one AVX-512 FMA per vector of
+// four amplitudes: a pass over the array (load and store, from L2 inside a tile) costs kPass; a
+// one-qubit matrix 1.25 (complex) or 0.5 (real) more, and shares its pass with the other one-qubit
+// gates of a sequence; a dense k-qubit matrix 2^(k-1); a diagonal factor 0.5; an op with c
+// controls touches 2^-c of the array. The figures are instruction counts of the kernels.
+constexpr double kPass = 1.0;
+constexpr double kSequencePass = kPass / 3.0;
+constexpr double kDiagRunCost = kPass + 1.5;
+constexpr std::size_t kDiagWindow = 256;
+
+bool real_matrix(const Amp* m, int count) noexcept {
+  for (int i = 0; i < count; ++i)
+    if (m[i].imag() != 0.0) return false;
+  return true;
+}
+
+double op_cost(const Op& op) {
+  // Conditions on qubits 0 and 1 are lane masks: the op still visits every vector.
+  const double frac = std::ldexp(1.0, -std::popcount(op.cmask & ~std::uint64_t{3}));
+  const bool plain = op.cmask == 0 && op.gmask == 0;
+  switch (op.kind) {
+    case Kind::Matrix1: return frac * ((plain ? kSequencePass : kPass) + (real_matrix(op.m, 4) ? 0.5 : 1.25));
+    case Kind::Diagonal1: return frac * ((plain ? kSequencePass : kPass) + 0.5);
+    case Kind::X: return frac * (plain ? kSequencePass + 0.5 : kPass);
+    case Kind::Phase: return frac * (kPass + 0.5);
+    case Kind::Swap: return frac * 0.5 * kPass;
+    case Kind::Dense: return frac * (kPass + std::ldexp(1.0, static_cast<int>(op.targets.size()) - 1));
+    case Kind::Sequence: return kPass;
+    case Kind::DiagRun: return kDiagRunCost;
+  }
+  return kPass;
+}
+
+double dense_cost(int k) { return kPass + std::ldexp(1.0, k - 1); }
+
+struct Block {
+  std::uint64_t qubits = 0;
+  std::vector<std::size_t> ops;
+  std::size_t pos = 0;  // index of its last op: blocks run in this order
+  bool open = false;
+  bool dead = false;
+  bool diagonal = true;
+  double cost = 0.0;  // of its ops one by one
+};
+
+// Greedy blocks of at most kmax qubits (qsim's fuser in spirit): an op joins the union of the
+// open blocks on its qubits when the union has at most kmax qubits; otherwise those blocks close
+// and the op starts a new block. A block is open while it is the last block on each of its qubits,
+// so moving it to the position of its newest op is always valid.
+std::vector<Block> grow_blocks(const std::vector<Op>& ops, int n, int kmax) {
+  std::vector<Block> blocks;
+  blocks.reserve(ops.size());
+  std::vector<int> last(static_cast<std::size_t>(std::max(n, 1)), -1);
+  for (std::size_t i = 0; i < ops.size(); ++i) {
+    const Op& op = ops[i];
+    const std::uint64_t q = qubit_mask(op);
+    const bool fusable = op.gmask == 0 && q != 0 && std::popcount(q) <= kmax && op.kind != Kind::DiagRun &&
+                         op.kind != Kind::Sequence;
+    if (fusable) {
+      std::uint64_t u = q;
+      int cands[8];
+      int nc = 0;
+      bool ok = true;
+      for (std::uint64_t m = q; m; m &= m - 1) {
+        const int b = last[static_cast<std::size_t>(std::countr_zero(m))];
+        if (b < 0 || !blocks[static_cast<std::size_t>(b)].open) continue;
+        if (std::find(cands, cands + nc, b) != cands + nc) continue;
+        if (nc == 8) {
+          ok = false;
+          break;
+        }
+        cands[nc++] = b;
+        u |= blocks[static_cast<std::size_t>(b)].qubits;
+      }
+      if (ok && nc > 0 && std::popcount(u) <= kmax) {
+        Block& into = blocks[static_cast<std::size_t>(cands[0])];
+        for (int c = 1; c < nc; ++c) {
+          Block& from = blocks[static_cast<std::size_t>(cands[c])];
+          into.ops.insert(into.ops.end(), from.ops.begin(), from.ops.end());
+          into.cost += from.cost;
+          into.diagonal = into.diagonal && from.diagonal;
+          from.dead = true;
+          from.ops.clear();
+        }
+        into.ops.push_back(i);
+        into.qubits = u;
+        into.pos = i;
+        into.cost += op_cost(op);
+        into.diagonal = into.diagonal && is_diagonal(op);
+        for (std::uint64_t m = u; m; m &= m - 1) last[static_cast<std::size_t>(std::countr_zero(m))] = cands[0];
+        continue;
+      }
+    }
+    for (std::uint64_t m = q; m; m &= m - 1) {
+      const int b = last[static_cast<std::size_t>(std::countr_zero(m))];
+      if (b >= 0) blocks[static_cast<std::size_t>(b)].open = false;
+    }
+    Block nb;
+    nb.qubits = q;
+    nb.ops = {i};
+    nb.pos = i;
+    nb.open = fusable;
+    nb.diagonal = is_diagonal(op);
+    nb.cost = op_cost(op);
+    blocks.push_back(std::move(nb));
+    const int id = static_cast<int>(blocks.size()) - 1;
+    for (std::uint64_t m = q; m; m &= m - 1) last[static_cast<std::size_t>(std::countr_zero(m))] = id;
+  }
+  return blocks;
+}
+
+// Whether a block runs as one dense matrix.
+bool densify(const Block& b) {
+  return !b.dead && b.ops.size() > 1 && !b.diagonal && dense_cost(std::popcount(b.qubits)) < b.cost;
+}
+
+double blocks_cost(const std::vector<Block>& blocks) {
+  double c = 0.0;
+  for (const Block& b : blocks)
+    if (!b.dead) c += densify(b) ? dense_cost(std::popcount(b.qubits)) : b.cost;
+  return c;
+}
+
+// The block's unitary as a Dense op on its sorted qubits: the ops applied to every column of the
+// identity (a 2k-qubit array whose high k bits are the column).
+Op dense_of(const Block& b, const std::vector<Op>& ops, int n) {
+  std::vector<int> Q;
+  for (std::uint64_t m = b.qubits; m; m &= m - 1) Q.push_back(std::countr_zero(m));
+  const int k = static_cast<int>(Q.size());
+  const std::size_t dim = std::size_t{1} << k;
+  std::vector<int> loc(static_cast<std::size_t>(n), -1), gmap(static_cast<std::size_t>(n), 0);
+  for (int j = 0; j < k; ++j) loc[static_cast<std::size_t>(Q[static_cast<std::size_t>(j)])] = j;
+  std::vector<Amp> cols(dim * dim, Amp(0.0, 0.0));
+  for (std::size_t c = 0; c < dim; ++c) cols[c * dim + c] = 1.0;
+  Parallel scalar = Parallel::serial();
+  scalar.simd = false;
+  std::vector<Op> local;
+  std::vector<std::size_t> order = b.ops;
+  std::sort(order.begin(), order.end());
+  for (std::size_t i : order) {
+    local.clear();
+    localize(ops[i], Q, loc, gmap, local);
+    for (const Op& l : local) apply_op(l, cols.data(), 2 * k, 0, scalar);
+  }
+  Op d;
+  d.kind = Kind::Dense;
+  d.targets = Q;
+  d.matrix.resize(dim * dim);
+  for (std::size_t r = 0; r < dim; ++r)
+    for (std::size_t c = 0; c < dim; ++c) d.matrix[r * dim + c] = cols[c * dim + r];
+  return d;
+}
+
+// Dense fusion of an op list on n positions: k = kmax if fixed, else the cheapest of 2..5.
+std::vector<Op> fuse_dense(const std::vector<Op>& ops, int n, int kmax) {
+  if (ops.size() < 2 || kmax == 1) return ops;
+  std::vector<Block> blocks;
+  if (kmax > 0) {
+    blocks = grow_blocks(ops, n, std::min(kmax, n));
+  } else {
+    double best = 0.0;
+    for (int k = 2; k <= std::min(kernels::kMaxRegisterDense, n); ++k) {
+      std::vector<Block> bk = grow_blocks(ops, n, k);
+      const double c = blocks_cost(bk);
+      if (blocks.empty() || c < best - 1e-9) best = c, blocks = std::move(bk);
+    }
+    if (blocks.empty()) return ops;
+  }
+  std::vector<const Block*> live;
+  for (const Block& b : blocks)
+    if (!b.dead) live.push_back(&b);
+  std::sort(live.begin(), live.end(), [](const Block* x, const Block* y) { return x->pos < y->pos; });
+  std::vector<Op> out;
+  out.reserve(ops.size());
+  for (const Block* b : live) {
+    if (densify(*b)) {
+      out.push_back(dense_of(*b, ops, n));
+      continue;
+    }
+    std::vector<std::size_t> order = b->ops;
+    std::sort(order.begin(), order.end());
+    for (std::size_t i : order) out.push_back(ops[i]);
+  }
+  return out;
+}
+
+void add_terms(const Op& op, Op& run) {
+  auto term = [&](std::uint64_t mask, std::uint64_t values, Amp f) {
+    if (f == Amp(1.0, 0.0)) return;
+    run.terms.insert(run.terms.end(), {mask, values, op.gmask, op.gvals});
+    run.matrix.push_back(f);
+  };
+  if (op.kind == Kind::Phase) {
+    term(op.cmask, op.cvals, op.m[0]);
+  } else {
+    term(op.cmask | bit(op.t0), op.cvals, op.m[0]);
+    term(op.cmask | bit(op.t0), op.cvals | bit(op.t0), op.m[1]);
+  }
+}
+
+// Diagonal ops gathered into one DiagRun: from each diagonal op, later diagonal ops join it when
+// they commute with every non-diagonal op between (no shared qubit), within kDiagWindow ops. The
+// run takes the place of the first; it is kept when its pass costs less than its ops one by one.
+std::vector<Op> gather_diagonal_runs(const std::vector<Op>& ops, int n) {
+  const std::uint64_t all = n >= 64 ? ~std::uint64_t{0} : bit(n) - 1;
+  std::vector<bool> used(ops.size(), false);
+  std::vector<Op> out;
+  out.reserve(ops.size());
+  for (std::size_t i = 0; i < ops.size(); ++i) {
+    if (used[i]) continue;
+    if (!is_diagonal(ops[i])) {
+      out.push_back(ops[i]);
+      continue;
+    }
+    std::vector<std::size_t> members{i};
+    double cost = op_cost(ops[i]);
+    std::uint64_t blocked = 0;
+    const std::size_t last = std::min(ops.size(), i + kDiagWindow);
+    for (std::size_t j = i + 1; j < last; ++j) {
+      if (used[j]) continue;
+      const std::uint64_t q = qubit_mask(ops[j]);
+      if (is_diagonal(ops[j])) {
+        if ((q & blocked) == 0) members.push_back(j), cost += op_cost(ops[j]);
+      } else {
+        blocked |= q;
+        if ((blocked & all) == all) break;
+      }
+    }
+    if (members.size() < 2 || cost <= kDiagRunCost) {
+      out.push_back(ops[i]);
+      continue;
+    }
+    Op run;
+    run.kind = Kind::DiagRun;
+    for (std::size_t j : members) {
+      add_terms(ops[j], run);
+      used[j] = true;
+    }
+    out.push_back(std::move(run));
+  }
+  return out;
+}
+
+// Fusion (dense blocks, then diagonal runs) of every run of plain ops in `steps`, recursively.
+void fuse_steps(std::vector<Step>& steps, int n, const PlanOptions& o) {
+  std::vector<Step> out;
+  out.reserve(steps.size());
+  std::size_t i = 0;
+  while (i < steps.size()) {
+    if (!steps[i].qubits.empty()) {
+      fuse_steps(steps[i].inner, static_cast<int>(steps[i].qubits.size()), o);
+      out.push_back(std::move(steps[i++]));
+      continue;
+    }
+    std::vector<Op> ops;
+    while (i < steps.size() && steps[i].qubits.empty()) ops.push_back(std::move(steps[i++].op));
+    ops = fuse_dense(ops, n, o.max_fused_qubits);
+    if (o.diagonal_runs) ops = gather_diagonal_runs(ops, n);
+    for (Op& op : ops) out.push_back(Step{std::move(op), {}, {}, 0, {}, {}, {}});
+  }
+  steps = std::move(out);
+}
+
 std::size_t count_ops(const std::vector<Step>& steps) {
   std::size_t c = 0;
   for (const auto& s : steps) c += s.qubits.empty() ? 1 : count_ops(s.inner);
@@ -454,6 +716,16 @@ void apply_op(const Op& op, Amp* a, int n, std::uint64_t gbase, const Parallel& 
     case Kind::Swap: kernels::apply_swap(a, n, op.t0, op.t1, cs, par); return;
     case Kind::Dense: kernels::apply_dense(a, n, op.targets, op.matrix.data(), cs, par); return;
     case Kind::Sequence: kernels::apply_sequence(a, n, op.targets, op.matrix.data(), par); return;
+    case Kind::DiagRun: {
+      thread_local std::vector<kernels::PhaseTerm> active;
+      active.clear();
+      for (std::size_t t = 0; t < op.matrix.size(); ++t) {
+        const std::uint64_t* tm = op.terms.data() + 4 * t;
+        if ((gbase & tm[2]) == tm[3]) active.push_back({tm[0], tm[1], op.matrix[t]});
+      }
+      kernels::apply_phase_terms(a, n, active, par);
+      return;
+    }
   }
 }
 
@@ -521,7 +793,7 @@ void exec_steps(const std::vector<Step>& steps, Amp* a, int n, std::uint64_t gba
 }
 
 void describe_steps(const std::vector<Step>& steps, int depth, std::string& out) {
-  static const char* names[] = {"matrix1", "diagonal1", "x", "phase", "swap", "dense", "sequence"};
+  static const char* names[] = {"matrix1", "diagonal1", "x", "phase", "swap", "dense", "sequence", "diagrun"};
   for (const Step& s : steps) {
     out.append(static_cast<std::size_t>(2 * depth), ' ');
     if (s.qubits.empty()) {
@@ -579,6 +851,10 @@ Plan::Plan(const Circuit& circuit, int num_qubits, PlanOptions options) : num_qu
   std::vector<int> gmap(static_cast<std::size_t>(num_qubits));
   for (int q = 0; q < num_qubits; ++q) gmap[static_cast<std::size_t>(q)] = q;
   steps_ = schedule(ops, num_qubits, levels, 0, gmap);
+  if (options.max_fused_qubits < 0 || options.max_fused_qubits > kernels::kMaxRegisterDense)
+    throw InvalidArgument("Plan: max_fused_qubits is " + std::to_string(options.max_fused_qubits) +
+                          ", allowed 0 (cost model) or 1.." + std::to_string(kernels::kMaxRegisterDense));
+  if (options.fuse) fuse_steps(steps_, num_qubits, options);
   if (options.fuse && options.sequences) merge_sequences(steps_, options.sequence_rows);
   num_ops_ = count_ops(steps_);
 }

@@ -8,13 +8,18 @@
 //  3. (fuse) merges consecutive uncontrolled one-qubit operations on qubits 0, 1 and at most
 //     PlanOptions::sequence_rows others into one pass that keeps the touched amplitudes in registers (kernels::apply_sequence);
 //  4. groups (PlanOptions::block) operations into cache-blocked stages. A stage has a set S of at
-//     most b qubits; the state splits into tiles of 2^|S| amplitudes (the bits outside S fixed);
+//     most b qubits, grown greedily from the next operations' targets (so gates on high qubits run
+//     in cache too: the tile gathers them, which is a qubit remapping undone by the scatter); the state splits into tiles of 2^|S| amplitudes (the bits outside S fixed);
 //     each tile is copied into a buffer (or used in place when S is the low qubits 0..b-1), all the
 //     stage's operations are applied to it while it sits in cache, and it is written back. An
 //     operation joins a stage when its non-diagonal targets lie in S; its controls and diagonal
 //     qubits may lie anywhere (outside S they become a per-tile condition). Operations may move
 //     past others they commute with (disjoint qubits, or both diagonal), never otherwise. Inside a
 //     tile the same grouping repeats with smaller tiles (PlanOptions::inner_block_qubits, L1).
+//  5. inside each stage (or on the whole state when it is not tiled) fuses neighbouring gates into
+//     dense k-qubit blocks and runs of diagonal gates into one-pass phase runs, each when a cost
+//     model (per amplitude: arithmetic plus a pass over the tile) says it pays
+//     (PlanOptions::max_fused_qubits, diagonal_runs).
 // The result is the same unitary as gate-by-gate execution up to rounding (tests check 1e-12).
 #include <cstdint>
 #include <string>
@@ -39,6 +44,16 @@ struct PlanOptions {
   // (1..kernels::kMaxSequenceRows).
   bool sequences = true;
   int sequence_rows = 3;
+  // Dense fusion (with fuse): inside every stage (or the whole state when it is not tiled),
+  // neighbouring gates are grown greedily into blocks on at most k qubits (a gate's controls count
+  // as block qubits); a block becomes one dense 2^k x 2^k operation when the cost model says the
+  // dense kernel is cheaper than its gates one by one. max_fused_qubits = 0 lets the cost model
+  // pick k in 2..kernels::kMaxRegisterDense for each stage; 1..5 fixes it (1 = no dense fusion).
+  int max_fused_qubits = 0;
+  // Runs of diagonal operations (cz, cp, rz, t, mcz, ... and what blocking turned into phases),
+  // also moved past non-diagonal gates on other qubits, are applied as one pass
+  // (kernels::apply_phase_terms) when the cost model says so.
+  bool diagonal_runs = true;
 };
 
 namespace plan_detail {
@@ -46,14 +61,15 @@ namespace plan_detail {
 // One kernel call. Qubits are positions in the array the op runs on; gmask/gvals is a condition on
 // the global basis index bits that lie outside that array (the op is skipped where it fails).
 struct Op {
-  enum class Kind : std::uint8_t { Matrix1, Diagonal1, X, Phase, Swap, Dense, Sequence };
+  enum class Kind : std::uint8_t { Matrix1, Diagonal1, X, Phase, Swap, Dense, Sequence, DiagRun };
   Kind kind = Kind::Matrix1;
   int t0 = 0, t1 = 0;
   std::uint64_t cmask = 0, cvals = 0;  // controls (Phase: the basis-state mask and values)
   std::uint64_t gmask = 0, gvals = 0;
   Amp m[4] = {};                       // Matrix1: row-major 2x2; Diagonal1: m[0], m[1]; Phase: m[0]
   std::vector<int> targets;            // Dense: targets; Sequence: the qubit of each one-qubit gate
-  std::vector<Amp> matrix;             // Dense: row-major; Sequence: four entries per gate
+  std::vector<Amp> matrix;             // Dense: row-major; Sequence: four entries per gate; DiagRun: factors
+  std::vector<std::uint64_t> terms;    // DiagRun: mask, values, gmask, gvals of each factor
 };
 
 struct Step {

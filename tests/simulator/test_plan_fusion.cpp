@@ -1,0 +1,338 @@
+// Plan's dense fusion, diagonal runs and greedy cache-blocked stages (issue 11): the register
+// dense kernel and the phase-run kernel against the dense reference, and fused, blocked plans
+// against gate-by-gate execution on random circuits of every gate kind (controls on |0> and |1>,
+// dense k-qubit gates, diagonal runs, swaps, global phase), 2 to 20 qubits, serial and forced
+// 2-thread, vector and portable kernels. Tolerance 1e-12 per amplitude; fixed seeds.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <complex>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include "circuit/circuit.hpp"
+#include "circuit/error.hpp"
+#include "reference/dense_reference.hpp"
+#include "simulator/executor.hpp"
+#include "simulator/kernels.hpp"
+#include "simulator/plan.hpp"
+
+using namespace qlasim;
+
+namespace {
+
+constexpr double kTol = 1e-12;
+
+struct NamedPath {
+  const char* name;
+  Parallel parallel;
+};
+
+Parallel with_simd(Parallel p, bool simd) {
+  p.simd = simd;
+  return p;
+}
+
+std::vector<NamedPath> all_paths() {
+  return {{"serial/simd", with_simd(Parallel::serial(), true)},
+          {"serial/scalar", with_simd(Parallel::serial(), false)},
+          {"forced2/simd", with_simd(Parallel::forced(2), true)},
+          {"forced2/scalar", with_simd(Parallel::forced(2), false)}};
+}
+
+StateVector to_state(const ref::Vec& v, int n) {
+  StateVector s(n, Parallel::serial());
+  for (std::uint64_t i = 0; i < s.size(); ++i) s[i] = v(static_cast<Eigen::Index>(i));
+  return s;
+}
+
+double max_diff(const StateVector& s, const ref::Vec& v) {
+  double d = 0.0;
+  for (std::uint64_t i = 0; i < s.size(); ++i) d = std::max(d, std::abs(s[i] - v(static_cast<Eigen::Index>(i))));
+  return d;
+}
+
+double max_diff(const StateVector& a, const StateVector& b) {
+  double d = 0.0;
+  for (std::uint64_t i = 0; i < a.size(); ++i) d = std::max(d, std::abs(a[i] - b[i]));
+  return d;
+}
+
+StateVector plain_run(const Circuit& c, const ref::Vec& v, int n) {
+  StateVector s = to_state(v, n);
+  Executor(with_simd(Parallel::serial(), false)).run(c, s);
+  return s;
+}
+
+// Top-level steps of a plan (describe() indents the ops inside a stage) that are diagonal passes.
+int diagonal_passes(const std::string& text) {
+  int c = 0;
+  std::size_t at = 0;
+  while (at < text.size()) {
+    const std::size_t end = text.find('\n', at);
+    const std::string line = text.substr(at, end - at);
+    if (line.rfind("phase", 0) == 0 || line.rfind("diagonal1", 0) == 0 || line.rfind("diagrun", 0) == 0) ++c;
+    if (end == std::string::npos) break;
+    at = end + 1;
+  }
+  return c;
+}
+
+int count_of(const std::string& text, const std::string& word) {
+  int c = 0;
+  for (std::size_t p = text.find(word); p != std::string::npos; p = text.find(word, p + 1)) ++c;
+  return c;
+}
+
+// The plan's result on a random state under every path equals gate-by-gate execution.
+void expect_plan_matches(const Circuit& c, int n, const PlanOptions& o, ref::RefRng& rng, const std::string& what,
+                         const std::vector<NamedPath>& paths = all_paths()) {
+  const ref::Vec v = ref::random_state(n, rng);
+  const StateVector want = plain_run(c, v, n);
+  const Plan plan(c, n, o);
+  for (const auto& path : paths) {
+    StateVector s = to_state(v, n);
+    plan.run(s, path.parallel);
+    ASSERT_LE(max_diff(s, want), kTol) << what << " " << path.name << " block=" << o.block << "/" << o.block_qubits
+                                      << " k=" << o.max_fused_qubits << " diag=" << o.diagonal_runs << "\n"
+                                      << plan.describe();
+  }
+}
+
+PlanOptions options(bool block, int b, int k, bool diag = true) {
+  PlanOptions o;
+  o.block = block;
+  o.block_qubits = b;
+  o.max_fused_qubits = k;
+  o.diagonal_runs = diag;
+  return o;
+}
+
+// A random gate of any kind with a bias to few qubits (so blocks fill up): the reference's random
+// gates (every kind, up to 3 controls with either value, dense gates on up to 3 targets), and
+// diagonal runs (cz, cp, crz, mcz, mcp, t, rz), swaps, 2- to 4-qubit dense gates, cx ladders.
+Gate biased_gate(int n, ref::RefRng& rng) {
+  const int r = ref::random_int(rng, 0, 11);
+  const int span = std::min(n, ref::random_int(rng, 0, 1) ? 4 : n);  // often near qubits 0..3
+  auto pick = [&](std::vector<int>& qs, int count) {
+    while (static_cast<int>(qs.size()) < count) {
+      const int q = ref::random_int(rng, 0, span - 1 + (static_cast<int>(qs.size()) >= span ? n - span : 0));
+      if (std::find(qs.begin(), qs.end(), q) == qs.end()) qs.push_back(q);
+    }
+  };
+  std::vector<int> qs;
+  if (r <= 3 || n < 2) return ref::random_gate(n, rng, std::min(3, n - 1), std::min(3, n));
+  if (r <= 6) {
+    pick(qs, 2);
+    const double a = ref::random_angle(rng);
+    switch (r) {
+      case 4: return gates::cz(qs[0], qs[1]);
+      case 5: return gates::cp(a, qs[0], qs[1]);
+      default: return gates::crz(a, qs[0], qs[1]);
+    }
+  }
+  if (r == 7) {
+    pick(qs, std::min(n, ref::random_int(rng, 2, 5)));
+    const int t = qs.back();
+    qs.pop_back();
+    std::vector<Qubit> cs(qs.begin(), qs.end());
+    return ref::random_int(rng, 0, 1) ? gates::mcz(cs, t) : gates::mcp(ref::random_angle(rng), cs, t);
+  }
+  if (r == 8) {
+    pick(qs, 2);
+    return gates::swap(qs[0], qs[1]);
+  }
+  if (r == 9) {
+    pick(qs, 2);
+    return gates::cx(qs[0], qs[1]);
+  }
+  if (r == 10) {
+    pick(qs, 1);
+    return ref::random_int(rng, 0, 1) ? gates::t(qs[0]) : gates::rz(ref::random_angle(rng), qs[0]);
+  }
+  pick(qs, std::min(n, ref::random_int(rng, 2, 4)));
+  std::vector<Qubit> ts(qs.begin(), qs.end());
+  return gates::unitary(ref::random_unitary(static_cast<int>(ts.size()), rng), ts);
+}
+
+Circuit biased_circuit(int n, int count, ref::RefRng& rng) {
+  Circuit c(n);
+  for (int i = 0; i < count; ++i) c.append(biased_gate(n, rng));
+  c.add_global_phase(0.25 * ref::random_angle(rng));
+  return c;
+}
+
+Circuit brickwork(int n, int layers) {
+  Circuit c(n);
+  for (int l = 0; l < layers; ++l) {
+    for (int q = 0; q < n; ++q) c.append(gates::rx(0.1 + 0.37 * q + 0.11 * l, q));
+    for (int q = l % 2; q + 1 < n; q += 2) c.append(gates::cz(q, q + 1));
+  }
+  return c;
+}
+
+Circuit qft(int n) {
+  Circuit c(n);
+  for (int i = n - 1; i >= 0; --i) {
+    c.append(gates::h(i));
+    for (int j = i - 1; j >= 0; --j) c.append(gates::cp(std::numbers::pi / std::ldexp(1.0, i - j), j, i));
+  }
+  for (int i = 0; i < n / 2; ++i) c.append(gates::swap(i, n - 1 - i));
+  return c;
+}
+
+}  // namespace
+
+TEST(PlanKernels, RegisterDenseMatchesReferenceOnAnyTargetsAndControls) {
+  // Every k <= 5 with targets among the lane qubits 0, 1 and above, in random order, with 0 to 2
+  // controls of either value on lane and row qubits.
+  ref::RefRng rng(1101);
+  const int n = 7;
+  int checked = 0;
+  for (int k = 1; k <= kernels::kMaxRegisterDense; ++k) {
+    for (int rep = 0; rep < 24; ++rep) {
+      std::vector<int> qs(static_cast<std::size_t>(n));
+      for (int q = 0; q < n; ++q) qs[static_cast<std::size_t>(q)] = q;
+      std::shuffle(qs.begin(), qs.end(), rng);
+      if (rep % 4 == 0) std::sort(qs.begin(), qs.begin() + k);  // sorted targets too
+      std::vector<Qubit> targets(qs.begin(), qs.begin() + k);
+      std::vector<Control> controls;
+      const int c = std::min(n - k, rep % 3);
+      for (int j = 0; j < c; ++j) controls.push_back({qs[static_cast<std::size_t>(k + j)], ref::random_int(rng, 0, 1) == 1});
+      const Gate g = ref::make_gate(GateKind::Unitary, targets, controls, rng);
+      const ref::Vec v = ref::random_state(n, rng);
+      const ref::Vec want = ref::apply_gate(g, n, v);
+      const Eigen::Matrix<Amp, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rm = *g.matrix;
+      for (const auto& path : all_paths()) {
+        StateVector s = to_state(v, n);
+        kernels::apply_dense(s.data(), n, g.targets, rm.data(), kernels::ControlSet::from(g.controls), path.parallel);
+        ASSERT_LE(max_diff(s, want), kTol) << ref::describe(g) << " " << path.name;
+        ++checked;
+      }
+    }
+  }
+  EXPECT_EQ(checked, 5 * 24 * 4);
+}
+
+TEST(PlanKernels, PhaseTermsMatchOneByOne) {
+  // Terms on the low 8 bits only, on high bits only, mixed with one or several low bits, the empty
+  // mask (a global factor), on 1 to 11 qubits.
+  ref::RefRng rng(1102);
+  for (int n : {1, 2, 5, 8, 9, 11}) {
+    for (int rep = 0; rep < 6; ++rep) {
+      std::vector<kernels::PhaseTerm> terms;
+      const int count = ref::random_int(rng, 1, 30);
+      for (int t = 0; t < count; ++t) {
+        std::uint64_t mask = 0;
+        const int bits = ref::random_int(rng, 0, std::min(n, 4));
+        for (int b = 0; b < bits; ++b) mask |= std::uint64_t{1} << ref::random_int(rng, 0, n - 1);
+        const std::uint64_t values = mask & static_cast<std::uint64_t>(rng());
+        terms.push_back({mask, values, std::polar(1.0, ref::random_angle(rng))});
+      }
+      const ref::Vec v = ref::random_state(n, rng);
+      ref::Vec want = v;
+      for (Eigen::Index i = 0; i < want.size(); ++i)
+        for (const auto& t : terms)
+          if ((static_cast<std::uint64_t>(i) & t.mask) == t.values) want(i) *= t.factor;
+      for (const auto& path : all_paths()) {
+        StateVector s = to_state(v, n);
+        kernels::apply_phase_terms(s.data(), n, terms, path.parallel);
+        ASSERT_LE(max_diff(s, want), kTol) << "n=" << n << " rep " << rep << " " << path.name;
+      }
+    }
+  }
+}
+
+TEST(PlanFusion, RandomCircuitsOfEveryKindMatchGateByGate) {
+  // 2 to 12 qubits, whole-state plans and tiled ones (tiles of 5..7 qubits so that the greedy
+  // stages gather high qubits), the cost model's k and every fixed k, with and without runs.
+  ref::RefRng rng(1103);
+  for (int n : {2, 3, 4, 6, 9, 12}) {
+    for (int rep = 0; rep < 3; ++rep) {
+      const Circuit c = biased_circuit(n, 50 + 10 * rep, rng);
+      const std::string what = "n=" + std::to_string(n) + " rep " + std::to_string(rep);
+      expect_plan_matches(c, n, options(false, 15, 0), rng, what);
+      expect_plan_matches(c, n, options(true, 5 + rep, 0), rng, what);
+      for (int k = 1; k <= kernels::kMaxRegisterDense; ++k)
+        expect_plan_matches(c, n, options(n > 6, 6, k, k % 2 == 0), rng, what);
+    }
+  }
+}
+
+TEST(PlanFusion, LargeRegistersMatchGateByGate) {
+  // Few and big: 16 and 20 qubits with 15- and 12-qubit tiles (the greedy stages and tile
+  // gathers of real sizes), serial vector path and forced 2 threads with both kernel sets.
+  ref::RefRng rng(1104);
+  const std::vector<NamedPath> paths = {{"forced2/simd", with_simd(Parallel::forced(2), true)},
+                                        {"serial/scalar", with_simd(Parallel::serial(), false)}};
+  expect_plan_matches(biased_circuit(16, 120, rng), 16, options(true, 12, 0), rng, "n=16", paths);
+  expect_plan_matches(biased_circuit(20, 100, rng), 20, options(true, 15, 0), rng, "n=20", paths);
+  expect_plan_matches(qft(20), 20, options(true, 15, 0), rng, "qft n=20", paths);
+}
+
+TEST(PlanFusion, BrickworkFusesPairsAndFoldsEveryCz) {
+  // rx on every qubit then cz on alternate pairs: the cost model takes 2-qubit blocks (rx rx cz
+  // as one 4x4), and no cz is a pass of its own; two tiles per layer at most.
+  ref::RefRng rng(1105);
+  const int n = 14;
+  const int layers = 4;
+  const Circuit c = brickwork(n, layers);
+  const Plan plan(c, n, options(true, 10, 0));
+  const std::string d = plan.describe();
+  EXPECT_GE(count_of(d, "dense"), 2 * layers) << d;
+  EXPECT_EQ(diagonal_passes(d), 0) << d;
+  EXPECT_LE(plan.num_passes(), static_cast<std::size_t>(2 * layers)) << d;
+  expect_plan_matches(c, n, options(true, 10, 0), rng, "brickwork");
+  expect_plan_matches(c, n, options(true, 6, 0), rng, "brickwork");
+  expect_plan_matches(c, n, options(false, 15, 0), rng, "brickwork");
+}
+
+TEST(PlanFusion, QftDiagonalsRunInFewPasses) {
+  // The controlled phases after each H gather into one phase run (a pass each), not one per cp;
+  // the final swaps are gathered into the tiles of greedy stages.
+  ref::RefRng rng(1106);
+  const int n = 12;
+  const Circuit c = qft(n);
+  const Plan plan(c, n, options(true, 8, 0));
+  const std::string d = plan.describe();
+  EXPECT_GT(count_of(d, "diagrun"), n / 2) << d;
+  EXPECT_LT(count_of(d, "phase"), n) << d;
+  EXPECT_EQ(diagonal_passes(d), 0) << d;
+  EXPECT_LE(plan.num_passes(), 6U) << d;
+  expect_plan_matches(c, n, options(true, 8, 0), rng, "qft");
+  expect_plan_matches(c, n, options(true, 8, 0, false), rng, "qft no runs");
+  expect_plan_matches(c, n, options(false, 15, 0), rng, "qft untiled");
+}
+
+TEST(PlanFusion, GatesOnHighQubitsRunInTiles) {
+  // Gates on the top qubits only (swaps and dense gates among them): the greedy stage gathers
+  // them into one tile, so the plan is one pass.
+  ref::RefRng rng(1107);
+  const int n = 12;
+  Circuit c(n);
+  for (int rep = 0; rep < 6; ++rep) {
+    c.append(gates::swap(11, 8)).append(gates::h(10)).append(gates::cx(9, 11));
+    c.append(gates::unitary(ref::random_unitary(2, rng), {10, 8}));
+  }
+  const Plan plan(c, n, options(true, 8, 0));
+  EXPECT_EQ(plan.num_passes(), 1U) << plan.describe();
+  expect_plan_matches(c, n, options(true, 8, 0), rng, "high");
+}
+
+TEST(PlanFusion, RejectsBadFusionWidth) {
+  Circuit c(3);
+  c.append(gates::h(0));
+  for (int k : {-1, kernels::kMaxRegisterDense + 1}) {
+    PlanOptions o;
+    o.max_fused_qubits = k;
+    try {
+      Plan bad(c, 3, o);
+      ADD_FAILURE() << "max_fused_qubits " << k << " accepted";
+    } catch (const InvalidArgument& e) {
+      EXPECT_EQ(std::string(e.what()), "Plan: max_fused_qubits is " + std::to_string(k) +
+                                           ", allowed 0 (cost model) or 1.." +
+                                           std::to_string(kernels::kMaxRegisterDense));
+    }
+  }
+}
