@@ -751,6 +751,13 @@ void apply_phase_terms(Amp* a, int n, std::span<const PhaseTerm> terms, const Pa
                       std::popcount(t.mask & lomask)});
     }
   }
+  // Bits every term conditions on with the same value: blocks failing them are left alone (a run
+  // of controlled phases on one qubit touches half the state).
+  std::uint64_t common = terms.empty() ? 0 : ~std::uint64_t{0}, common_vals = 0;
+  for (const PhaseTerm& t : terms) common &= t.mask;
+  for (const PhaseTerm& t : terms) common &= ~(t.values ^ terms[0].values);
+  common_vals = terms.empty() ? 0 : terms[0].values & common;
+  const std::uint64_t chigh = common & ~lomask, chigh_vals = common_vals & ~lomask;
   const std::uint64_t blocks = std::uint64_t{1} << (n - L);
   Parallel bp = par;
   bp.threshold = par.threshold >> L;
@@ -762,6 +769,7 @@ void apply_phase_terms(Amp* a, int n, std::span<const PhaseTerm> terms, const Pa
     Amp f[256], p0[8], p1[8];
     for (std::uint64_t b = begin; b < end; ++b) {
       const std::uint64_t base = b << L;
+      if ((base & chigh) != chigh_vals) continue;
       Amp s(1.0, 0.0);
       bool bits = false;
       for (int q = 0; q < L; ++q) p0[q] = p1[q] = Amp(1.0, 0.0);
@@ -781,10 +789,12 @@ void apply_phase_terms(Amp* a, int n, std::span<const PhaseTerm> terms, const Pa
         f[0] = s;
         for (int q = 0; q < L; ++q) {
           const std::size_t w = std::size_t{1} << q;
-          for (std::size_t j = 0; j < w; ++j) {
-            f[j | w] = mul(f[j], p1[q]);
-            f[j] = mul(f[j], p0[q]);
-          }
+          Amp* __restrict upper = f + w;
+          const Amp* __restrict lower = f;
+          const Amp c1 = p1[q], c0 = p0[q];
+          for (std::size_t j = 0; j < w; ++j) upper[j] = mul(lower[j], c1);
+          if (c0 != Amp(1.0, 0.0))
+            for (std::size_t j = 0; j < w; ++j) f[j] = mul(f[j], c0);
         }
       } else if (!any_low) {
         for (std::size_t lo = 0; lo < lo_n; ++lo) f[lo] = s;

@@ -662,7 +662,17 @@ std::vector<Op> gather_diagonal_runs(const std::vector<Op>& ops, int n) {
         if ((blocked & all) == all) break;
       }
     }
-    if (members.size() < 2 || cost <= kDiagRunCost) {
+    // Blocks of the state failing a condition every member shares are skipped by the run.
+    std::uint64_t common = ~std::uint64_t{0}, vals = 0;
+    bool first_member = true;
+    for (std::size_t j : members) {
+      const Op& d = ops[j];
+      const std::uint64_t m = d.cmask, v = d.cvals;  // a Diagonal1's target takes both values
+      if (first_member) common = m, vals = v, first_member = false;
+      else common &= m & ~(v ^ vals);
+    }
+    const double run_cost = kDiagRunCost * std::ldexp(1.0, -std::popcount(common & ~std::uint64_t{255}));
+    if (members.size() < 2 || cost <= run_cost) {
       out.push_back(ops[i]);
       continue;
     }

@@ -19,6 +19,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
+#include <numbers>
 #include <random>
 #include <string>
 #include <vector>
@@ -147,14 +148,14 @@ Circuit grover(int n) {
   return c;
 }
 
-// Random circuit: 4n gates, each a one-qubit gate (h, rx, rz, t) or a two-qubit gate (cx, cz,
+// Random circuit: 4n gates (or `count`), each a one-qubit gate (h, rx, rz, t) or a two-qubit gate (cx, cz,
 // swap) on random qubits. Fixed seed.
-Circuit random_circuit(int n) {
+Circuit random_circuit(int n, int count = 0) {
   std::mt19937_64 rng(1234);
   Circuit c(n);
   std::uniform_int_distribution<int> q(0, n - 1), kind(0, 6);
   std::uniform_real_distribution<double> angle(-3.0, 3.0);
-  for (int i = 0; i < 4 * n; ++i) {
+  for (int i = 0; i < (count ? count : 4 * n); ++i) {
     const int a = q(rng);
     int b = q(rng);
     while (b == a) b = q(rng);
@@ -168,6 +169,30 @@ Circuit random_circuit(int n) {
       default: c.append(gates::swap(a, b)); break;
     }
   }
+  return c;
+}
+
+// Brickwork: `layers` layers of rx on every qubit, then cz on alternate neighbour pairs (even
+// pairs on even layers, odd pairs on odd ones).
+Circuit brickwork(int n, int layers) {
+  Circuit c(n);
+  for (int l = 0; l < layers; ++l) {
+    for (int q = 0; q < n; ++q) c.append(gates::rx(0.1 + 0.37 * q + 0.11 * l, q));
+    for (int q = l % 2; q + 1 < n; q += 2) c.append(gates::cz(q, q + 1));
+  }
+  return c;
+}
+constexpr int kBrickworkLayers = 12;
+
+// Quantum Fourier transform: H and controlled phases from the top qubit down, then the swaps that
+// reverse the qubit order (n(n+1)/2 + n/2 gates).
+Circuit qft(int n) {
+  Circuit c(n);
+  for (int i = n - 1; i >= 0; --i) {
+    c.append(gates::h(i));
+    for (int j = i - 1; j >= 0; --j) c.append(gates::cp(std::numbers::pi / std::ldexp(1.0, i - j), j, i));
+  }
+  for (int i = 0; i < n / 2; ++i) c.append(gates::swap(i, n - 1 - i));
   return c;
 }
 
@@ -188,16 +213,31 @@ PlanOptions plan_options() {
     o.inner_block_qubits = comma == std::string::npos ? 0 : std::stoi(s.substr(comma + 1));
   }
   if (std::getenv("QLASIM_BENCH_NO_SEQUENCES")) o.sequences = false;
+  // QLASIM_BENCH_FUSE_K=k fixes the dense fusion width (1 = none; default: the cost model's);
+  // QLASIM_BENCH_NO_DIAG_RUNS=1 turns the one-pass diagonal runs off.
+  if (const char* v = std::getenv("QLASIM_BENCH_FUSE_K"); v && *v) o.max_fused_qubits = std::stoi(v);
+  if (std::getenv("QLASIM_BENCH_NO_DIAG_RUNS")) o.diagonal_runs = false;
   return o;
 }
 
-void circuit_plan(benchmark::State& st, int n, int threads, Circuit c) {
+void circuit_plan(benchmark::State& st, int n, int threads, Circuit c, int layers = 0) {
   StateVector& s = state(n, threads);
   const Plan plan(c, n, plan_options());
   if (std::getenv("QLASIM_BENCH_DESCRIBE")) std::fprintf(stderr, "%s", plan.describe().c_str());
   against_probe(st, s, threads, [&] { plan.run(s, par(threads)); });
   st.counters["gates"] = static_cast<double>(c.size());
   st.counters["passes"] = static_cast<double>(plan.num_passes());
+  if (layers) st.counters["layers"] = layers;
+}
+
+// Planning time alone (no state): a random circuit of 10^5 gates (the random circuit's gate mix)
+// on n qubits.
+void plan_build(benchmark::State& st, int n, const Circuit& c) {
+  for (auto _ : st) {
+    const Plan plan(c, n, plan_options());
+    benchmark::DoNotOptimize(plan.num_passes());
+  }
+  st.counters["gates"] = static_cast<double>(c.size());
 }
 
 int env_int(const char* var, int fallback) {
@@ -269,6 +309,17 @@ void register_big(int n, int threads, bool all_targets) {
   reg("grover plan", [=](benchmark::State& st) { circuit_plan(st, n, threads, g); });
   reg_slow("random gate-by-gate", [=](benchmark::State& st) { circuit_gate_by_gate(st, n, threads, r); });
   reg("random plan", [=](benchmark::State& st) { circuit_plan(st, n, threads, r); });
+  const Circuit bw = brickwork(n, kBrickworkLayers), f = qft(n);
+  reg("brickwork plan", [=](benchmark::State& st) { circuit_plan(st, n, threads, bw, kBrickworkLayers); });
+  reg("qft plan", [=](benchmark::State& st) { circuit_plan(st, n, threads, f); });
+  if (threads == 1) {
+    const Circuit big = random_circuit(n, 100000);
+    benchmark::RegisterBenchmark(name("plan build 1e5 gates", n, threads).c_str(),
+                                 [=](benchmark::State& st) { plan_build(st, n, big); })
+        ->Unit(benchmark::kMillisecond)
+        ->Repetitions(big_reps())
+        ->Iterations(1);
+  }
 }
 
 // ---- tiny registers ----

@@ -84,6 +84,8 @@ def main(argv):
                 extra.append("%d passes" % b["passes"])
             if "gates" in b:
                 extra.append("%d gates" % b["gates"])
+            if "layers" in b:
+                extra.append("%d layers, %.2f sweeps per layer" % (b["layers"], sweeps / b["layers"]))
             if sweeps < 0.01:  # constant-time gates: a fraction of a sweep, bandwidth meaningless
                 rows.append((fig, n, threads, fmt_time(t), "%.1e" % sweeps, "-", ", ".join(extra)))
             else:
