@@ -461,6 +461,11 @@ class Interpreter {
   }
 
   void old_register(const Stmt& s) {
+    // `qreg q;` and `creg c;` (no size) declare one qubit or bit, as `qubit q;` and `bit c;` do.
+    if (!s.type.width) {
+      if (s.type.base == ast::Type::Qubit) return declare_qubits(s.name, 1, true, s.pos, s.pos);
+      return declare_variable(s, Ty{B::Bit, 1, false}, std::nullopt);
+    }
     const long long n = const_int(*s.type.width, "a register size");
     if (s.type.base == ast::Type::Qubit) return declare_qubits(s.name, n, false, s.pos, s.type.width->pos);
     Ty t{B::Bit, 0, true};

@@ -60,6 +60,17 @@ TEST(Qasm3, HeaderIsOptional) {
   EXPECT_LT(diff(ref::circuit_operator(a), op(2, {0}, {1}, X()) * op(2, {}, {0}, H())), 1e-12);
 }
 
+// `qreg q;` and `creg c;` without a size are one qubit and one bit (the 3.0 grammar makes the size
+// optional); found by the fuzzer, where an unsized qreg dereferenced a missing size.
+TEST(Qasm3, UnsizedOldStyleRegistersAreSingle) {
+  const Circuit a = qasm::parse(S + "qreg q;\nqreg r;\ncreg c;\nh q;\ncx q, r;\nmeasure r -> c;\n");
+  const Circuit b = qasm::parse(S + "qubit q;\nqubit r;\nbit c;\nh q;\ncx q, r;\nmeasure r -> c;\n");
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(a.num_qubits(), 2);
+  EXPECT_EQ(a.num_clbits(), 1);
+  EXPECT_EQ(error_of(S + "qreg q;\nh q[0];\n"), "t.qasm:3:3: 'q' is a single qubit and cannot be indexed");
+}
+
 TEST(Qasm3, IndexingRangesSetsNegativeIndicesAndAliases) {
   const Circuit c = qasm::parse(S + "qubit[6] q;\nx q[-1];\nh q[0:2];\nz q[1:2:5];\ny q[{0, 4}];\n"
                                     "let a = q[0:1] ++ q[4];\nlet b = q[5];\ns a;\ncx a[2], b;\n");

@@ -1,0 +1,2 @@
+
+qreg q_00¾relet;
