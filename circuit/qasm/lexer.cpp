@@ -9,6 +9,38 @@ bool ident_start(unsigned char c) { return std::isalpha(c) || c == '_' || c >= 0
 bool ident_char(unsigned char c) { return std::isalnum(c) || c == '_' || c >= 0x80; }
 bool digit(unsigned char c) { return std::isdigit(c) != 0; }
 
+// Length (2 to 4) of the well-formed UTF-8 sequence of a non-ASCII character at s[pos], or 0 when
+// the bytes there are not one (a stray continuation byte, an overlong or truncated sequence, a
+// surrogate, a code point above U+10FFFF).
+std::size_t utf8_length(std::string_view s, std::size_t pos) {
+  const auto at = [&](std::size_t k) { return pos + k < s.size() ? static_cast<unsigned char>(s[pos + k]) : 0U; };
+  const unsigned lead = at(0);
+  std::size_t n = 0;
+  unsigned lo = 0x80, hi = 0xBF;  // the allowed range of the second byte
+  if (lead >= 0xC2 && lead <= 0xDF) {
+    n = 2;
+  } else if (lead >= 0xE0 && lead <= 0xEF) {
+    n = 3;
+    if (lead == 0xE0) lo = 0xA0;
+    if (lead == 0xED) hi = 0x9F;
+  } else if (lead >= 0xF0 && lead <= 0xF4) {
+    n = 4;
+    if (lead == 0xF0) lo = 0x90;
+    if (lead == 0xF4) hi = 0x8F;
+  } else {
+    return 0;
+  }
+  if (at(1) < lo || at(1) > hi) return 0;
+  for (std::size_t k = 2; k < n; ++k)
+    if (at(k) < 0x80 || at(k) > 0xBF) return 0;
+  return n;
+}
+
+std::string hex_byte(unsigned char c) {
+  const char* digits = "0123456789ABCDEF";
+  return std::string("0x") + digits[c >> 4] + digits[c & 15];
+}
+
 class Lexer {
  public:
   explicit Lexer(std::string_view s) : s_(s) {
@@ -28,9 +60,13 @@ class Lexer {
         return out;
       }
       const auto c = static_cast<unsigned char>(s_[pos_]);
-      if (ident_start(c)) {
+      if (c >= 0x80 && utf8_length(s_, pos_) == 0) {
+        t.kind = Tok::Bad;
+        t.text = "invalid UTF-8 byte " + hex_byte(c) + " (OpenQASM text must be UTF-8)";
+        take();
+      } else if (ident_start(c)) {
         t.kind = Tok::Identifier;
-        while (pos_ < s_.size() && ident_char(static_cast<unsigned char>(s_[pos_]))) t.text += take();
+        identifier(t);
       } else if (digit(c) || (c == '.' && pos_ + 1 < s_.size() && digit(static_cast<unsigned char>(s_[pos_ + 1])))) {
         number(t);
       } else if (c == '"' || c == '\'') {
@@ -57,6 +93,18 @@ class Lexer {
       ++col_;  // count UTF-8 sequences as one column
     }
     return c;
+  }
+
+  // Letters, digits, '_' and whole well-formed UTF-8 characters; stops before an invalid byte,
+  // which becomes a Bad token of its own.
+  void identifier(Token& t) {
+    while (pos_ < s_.size()) {
+      const auto c = static_cast<unsigned char>(s_[pos_]);
+      if (!ident_char(c)) return;
+      const std::size_t n = c >= 0x80 ? utf8_length(s_, pos_) : 1;
+      if (n == 0) return;
+      for (std::size_t k = 0; k < n; ++k) t.text += take();
+    }
   }
 
   void skip_space_and_comments(std::vector<Token>& out) {
@@ -135,7 +183,7 @@ class Lexer {
     if (ident_start(static_cast<unsigned char>(peek()))) {
       // "2pi" or "12abc": not a number and not a name.
       t.kind = Tok::Bad;
-      while (pos_ < s_.size() && ident_char(static_cast<unsigned char>(peek()))) t.text += take();
+      identifier(t);
       t.text = "malformed number '" + t.text + "'";
     }
   }

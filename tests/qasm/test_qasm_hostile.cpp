@@ -66,6 +66,20 @@ TEST(QasmByteOrderMark, IsSkippedAtTheStart) {
   EXPECT_EQ(error_of(header2() + bom + "qreg q[1];\n").substr(0, 12), "t.qasm:3:1: ");
 }
 
+// A byte that is not part of well-formed UTF-8 is refused where it stands, in both readers, and the
+// message shows it as a number (printing it would write invalid UTF-8 to the terminal).
+TEST(QasmUtf8, InvalidBytesAreRefusedWithTheirPosition) {
+  EXPECT_EQ(error_of(header2() + "qreg q_0\xBE[1];\n"), "t.qasm:3:9: invalid UTF-8 byte 0xBE (OpenQASM text must be UTF-8)");
+  EXPECT_EQ(error_of("\nqreg q_00\xBErelet;\n"), "t.qasm:2:10: invalid UTF-8 byte 0xBE (OpenQASM text must be UTF-8)");
+  // Overlong, truncated and surrogate sequences.
+  EXPECT_EQ(error_of(header3() + "qubit \xC0\x80;\n").substr(0, 31), "t.qasm:3:7: invalid UTF-8 byte ");
+  EXPECT_EQ(error_of(header3() + "qubit a\xE2\x82;\n").substr(0, 31), "t.qasm:3:8: invalid UTF-8 byte ");
+  EXPECT_EQ(error_of(header3() + "qubit \xED\xA0\x80;\n").substr(0, 31), "t.qasm:3:7: invalid UTF-8 byte ");
+  // Well-formed characters of every length still make names.
+  const Circuit c = qasm::parse(header3() + "qubit \xC3\xA9\xE2\x82\xAC\xF0\x9D\x9B\xBC;\nx \xC3\xA9\xE2\x82\xAC\xF0\x9D\x9B\xBC;\n", "t.qasm");
+  EXPECT_EQ(c.size(), 1u);
+}
+
 TEST(QasmByteOrderMark, IsSkippedInIncludeFiles) {
   const auto dir = std::filesystem::temp_directory_path() / "qlasim_bom_include";
   std::filesystem::create_directories(dir);
