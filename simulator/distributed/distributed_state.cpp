@@ -50,6 +50,7 @@ int global_qubits_for(int n, int ranks, int max_targets) {
     throw InvalidArgument("distributed: " + std::to_string(ranks) +
                           " ranks; the state vector splits over a power of two of ranks (1, 2, 4, 8, ...)");
   const int g = std::countr_zero(static_cast<unsigned>(ranks));
+  if (g == 0) return 0;  // one rank: the whole state is local, as in one process
   const int need = std::max(1, max_targets);
   if (n - g < need) {
     const int most = n - need >= 0 ? (1 << (n - need)) : 0;

@@ -64,6 +64,7 @@ int ranks() { return comm().size(); }
 
 TEST(DistributedLayout, GlobalQubitsForRankCounts) {
   EXPECT_EQ(global_qubits_for(10, 1), 0);
+  EXPECT_EQ(global_qubits_for(0, 1), 0);  // one rank takes what one process takes
   EXPECT_EQ(global_qubits_for(10, 4), 2);
   EXPECT_THROW(global_qubits_for(10, 3), InvalidArgument);
   EXPECT_THROW(global_qubits_for(10, 6), InvalidArgument);
