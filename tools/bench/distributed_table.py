@@ -16,6 +16,7 @@ def load(path):
             continue
         name = re.sub(r"/iterations:.*", "", b["run_name"])
         med[name] = b["real_time"] / 1e3  # ms -> s
+        b = dict(b, cpu_s=b["cpu_time"] / 1e3)
         counters[name] = b
     ranks = next((int(b["ranks"]) for b in counters.values() if "ranks" in b), 1)
     threads = int(re.search(r"-t(\d+)\.json$", path).group(1)) if re.search(r"-t(\d+)\.json$", path) else 0
@@ -63,7 +64,9 @@ def main(paths):
             slice_bytes = b["slice_MiB"] * 2**20
             print(f"\n{lab}: one exchange moves {sent / 2**20:.0f} MiB per rank (half of the {slice_bytes / 2**20:.0f} MiB slice) "
                   f"in {ms(ex)} ms = {sent / ex / 1e9:.2f} GB/s; memcpy of the slice {2 * slice_bytes / mc / 1e9:.2f} GB/s "
-                  f"(read + write); the exchange costs {ex / sw:.2f} local sweeps.")
+                  f"(read + write); the exchange costs {ex / sw:.2f} local sweeps "
+                  f"({r['b'][f'Exchange/{n}']['cpu_s'] / r['b'][f'LocalSweep/{n}']['cpu_s']:.2f} in rank 0's CPU time: "
+                  f"{r['b'][f'Exchange/{n}']['cpu_s'] * 1e3:.1f} vs {r['b'][f'LocalSweep/{n}']['cpu_s'] * 1e3:.1f} ms).")
         # Strong scaling and the 1-rank overhead.
         one = next((r for r in runs if r["ranks"] == 1 and r["threads"] == 1), None)
         two = next((r for r in runs if r["ranks"] == 2), None)
