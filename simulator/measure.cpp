@@ -62,11 +62,32 @@ std::vector<std::uint64_t> sample(const StateVector& s, std::uint64_t shots, Rng
   return out;
 }
 
+std::pair<double, double> outcome_probabilities(const StateVector& s, int q, const Parallel& par) {
+  if (q < 0 || q >= s.num_qubits())
+    throw InvalidArgument("outcome_probabilities: qubit " + std::to_string(q) + " is out of range, allowed 0.." +
+                          std::to_string(s.num_qubits() - 1));
+  const Amp* a = s.data();
+  const std::uint64_t b = std::uint64_t{1} << q;
+  const auto fixed = kernels::BitPositions::from_mask(b);
+  return sum2_over(s.size() / 2, par, [=](std::uint64_t i, double& p0, double& p1) {
+    const std::uint64_t i0 = fixed.insert_zeros(i);
+    p0 += std::norm(a[i0]);
+    p1 += std::norm(a[i0 | b]);
+  });
+}
+
 bool measure(StateVector& s, int q, Rng& rng, const Parallel& par) {
   const double p1 = probability_one(s, q, par);
   const double total = norm_squared(s, par);
   const bool one = uniform01(rng) * total < p1;
-  const double kept = one ? p1 : total - p1;
+  collapse(s, q, one, one ? p1 : total - p1, par);
+  return one;
+}
+
+void collapse(StateVector& s, int q, bool one, double kept, const Parallel& par) {
+  if (q < 0 || q >= s.num_qubits())
+    throw InvalidArgument("collapse: qubit " + std::to_string(q) + " is out of range, allowed 0.." +
+                          std::to_string(s.num_qubits() - 1));
   const Amp factor = kept > 0.0 ? 1.0 / std::sqrt(kept) : 0.0;
   const std::uint64_t b = std::uint64_t{1} << q;
   const auto fixed = kernels::BitPositions::from_mask(b);
@@ -76,7 +97,21 @@ bool measure(StateVector& s, int q, Rng& rng, const Parallel& par) {
     a[i0] = one ? Amp(0.0) : a[i0] * factor;
     a[i0 | b] = one ? a[i0 | b] * factor : Amp(0.0);
   });
-  return one;
+}
+
+void collapse_to_zero(StateVector& s, int q, bool one, double kept, const Parallel& par) {
+  if (q < 0 || q >= s.num_qubits())
+    throw InvalidArgument("collapse_to_zero: qubit " + std::to_string(q) + " is out of range, allowed 0.." +
+                          std::to_string(s.num_qubits() - 1));
+  const Amp factor = kept > 0.0 ? 1.0 / std::sqrt(kept) : 0.0;
+  const std::uint64_t b = std::uint64_t{1} << q;
+  const auto fixed = kernels::BitPositions::from_mask(b);
+  Amp* a = s.data();
+  for_each_index(s.size() / 2, par, [=](std::uint64_t i) {
+    const std::uint64_t i0 = fixed.insert_zeros(i);
+    a[i0] = (one ? a[i0 | b] : a[i0]) * factor;
+    a[i0 | b] = Amp(0.0);
+  });
 }
 
 void reset(StateVector& s, int q, Rng& rng, const Parallel& par) {

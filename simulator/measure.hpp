@@ -2,6 +2,7 @@
 // Reading a state: probabilities, sampling, measure-and-collapse, reset, norm.
 #include <cstdint>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "simulator/parallel.hpp"
@@ -20,6 +21,14 @@ double probability_one(const StateVector& state, int qubit, const Parallel& par 
 // One pass over the state whatever the number of shots. Throws ResourceLimit past kMaxShots.
 inline constexpr std::uint64_t kMaxShots = std::uint64_t{1} << 30;
 std::vector<std::uint64_t> sample(const StateVector& state, std::uint64_t shots, Rng& rng);
+// The unnormalised probabilities {p0, p1} that `qubit` reads 0 and 1 (their sum is the squared
+// norm), in one pass.
+std::pair<double, double> outcome_probabilities(const StateVector& state, int qubit, const Parallel& par = {});
+// Projects `qubit` onto `outcome` and divides by sqrt(kept) (the unnormalised probability of that
+// outcome; a zero `kept` leaves the zero vector). One pass.
+void collapse(StateVector& state, int qubit, bool outcome, double kept, const Parallel& par = {});
+// collapse() followed by an X on `qubit` when `outcome` is 1 (a reset that read `outcome`), in one pass.
+void collapse_to_zero(StateVector& state, int qubit, bool outcome, double kept, const Parallel& par = {});
 // Measures `qubit`, collapses and renormalises the state, returns the outcome.
 bool measure(StateVector& state, int qubit, Rng& rng, const Parallel& par = {});
 // Measures `qubit` and flips it to |0> if it read 1.

@@ -2,6 +2,7 @@
 // The one place OpenMP lives. Kernels call for_each_index / sum_over with a Parallel policy;
 // below the threshold no thread team is started at all.
 #include <cstdint>
+#include <utility>
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -10,7 +11,9 @@
 namespace qlasim {
 
 struct Parallel {
-  // Loops over fewer indices than this run serially on the calling thread.
+  // Loops over fewer indices than this run serially on the calling thread; a team gets one thread
+  // per threshold / 2 indices at most (thread count from the work, never more than OpenMP's).
+  // Measured break-even on this machine: docs/performance.md ("The OpenMP threshold").
   static constexpr std::uint64_t kDefaultThreshold = std::uint64_t{1} << 14;
   std::uint64_t threshold = kDefaultThreshold;
   // Thread count for parallel loops; 0 = the OpenMP default (OMP_NUM_THREADS or all cores).
@@ -30,8 +33,19 @@ int parallel_threads(const Parallel& p) noexcept;
 // Whether this build has OpenMP.
 bool have_openmp() noexcept;
 
+// The OpenMP wait policy of this process as libgomp read it at start-up: "passive" (idle threads
+// sleep), "active" (they spin) or "default" (libgomp's short spin, then sleep), with where it came
+// from. qlasim's main sets OMP_WAIT_POLICY=passive when the user has not chosen (tools/qlasim.cpp).
+struct WaitPolicy {
+  const char* policy;
+  const char* source;  // "set by qlasim", "environment" or "libgomp default"
+};
+WaitPolicy wait_policy() noexcept;
+
 namespace detail {
 int team_size(const Parallel& p) noexcept;
+// Threads for a loop of `count` indices: at most one per threshold / 2 indices.
+int team_size(const Parallel& p, std::uint64_t count) noexcept;
 }
 
 // body(i) for i in [0, count), statically scheduled across threads when count is large enough.
@@ -41,7 +55,7 @@ inline void for_each_index(std::uint64_t count, const Parallel& p, Body&& body) 
     for (std::uint64_t i = 0; i < count; ++i) body(i);
     return;
   }
-  const int threads = detail::team_size(p);
+  const int threads = detail::team_size(p, count);
 #pragma omp parallel for schedule(static) num_threads(threads)
   for (std::uint64_t i = 0; i < count; ++i) body(i);
 }
@@ -54,7 +68,7 @@ inline void for_each_chunk(std::uint64_t count, const Parallel& p, Body&& body) 
     body(std::uint64_t{0}, count);
     return;
   }
-  const int threads = detail::team_size(p);
+  const int threads = detail::team_size(p, count);
 #pragma omp parallel num_threads(threads)
   {
 #ifdef _OPENMP
@@ -76,7 +90,7 @@ inline void for_each_chunk_aligned(std::uint64_t count, std::uint64_t align, con
     body(std::uint64_t{0}, count);
     return;
   }
-  const int threads = detail::team_size(p);
+  const int threads = detail::team_size(p, count);
 #pragma omp parallel num_threads(threads)
   {
 #ifdef _OPENMP
@@ -100,10 +114,24 @@ inline double sum_over(std::uint64_t count, const Parallel& p, Term&& term) {
     for (std::uint64_t i = 0; i < count; ++i) total += term(i);
     return total;
   }
-  const int threads = detail::team_size(p);
+  const int threads = detail::team_size(p, count);
 #pragma omp parallel for schedule(static) num_threads(threads) reduction(+ : total)
   for (std::uint64_t i = 0; i < count; ++i) total += term(i);
   return total;
+}
+
+// Two sums at once: term(i, a, b) adds to a and b. Same scheduling rule as sum_over.
+template <class Term>
+inline std::pair<double, double> sum2_over(std::uint64_t count, const Parallel& p, Term&& term) {
+  double a = 0.0, b = 0.0;
+  if (!p.runs_parallel(count)) {
+    for (std::uint64_t i = 0; i < count; ++i) term(i, a, b);
+    return {a, b};
+  }
+  const int threads = detail::team_size(p, count);
+#pragma omp parallel for schedule(static) num_threads(threads) reduction(+ : a, b)
+  for (std::uint64_t i = 0; i < count; ++i) term(i, a, b);
+  return {a, b};
 }
 
 }  // namespace qlasim

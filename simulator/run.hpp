@@ -1,8 +1,24 @@
 #pragma once
 // Running a whole circuit the way `qlasim run` does, for every front end (the CLI, the Python
-// module): the unitary body is simulated once, final measurements are sampled from that state in
-// one pass, and circuits with mid-circuit measurement, reset or `if` are run shot by shot.
+// module).
+//
+//  1. Deferral: measures and resets that no later operation depends on (no later gate, measure
+//     or condition on that qubit, no later condition reading or measure writing that bit) move to
+//     the end, in their order. Interleaved `h q[i]; measure q[i]` is then sampled once.
+//  2. The trailing measures and resets are classical post-processing of one basis index drawn
+//     from the state (a reset clears the bit), so a circuit without mid-circuit operations is
+//     simulated once and sampled in one pass whatever the number of shots.
+//  3. The rest is cut at its non-unitary operations (measure, reset, conditioned gates); every
+//     unitary segment is planned once (simulator/plan.hpp: fused, cache-blocked) and reused by
+//     every shot and branch. ExecutionOptions::fusion = false runs the segments gate by gate.
+//  4. Dynamic circuits branch: all shots run the prefix once. At a measure or reset whose outcome
+//     is certain (one outcome has probability >= 1 - 1e-12) the state collapses once and all shots
+//     go on together. Otherwise the branch's shot count splits binomially between the outcomes;
+//     the state is copied only when both keep shots. Branches run depth first; when a copy would
+//     pass the memory budget, the branch's shots go on one by one from there (one scratch state).
+//     The counts have exactly the distribution of shot-by-shot runs and reproduce with the seed.
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -12,6 +28,7 @@
 #include "circuit/circuit.hpp"
 #include "simulator/classical.hpp"
 #include "simulator/executor.hpp"
+#include "simulator/plan.hpp"
 #include "simulator/random.hpp"
 #include "simulator/state_vector.hpp"
 
@@ -26,25 +43,106 @@ struct FinalMeasureSplit {
 };
 FinalMeasureSplit split_final_measurements(const Circuit& circuit);
 // True if an op before the final measurements measures, resets or is conditioned: such a circuit
-// has no single final state and runs shot by shot.
+// has no single final state (before deferral), and `run` samples it with 1024 shots by default.
 bool is_dynamic(const Circuit& circuit);
+
+// Step 1 above: the same circuit with every deferrable measure and reset moved to the end (their
+// relative order kept; barriers stay). `moved` (if given) receives how many ops changed place.
+Circuit defer_measurements(const Circuit& circuit, std::size_t* moved = nullptr);
+
+// An outcome is certain when the other one has probability at most this.
+inline constexpr double kCertainOutcome = 1e-12;
+
+struct ExecutionOptions {
+  bool fusion = true;              // unitary segments through Plan; false: gate by gate (Executor)
+  bool defer_measurements = true;  // step 1
+  bool branch = true;              // step 4; false: shot by shot from the first non-unitary op
+  // Memory for live branch states (the first one included); 0 = default_branch_memory(). At least
+  // two states are always allowed (a branch and the scratch copy of shot-by-shot runs).
+  std::uint64_t branch_memory_bytes = 0;
+  Parallel parallel = {};
+  PlanOptions plan = {};
+};
+
+// Half of the memory available now (MemAvailable), 1 GiB if unknown.
+std::uint64_t default_branch_memory() noexcept;
+
+// What a run did (`qlasim run --json` reports it as "execution").
+struct ExecutionStats {
+  std::string method;              // "single pass", "branching" or "shot by shot"
+  bool fusion = true;
+  std::size_t segments = 0;        // unitary segments (each planned once)
+  std::size_t deferred = 0;        // measures and resets moved to the end
+  std::uint64_t branches = 0;      // state copies made to split shots between outcomes
+  std::uint64_t certain = 0;       // measures and resets with a certain outcome (no split)
+  std::uint64_t shot_by_shot = 0;  // shots run one at a time (budget exhausted, or branch = false)
+  std::uint64_t max_live_states = 0;
+  std::uint64_t budget_states = 0;  // live states the memory budget allows
+};
+
+// A circuit body (measures, resets and conditioned gates between unitary segments) prepared for
+// repeated execution: the segments are planned once, here.
+class SegmentedCircuit {
+ public:
+  // Throws InvalidArgument if num_qubits is below the circuit's qubit count.
+  SegmentedCircuit(const Circuit& body, int num_qubits, ExecutionOptions options = {});
+
+  int num_qubits() const noexcept { return num_qubits_; }
+  int num_clbits() const noexcept { return num_clbits_; }
+  std::size_t num_segments() const noexcept { return segments_.size(); }
+  const ExecutionOptions& options() const noexcept { return options_; }
+
+  // One shot on `state` (of num_qubits() qubits); clbits are set to the circuit's bit count, all
+  // 0 at the start. An uncertain outcome takes one draw, outcome 1 when uniform01 < p1.
+  void run_shot(StateVector& state, Rng& rng, std::vector<std::uint8_t>& clbits, ExecutionStats* stats = nullptr,
+                const CancelCheck& cancel = {}) const;
+
+  // `shots` shots from `start`, branching (step 4). leaf(state, clbits, k) is called once per
+  // finished branch, k of the shots ending there (the shot counts of all leaves sum to `shots`).
+  using Leaf = std::function<void(const StateVector&, const std::vector<std::uint8_t>&, std::uint64_t)>;
+  void run_shots(StateVector start, std::uint64_t shots, Rng& rng, const Leaf& leaf, ExecutionStats& stats,
+                 const CancelCheck& cancel = {}) const;
+
+ private:
+  struct Step {
+    bool segment = false;
+    std::size_t index = 0;  // into segments_ or ops_
+  };
+  struct Branch;
+  struct Context;
+  void run_branch(Branch& branch, Context& ctx) const;
+  void run_segment(std::size_t index, StateVector& state) const;
+  void shot_by_shot(Branch& branch, Context& ctx) const;
+
+  int num_qubits_ = 0;
+  int num_clbits_ = 0;
+  ExecutionOptions options_;
+  std::vector<Step> steps_;
+  std::vector<Circuit> segments_;
+  std::vector<std::optional<Plan>> plans_;  // with fusion
+  std::vector<Gate> ops_;
+};
 
 struct CircuitRun {
   int num_qubits = 0;
   int num_clbits = 0;
-  bool dynamic = false;               // shot by shot (mid-circuit measure, reset or if)
+  bool dynamic = false;               // mid-circuit measure, reset or if (before deferral)
   bool measures = false;              // counts are keyed by clbits c[m-1]..c[0], else by qubits
   bool has_final_measures = false;
   std::optional<StateVector> state;   // the state before the final measurements (not for dynamic circuits)
   std::uint64_t shots = 0;
   std::map<std::string, std::uint64_t> counts;
+  ExecutionStats execution;
 };
 
 // Shots for a dynamic circuit when none are asked for.
 inline constexpr std::uint64_t kDefaultDynamicShots = 1024;
 
 // Simulates `circuit`; with shots > 0 samples that many outcomes (a dynamic circuit with shots == 0
-// gets kDefaultDynamicShots). Throws Cancelled if `cancel` returns true.
+// gets kDefaultDynamicShots). Throws Cancelled if `cancel` returns true (asked between segments,
+// operations and shots).
 CircuitRun run_circuit(const Circuit& circuit, std::uint64_t shots, Rng& rng, const CancelCheck& cancel = {});
+CircuitRun run_circuit(const Circuit& circuit, std::uint64_t shots, Rng& rng, const CancelCheck& cancel,
+                       const ExecutionOptions& options);
 
 }  // namespace qlasim

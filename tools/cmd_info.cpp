@@ -31,7 +31,10 @@ void add_info_command(CLI::App& app) {
     std::cout << "openmp: " << (have_openmp() ? "yes" : "no") << '\n';
     std::cout << "threads: " << parallel_threads(Parallel{}) << " (hardware " << std::thread::hardware_concurrency()
               << ")\n";
-    std::cout << "parallel threshold: " << Parallel::kDefaultThreshold << " amplitudes\n";
+    std::cout << "parallel threshold: " << Parallel::kDefaultThreshold
+              << " indices per loop (one thread per " << Parallel::kDefaultThreshold / 2 << ")\n";
+    const WaitPolicy wait = wait_policy();
+    std::cout << "wait policy: " << wait.policy << " (" << wait.source << ")\n";
     std::cout << "compiled for: " << compiled_simd() << '\n';
     __builtin_cpu_init();
     std::cout << "cpu supports:";

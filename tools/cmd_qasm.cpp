@@ -43,6 +43,7 @@ struct RunOptions {
   qasm::Limits limits;
   std::vector<std::string> params;  // --param name=value (OpenQASM 3 inputs)
   NoiseRunOptions noise;  // --noise, --method (tools/cmd_noise.cpp)
+  ExecutionOptions exec;  // --no-fusion, --shot-by-shot, --branch-memory-mib
 };
 
 // --param name=value, repeatable: values of the program's `input` declarations.
@@ -170,7 +171,7 @@ void run_command(const RunOptions& o) {
       run_noise_command(c, o.noise, (dynamic && o.shots == 0) ? kDefaultDynamicShots : o.shots, o.statevector, o.json,
                         o.threshold, rng))
     return;
-  const CircuitRun r = run_circuit(c, o.shots, rng);
+  const CircuitRun r = run_circuit(c, o.shots, rng, {}, o.exec);
   const std::optional<StateVector>& state = r.state;
   const std::uint64_t shots = r.shots;
   const std::map<std::string, std::uint64_t>& counts = r.counts;
@@ -183,6 +184,12 @@ void run_command(const RunOptions& o) {
     j["num_qubits"] = n;
     j["num_clbits"] = c.num_clbits();
     if (!o.noise.model.empty()) j["method"] = "statevector";  // a noise model that does nothing here
+    const ExecutionStats& x = r.execution;
+    j["branches"] = x.branches;
+    j["execution"] = {{"method", x.method},         {"fusion", x.fusion},
+                      {"segments", x.segments},     {"deferred", x.deferred},
+                      {"branches", x.branches},     {"certain_outcomes", x.certain},
+                      {"shot_by_shot", x.shot_by_shot}, {"max_live_states", x.max_live_states}};
     if (state) {
       if (list_all) {
         std::vector<double> probs = probabilities(*state);
@@ -291,11 +298,29 @@ void add_qasm_commands(CLI::App& app) {
   add_limit_options(run, opts->limits);
   run->add_option("--param", opts->params, "Value of an OpenQASM 3 'input' declaration: NAME=VALUE (repeatable)");
   add_noise_options(run, opts->noise);
+  run->add_flag_function(
+      "--no-fusion", [opts](std::int64_t) { opts->exec.fusion = false; },
+      "Run the unitary segments gate by gate instead of through fused, cache-blocked plans (for comparison)");
+  run->add_flag_function(
+      "--shot-by-shot",
+      [opts](std::int64_t) {
+        opts->exec.branch = false;
+        opts->exec.defer_measurements = false;
+      },
+      "Run a dynamic circuit one shot at a time from its first mid-circuit operation: no deferral of "
+      "measurements, no branching (for comparison)");
+  run->add_option_function<std::uint64_t>(
+         "--branch-memory-mib", [opts](std::uint64_t mib) { opts->exec.branch_memory_bytes = mib << 20; },
+         "Memory for the states of live branches of a dynamic circuit, in MiB (default: half the available "
+         "memory); beyond it shots run one by one")
+      ->check(CLI::Range(std::uint64_t{1}, std::uint64_t{1} << 30));
   run->footer(
       "Bitstrings are written q[n-1]..q[0] (qubit 0 is the least significant bit of a basis index).\n"
-      "Probabilities are those of the state just before the final measurements. Mid-circuit measure,\n"
-      "reset and if are sampled per shot (1024 shots unless --shots is given), and so are OpenQASM 3\n"
-      "programs with run-time classical control (interpreted once per shot).");
+      "Probabilities are those of the state just before the final measurements. Measures and resets\n"
+      "that nothing later depends on are moved to the end. A circuit with mid-circuit measure, reset or\n"
+      "if is sampled with 1024 shots unless --shots is given: the shots branch at uncertain outcomes\n"
+      "(one run of each branch; --json reports branches) and share certain ones. OpenQASM 3 programs\n"
+      "with run-time classical control are interpreted once per shot.");
   run->callback([opts, seed] {
     opts->seed_given = seed->count() > 0;
     run_command(*opts);

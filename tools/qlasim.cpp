@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <cstdlib>
 #include <exception>
 #include <iostream>
 
@@ -55,6 +56,16 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Idle OpenMP threads must not burn a core: libgomp spins by default, and on a busy machine a
+  // spinning team made runs 40 times slower than one thread. libgomp reads OMP_WAIT_POLICY only
+  // when it is loaded, before main, so when the user has not chosen a policy (OMP_WAIT_POLICY or
+  // GOMP_SPINCOUNT) we set it to passive and start this program again, once. If that exec fails
+  // we simply go on with libgomp's default. `qlasim info` shows the policy in force.
+  if (std::getenv("OMP_WAIT_POLICY") == nullptr && std::getenv("GOMP_SPINCOUNT") == nullptr) {
+    setenv("OMP_WAIT_POLICY", "passive", 1);
+    setenv("QLASIM_SET_WAIT_POLICY", "1", 1);
+    execv("/proc/self/exe", argv);
+  }
   // Everything written to std::cout goes through a checked buffer: a failed write (a full disk,
   // /dev/full, a closed descriptor) is an error with exit code 1, never a silent loss.
   qlasim::CheckedFdBuf out(STDOUT_FILENO);

@@ -8,7 +8,14 @@
 Qubit 0 is the least significant bit of a basis index, as in `qlasim run`. The learner and the
 register compiler are in qlasim.qla. See docs/python.md.
 """
-from ._core import (  # noqa: F401
+import os as _os
+
+# Idle OpenMP threads sleep instead of spinning (libgomp reads this once, when the extension loads
+# it just below); a user's own OMP_WAIT_POLICY or GOMP_SPINCOUNT is kept. As `qlasim run` does.
+if "OMP_WAIT_POLICY" not in _os.environ and "GOMP_SPINCOUNT" not in _os.environ:
+    _os.environ["OMP_WAIT_POLICY"] = "passive"
+
+from ._core import (  # noqa: F401,E402
     Circuit,
     Gate,
     ParseError,

@@ -12,10 +12,13 @@ import qlasim
 
 
 def layers(n, count):
+    """H on every qubit, then cz on neighbour pairs: layers that fusion cannot merge away."""
     c = qlasim.Circuit(n)
     for _ in range(count):
         for q in range(n):
             c.h(q)
+        for q in range(0, n - 1, 2):
+            c.cz(q, q + 1)
     return c
 
 
@@ -66,9 +69,11 @@ def test_ctrl_c_interrupts_simulate_and_learn():
         import os, signal, threading, time
         import qlasim
         c = qlasim.Circuit(22)
-        for _ in range(400):
+        for _ in range(2000):  # h and cz layers: fusion cannot merge them away
             for q in range(22):
                 c.h(q)
+            for q in range(0, 21, 2):
+                c.cz(q, q + 1)
         def interrupt():
             time.sleep(0.5)
             os.kill(os.getpid(), signal.SIGINT)

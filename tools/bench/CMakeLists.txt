@@ -8,3 +8,6 @@ target_link_libraries(bench_run_call PRIVATE qlasim::options qlasim::simulator b
 # The noise targets (issue 13): tools/bench/noise runs it.
 add_executable(bench_noise bench_noise.cpp)
 target_link_libraries(bench_noise PRIVATE qlasim::options qlasim::noise qlasim::qla benchmark::benchmark)
+# The OpenMP threshold (issue 11): tools/bench/threshold runs it.
+add_executable(bench_threads bench_threads.cpp)
+target_link_libraries(bench_threads PRIVATE qlasim::options qlasim::simulator benchmark::benchmark OpenMP::OpenMP_CXX)
