@@ -207,6 +207,14 @@ void SegmentedCircuit::run_branch(Branch& b, Context& ctx) const {
     if (!options_.branch && b.shots > 1) return shot_by_shot(b, ctx);
     for (; b.sub < g.targets.size(); ++b.sub) {
       const Qubit q = g.targets[b.sub];
+      // An ancilla returned exactly to |0> (kernels move and scale amplitudes, so its |1> half is
+      // exact zeros): outcome 0 for every shot, and the projection would change nothing. Half a
+      // read of the vector, no write.
+      if (probability_one(b.state, q, par) == 0.0) {
+        ++ctx.stats.certain;
+        if (g.kind == GateKind::Measure) b.clbits[static_cast<std::size_t>(g.clbits[b.sub])] = 0;
+        continue;
+      }
       const auto [p0, p1] = outcome_probabilities(b.state, q, par);
       const double total = p0 + p1;
       if (!(total > 0.0)) throw InvalidArgument("run: the state has zero norm at '" + g.name() + "'");
@@ -360,12 +368,13 @@ CircuitRun run_circuit(const Circuit& c, std::uint64_t shots, Rng& rng, const Ca
   }
   body.add_global_phase(work.global_phase());
 
-  const SegmentedCircuit sc(body, c.num_qubits(), options);
-  r.execution.segments = sc.num_segments();
   const int n = c.num_qubits();
+  StateVector st(n, options.parallel);  // first: a register too big is refused before any planning
+  const SegmentedCircuit sc(body, n, options);
+  r.execution.segments = sc.num_segments();
   std::vector<std::uint8_t> bits;
-  auto leaf = [&](const StateVector& st, const std::vector<std::uint8_t>& clbits, std::uint64_t k) {
-    const std::vector<std::uint64_t> draws = sample(st, k, rng);
+  auto leaf = [&](const StateVector& state, const std::vector<std::uint8_t>& clbits, std::uint64_t k) {
+    const std::vector<std::uint64_t> draws = sample(state, k, rng);
     for (std::uint64_t idx : draws) {
       bits = clbits;
       for (const TailOp& t : tail) {
@@ -381,7 +390,6 @@ CircuitRun run_circuit(const Circuit& c, std::uint64_t shots, Rng& rng, const Ca
 
   if (!body_dynamic) {
     r.execution.method = "single pass";
-    StateVector st(n, options.parallel);
     std::vector<std::uint8_t> clbits;
     sc.run_shot(st, rng, clbits, &r.execution, cancel);  // unitary: draws nothing
     r.execution.max_live_states = 1;
@@ -390,7 +398,7 @@ CircuitRun run_circuit(const Circuit& c, std::uint64_t shots, Rng& rng, const Ca
     return r;
   }
   r.execution.method = options.branch ? "branching" : "shot by shot";
-  sc.run_shots(StateVector(n, options.parallel), r.shots, rng, leaf, r.execution, cancel);
+  sc.run_shots(std::move(st), r.shots, rng, leaf, r.execution, cancel);
   if (options.branch && r.execution.shot_by_shot == r.shots && r.shots > 1) r.execution.method = "shot by shot";
   return r;
 }

@@ -86,7 +86,7 @@ void bind_simulator(py::module_& m) {
   py::class_<SimResult>(m, "Result", "What simulate() returns; the fields of `qlasim run --json`.")
       .def_readonly("num_qubits", &SimResult::num_qubits)
       .def_readonly("num_clbits", &SimResult::num_clbits)
-      .def_readonly("dynamic", &SimResult::dynamic, "True if the circuit ran shot by shot (mid-circuit measure, reset, if)")
+      .def_readonly("dynamic", &SimResult::dynamic, "True if the circuit has mid-circuit measure, reset or if (sampled with shots, no state)")
       .def_property_readonly("state", [](const SimResult& r) -> py::object {
         return r.state ? py::cast(r.state) : py::none();
       }, "The state before the final measurements (None for a dynamic circuit)")
@@ -128,7 +128,8 @@ void bind_simulator(py::module_& m) {
   }, py::arg("circuit"), py::arg("shots") = py::none(), py::arg("seed") = py::none(),
      "Simulates a circuit as `qlasim run` does. Without shots: the state before the final measurements and its\n"
      "probabilities. With shots: counts too (final measurements sampled in one pass). A circuit with mid-circuit\n"
-     "measure, reset or if runs shot by shot (1024 shots if none are given) and has no state. The same seed\n"
+     "measure, reset or if gets 1024 shots if none are given, branches its shots at uncertain outcomes and has\n"
+     "no state. The same seed\n"
      "gives the same counts as `qlasim run --seed`. Long runs release the GIL and stop on Ctrl-C.");
 }
 
