@@ -180,7 +180,7 @@ TEST(QasmCli, ParamsBindInputs) {
 TEST(QasmCli, WideCircuitsConvertAndOnlySimulationIsBounded) {
   std::string text = "OPENQASM 2.0;\ninclude \"qelib1.inc\";\nqreg q[100];\n";
   for (int i = 0; i < 100; ++i) text += "h q[" + std::to_string(i) + "];\n";
-  const std::string f = write("wide.qasm", text);
+  const std::string f = write("wide100.qasm", text);
   const Result c = qlasim("convert '" + f + "' --to qasm3");
   ASSERT_EQ(c.status, 0) << c.out;
   EXPECT_NE(c.out.find("qubit[100] q;"), std::string::npos);
