@@ -24,6 +24,7 @@
 #include "simulator/program_runner.hpp"
 #include "simulator/state_vector.hpp"
 #include "tools/commands.hpp"
+#include "tools/mpi_hooks.hpp"
 #include "tools/noise_cli.hpp"
 
 namespace qlasim::cli {
@@ -171,7 +172,10 @@ void run_command(const RunOptions& o) {
       run_noise_command(c, o.noise, (dynamic && o.shots == 0) ? kDefaultDynamicShots : o.shots, o.statevector, o.json,
                         o.threshold, rng))
     return;
-  const CircuitRun r = run_circuit(c, o.shots, rng, {}, o.exec);
+  // Split over the ranks under mpirun; in one process the executor of simulator/run.hpp with this
+  // command's --no-fusion / --shot-by-shot / --branch-memory-mib.
+  const CircuitRun r = mpi_hooks().run_circuit ? cli_run_circuit(c, o.shots, rng) : run_circuit(c, o.shots, rng, {}, o.exec);
+  if (!is_output_rank()) return;
   const std::optional<StateVector>& state = r.state;
   const std::uint64_t shots = r.shots;
   const std::map<std::string, std::uint64_t>& counts = r.counts;

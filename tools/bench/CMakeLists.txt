@@ -11,3 +11,8 @@ target_link_libraries(bench_noise PRIVATE qlasim::options qlasim::noise qlasim::
 # The OpenMP threshold (issue 11): tools/bench/threshold runs it.
 add_executable(bench_threads bench_threads.cpp)
 target_link_libraries(bench_threads PRIVATE qlasim::options qlasim::simulator benchmark::benchmark OpenMP::OpenMP_CXX)
+# The distributed state vector under mpirun (docs/distributed.md): tools/bench/distributed runs it.
+if(QLASIM_MPI)
+  add_executable(bench_distributed bench_distributed.cpp)
+  target_link_libraries(bench_distributed PRIVATE qlasim::options qlasim::distributed benchmark::benchmark)
+endif()
