@@ -174,7 +174,8 @@ void run_command(const RunOptions& o) {
     return;
   // Split over the ranks under mpirun; in one process the executor of simulator/run.hpp with this
   // command's --no-fusion / --shot-by-shot / --branch-memory-mib.
-  const CircuitRun r = mpi_hooks().run_circuit ? cli_run_circuit(c, o.shots, rng) : run_circuit(c, o.shots, rng, {}, o.exec);
+  const CircuitRun r =
+      mpi_hooks().run_circuit ? cli_run_circuit(c, o.shots, rng) : run_circuit(c, o.shots, rng, {}, o.exec);
   if (!is_output_rank()) return;
   const std::optional<StateVector>& state = r.state;
   const std::uint64_t shots = r.shots;
