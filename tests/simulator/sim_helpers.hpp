@@ -3,6 +3,7 @@
 // kernel test runs under.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <span>
 #include <string>
 #include <vector>
@@ -16,6 +17,16 @@ namespace qlasim::test_support {
 // Every kernel comparison uses this absolute tolerance on each amplitude (states have norm 1, so
 // this is about 10^4 ulps of the largest amplitude: rounding only, never a wrong entry).
 inline constexpr double kTol = 1e-12;
+
+// The largest register of the exhaustive placement sweeps (every ordered target tuple and every
+// control set on 1..N qubits): 6, or 5 when QLASIM_TEST_QUICK=1. tools/sanitize sets it: under
+// AddressSanitizer the sweeps run 5-10 times slower, and the 6-qubit registers are about nine
+// tenths of their work; at 5 qubits every kernel branch (targets inside and above the vector
+// width, controls on both sides of the target) is still reached. See docs/hardening.md.
+inline int placement_max_qubits() {
+  const char* quick = std::getenv("QLASIM_TEST_QUICK");
+  return quick != nullptr && std::string(quick) == "1" ? 5 : 6;
+}
 
 struct Path {
   const char* name;

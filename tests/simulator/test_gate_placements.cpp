@@ -21,7 +21,7 @@ using qlasim::test_support::to_vec;
 
 namespace {
 
-constexpr int kMaxPlacementQubits = 6;
+const int kMaxPlacementQubits = qlasim::test_support::placement_max_qubits();
 
 struct Tally {
   std::size_t checked = 0;

@@ -21,7 +21,7 @@ using qlasim::test_support::to_vec;
 
 namespace {
 
-constexpr int kMaxN = 6;
+const int kMaxN = qlasim::test_support::placement_max_qubits();
 using KernelCall = std::function<void(Amp* amps, int n, const Parallel& par)>;
 
 struct Tally {
