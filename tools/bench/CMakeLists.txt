@@ -8,6 +8,9 @@ target_link_libraries(bench_run_call PRIVATE qlasim::options qlasim::simulator b
 # The noise targets (issue 13): tools/bench/noise runs it.
 add_executable(bench_noise bench_noise.cpp)
 target_link_libraries(bench_noise PRIVATE qlasim::options qlasim::noise qlasim::qla benchmark::benchmark)
+# The OpenMP threshold (issue 11): tools/bench/threshold runs it.
+add_executable(bench_threads bench_threads.cpp)
+target_link_libraries(bench_threads PRIVATE qlasim::options qlasim::simulator benchmark::benchmark OpenMP::OpenMP_CXX)
 # The distributed state vector under mpirun (docs/distributed.md): tools/bench/distributed runs it.
 if(QLASIM_MPI)
   add_executable(bench_distributed bench_distributed.cpp)
