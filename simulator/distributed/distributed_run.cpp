@@ -14,84 +14,108 @@ bool is_dynamic_op(const Gate& g) { return g.kind == GateKind::Measure || g.kind
 
 }  // namespace
 
+namespace {
+
+// As simulator/run.cpp: the trailing unconditioned measures and barriers (has_final_measures), and
+// the trailing measures, resets and barriers applied to sampled indices (the classical tail).
+std::size_t trailing(const Circuit& c, bool resets) {
+  std::size_t end = c.size();
+  while (end > 0) {
+    const Gate& g = c.ops()[end - 1];
+    if (g.condition) break;
+    if (g.kind != GateKind::Measure && g.kind != GateKind::Barrier && !(resets && g.kind == GateKind::Reset)) break;
+    --end;
+  }
+  return end;
+}
+
+struct TailOp {
+  bool reset = false;
+  Qubit qubit = 0;
+  int clbit = 0;
+};
+
+}  // namespace
+
 DistributedRun run_circuit_distributed(const Comm& comm, const Circuit& c, std::uint64_t shots, Rng& rng,
                                        const DistributedOptions& opt, bool gather_state, const CancelCheck& cancel) {
   const int n = c.num_qubits();
-  const int max_targets = max_local_targets(c);
   DistributedRun out;
-  out.global_qubits = global_qubits_for(n, comm.size(), max_targets);
-  const FinalMeasureSplit s = split_final_measurements(c);
   CircuitRun& r = out.run;
+  // The single-process executor's steps (simulator/run.hpp): deferral, then the classical tail.
+  std::size_t moved = 0;
+  const Circuit work = defer_measurements(c, &moved);
+  const std::size_t tail_start = trailing(work, true);
+  Circuit body(work.num_qubits(), work.num_clbits());
+  std::vector<TailOp> tail;
+  bool body_dynamic = false;
+  for (std::size_t i = 0; i < work.size(); ++i) {
+    const Gate& g = work.ops()[i];
+    if (i < tail_start) {
+      body.append(g);
+      body_dynamic = body_dynamic || is_dynamic_op(g);
+    } else if (g.kind == GateKind::Measure) {
+      for (std::size_t k = 0; k < g.targets.size(); ++k) tail.push_back({false, g.targets[k], g.clbits[k]});
+    } else if (g.kind == GateKind::Reset) {
+      for (Qubit q : g.targets) tail.push_back({true, q, 0});
+    }
+  }
+  body.add_global_phase(work.global_phase());
+  if (body_dynamic) {
+    // Branching over mid-circuit outcomes is not distributed: every rank runs the single-process
+    // executor (the same draws, the same counts), rank 0 reports. docs/distributed.md.
+    r = run_circuit(c, shots, rng, cancel);
+    if (comm.rank() != 0) r.counts.clear();
+    return out;
+  }
+  const int max_targets = max_local_targets(c);
+  out.global_qubits = global_qubits_for(n, comm.size(), max_targets);
   r.num_qubits = n;
   r.num_clbits = c.num_clbits();
-  r.dynamic = s.dynamic;
-  r.measures = s.measures;
-  r.has_final_measures = !s.final_measures.empty();
-  r.shots = (s.dynamic && shots == 0) ? kDefaultDynamicShots : shots;
+  r.dynamic = is_dynamic(c);
+  r.shots = (r.dynamic && shots == 0) ? kDefaultDynamicShots : shots;
+  for (const Gate& g : c.ops()) r.measures = r.measures || g.kind == GateKind::Measure;
+  for (std::size_t i = trailing(c, false); i < c.size(); ++i)
+    r.has_final_measures = r.has_final_measures || c.ops()[i].kind == GateKind::Measure;
+  r.execution.fusion = true;
+  r.execution.deferred = moved;
+  r.execution.method = "single pass";
+  r.execution.max_live_states = 1;
+  r.execution.segments = SegmentedCircuit(body, n).num_segments();
   const bool root = comm.rank() == 0;
-  if (!s.dynamic && gather_state && root && StateVector::bytes_available() > 0 &&
+  const bool gather = gather_state && !r.dynamic;
+  if (gather && root && StateVector::bytes_available() > 0 &&
       StateVector::bytes_needed(n) > StateVector::bytes_available())
     throw ResourceLimit("run: gathering the " + std::to_string(n) + "-qubit state at rank 0 needs " +
                         std::to_string(StateVector::bytes_needed(n) >> 20) + " MiB, " +
                         std::to_string(StateVector::bytes_available() >> 20) + " MiB are available");
 
-  if (!s.dynamic) {
-    DistributedState st(comm, n, opt, max_targets);
-    std::vector<std::uint8_t> unused;
-    st.run(s.body, rng, unused, cancel);
-    if (r.shots > 0) {
-      const std::vector<std::uint64_t> draws = st.sample(r.shots, rng, 0);
-      std::vector<std::uint8_t> bits(static_cast<std::size_t>(c.num_clbits()));
-      for (std::uint64_t idx : draws) {
-        if (!s.measures) {
-          ++r.counts[bitstring(idx, n)];
-          continue;
-        }
-        std::fill(bits.begin(), bits.end(), 0);
-        for (const auto& [q, b] : s.final_measures) bits[static_cast<std::size_t>(b)] = (idx >> q) & 1U;
-        ++r.counts[clbit_string(bits)];
-      }
-    }
-    if (gather_state) {
-      const std::vector<Amp> amps = st.gather(0);
-      if (root) {
-        r.state.emplace(n);
-        r.state->assign(amps);
-      }
-    }
-    out.stats = st.stats();
-    return out;
-  }
-  // Mid-circuit measurement, reset or if: as run_circuit, once per shot from the state the unitary
-  // prefix reaches.
-  std::size_t first_dynamic = 0;
-  while (first_dynamic < c.size() && !is_dynamic_op(c.ops()[first_dynamic])) ++first_dynamic;
-  Circuit prefix(n), rest(n, c.num_clbits());
-  for (std::size_t i = 0; i < c.size(); ++i) (i < first_dynamic ? prefix : rest).append(c.ops()[i]);
-  rest.add_global_phase(c.global_phase());
-  DistributedState start(comm, n, opt, max_targets);
-  start.run(prefix);
-  ExchangeStats total = start.stats();
-  for (std::uint64_t shot = 0; shot < r.shots; ++shot) {
-    if (cancel && cancel()) throw Cancelled("run: cancelled");
-    DistributedState st = start;
-    st.reset_stats();
+  DistributedState st(comm, n, opt, max_targets);
+  std::vector<std::uint8_t> clbits;
+  st.run(body, rng, clbits, cancel);  // unitary: draws nothing
+  if (r.shots > 0) {
+    const std::vector<std::uint64_t> draws = st.sample(r.shots, rng, 0);
     std::vector<std::uint8_t> bits;
-    st.run(rest, rng, bits, cancel);
-    std::string key;
-    if (s.measures) {
-      key = clbit_string(bits);
-    } else {
-      const std::vector<std::uint64_t> draw = st.sample(1, rng, 0);
-      if (root) key = bitstring(draw.front(), n);
+    for (std::uint64_t idx : draws) {
+      bits = clbits;
+      for (const TailOp& t : tail) {
+        if (t.reset) {
+          idx &= ~(std::uint64_t{1} << t.qubit);
+        } else {
+          bits[static_cast<std::size_t>(t.clbit)] = (idx >> t.qubit) & 1U;
+        }
+      }
+      ++r.counts[r.measures ? clbit_string(bits) : bitstring(idx, n)];
     }
-    if (root) ++r.counts[key];
-    total.exchanges += st.stats().exchanges;
-    total.full_exchanges += st.stats().full_exchanges;
-    total.bytes_sent += st.stats().bytes_sent;
-    total.seconds += st.stats().seconds;
   }
-  out.stats = total;
+  if (gather) {
+    const std::vector<Amp> amps = st.gather(0);
+    if (root) {
+      r.state.emplace(n);
+      r.state->assign(amps);
+    }
+  }
+  out.stats = st.stats();
   return out;
 }
 

@@ -1,8 +1,11 @@
 #pragma once
 // run_circuit over MPI ranks: simulator/run.hpp's run_circuit on a DistributedState, with the
-// same results (docs/distributed.md): the state before the final measurements (gathered at rank 0
-// in logical order), and counts drawn with the same generator calls, so the same seed gives the
-// same counts whatever the rank count. Collective: every rank calls it with the same arguments.
+// same results (docs/distributed.md): the same deferral of measurements, the state before the
+// final measurements (gathered at rank 0 in logical order), and counts drawn with the same
+// generator calls, so the same seed gives the same counts whatever the rank count. A circuit that
+// still has mid-circuit measure, reset or if after deferral (run_circuit branches over outcomes)
+// runs on every rank in one process with run_circuit itself: the same output, not distributed.
+// Collective: every rank calls it with the same arguments.
 #include <cstdint>
 
 #include "circuit/circuit.hpp"

@@ -69,7 +69,7 @@ mpirun_pid=$!
 victim=""
 for i in 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20; do
   sleep 0.25
-  victim=$(pgrep -P "$mpirun_pid" -x qlasim | tail -n 1)
+  victim=$(pgrep -P "$mpirun_pid" | tail -n 1)  # a rank (qlasim re-executes itself, so not by name)
   [ -n "$victim" ] && break
 done
 [ -n "$victim" ] || fail "no rank process found under mpirun $mpirun_pid"
