@@ -302,6 +302,24 @@ Circuit dynamic_circuit(int n, ref::RefRng& rng) {
   return c;
 }
 
+// DistributedState::run with mid-circuit measure, reset and if against Executor::run: the same
+// classical bits and the same final state for the same generator, shot after shot.
+TEST(DistributedRunCircuit, DynamicRunEqualsExecutor) {
+  ref::RefRng rng(18);
+  const int n = 10;
+  const Circuit c = dynamic_circuit(n, rng);
+  Rng a(21), b(21);
+  for (int shot = 0; shot < 20; ++shot) {
+    DistributedState st(comm(), n);
+    StateVector ref(n);
+    std::vector<std::uint8_t> got, want;
+    st.run(c, a, got);
+    Executor().run(c, ref, b, want);
+    EXPECT_EQ(got, want);
+    EXPECT_LT(max_error(st, ref), kTol);
+  }
+}
+
 TEST(DistributedRunCircuit, StaticAndDynamicCountsEqual) {
   ref::RefRng rng(17);
   for (int n : {8, 12}) {
