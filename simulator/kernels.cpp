@@ -726,7 +726,8 @@ void apply_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* matri
   for (std::size_t i = 0; i < qubits.size(); ++i) apply_1q(a, n, qubits[i], matrices + 4 * i, ControlSet{}, par);
 }
 
-void apply_phase_terms(Amp* a, int n, std::span<const PhaseTerm> terms, const Parallel& par) {
+void apply_phase_terms(Amp* a, int n, std::span<const PhaseTerm> terms, const Parallel& par, int pre_target,
+                       const Amp* pre) {
   const int L = std::min(n, 8);
   const std::size_t lo_n = std::size_t{1} << L;
   const std::uint64_t lomask = lo_n - 1;
@@ -765,54 +766,103 @@ void apply_phase_terms(Amp* a, int n, std::span<const PhaseTerm> terms, const Pa
   const Amp* A = low_table.data();
   const HighTerm* ht = high.data();
   const std::size_t nh = high.size();
-  for_each_chunk(blocks, bp, [=](std::uint64_t begin, std::uint64_t end) {
-    Amp f[256], p0[8], p1[8];
-    for (std::uint64_t b = begin; b < end; ++b) {
-      const std::uint64_t base = b << L;
-      if ((base & chigh) != chigh_vals) continue;
-      Amp s(1.0, 0.0);
-      bool bits = false;
-      for (int q = 0; q < L; ++q) p0[q] = p1[q] = Amp(1.0, 0.0);
-      for (std::size_t i = 0; i < nh; ++i) {
-        const HighTerm& t = ht[i];
-        if ((base & t.hmask) != t.hvals) continue;
-        if (t.lbits == 0) {
-          s = mul(s, t.factor);
-        } else if (t.lbits == 1) {
-          const int q = std::countr_zero(t.lmask);
-          Amp& slot = t.lvals ? p1[q] : p0[q];
-          slot = mul(slot, t.factor);
-          bits = true;
+  // The product of the factors for the block at `base` into f; false when no term applies there.
+  auto make_f = [=](std::uint64_t base, Amp* f) {
+    if ((base & chigh) != chigh_vals) return false;
+    Amp p0[8], p1[8];
+    Amp s(1.0, 0.0);
+    bool bits = false;
+    for (int q = 0; q < L; ++q) p0[q] = p1[q] = Amp(1.0, 0.0);
+    for (std::size_t i = 0; i < nh; ++i) {
+      const HighTerm& t = ht[i];
+      if ((base & t.hmask) != t.hvals) continue;
+      if (t.lbits == 0) {
+        s = mul(s, t.factor);
+      } else if (t.lbits == 1) {
+        const int q = std::countr_zero(t.lmask);
+        Amp& slot = t.lvals ? p1[q] : p0[q];
+        slot = mul(slot, t.factor);
+        bits = true;
+      }
+    }
+    if (bits) {
+      f[0] = s;
+      for (int q = 0; q < L; ++q) {
+        const std::size_t w = std::size_t{1} << q;
+        Amp* __restrict upper = f + w;
+        const Amp* __restrict lower = f;
+        const Amp c1 = p1[q], c0 = p0[q];
+        for (std::size_t j = 0; j < w; ++j) upper[j] = mul(lower[j], c1);
+        if (c0 != Amp(1.0, 0.0))
+          for (std::size_t j = 0; j < w; ++j) f[j] = mul(f[j], c0);
+      }
+    } else if (!any_low) {
+      for (std::size_t lo = 0; lo < lo_n; ++lo) f[lo] = s;
+    }
+    if (any_low) {
+      if (bits)
+        for (std::size_t lo = 0; lo < lo_n; ++lo) f[lo] = mul(f[lo], A[lo]);
+      else
+        for (std::size_t lo = 0; lo < lo_n; ++lo) f[lo] = mul(s, A[lo]);
+    }
+    for (std::size_t i = 0; i < nh; ++i) {
+      const HighTerm& t = ht[i];
+      if (t.lbits < 2 || (base & t.hmask) != t.hvals) continue;
+      for (std::size_t lo = 0; lo < lo_n; ++lo)
+        if ((lo & t.lmask) == t.lvals) f[lo] = mul(f[lo], t.factor);
+    }
+    return true;
+  };
+  if (pre_target < 0) {
+    for_each_chunk(blocks, bp, [=](std::uint64_t begin, std::uint64_t end) {
+      Amp f[256];
+      for (std::uint64_t b = begin; b < end; ++b) {
+        const std::uint64_t base = b << L;
+        if (!make_f(base, f)) continue;
+        Amp* p = a + base;
+        for (std::size_t lo = 0; lo < lo_n; ++lo) p[lo] = mul(p[lo], f[lo]);
+      }
+    });
+    return;
+  }
+  const Amp m00 = pre[0], m01 = pre[1], m10 = pre[2], m11 = pre[3];
+  if (pre_target < L) {
+    const std::size_t tb = std::size_t{1} << pre_target;
+    for_each_chunk(blocks, bp, [=](std::uint64_t begin, std::uint64_t end) {
+      Amp f[256];
+      for (std::uint64_t b = begin; b < end; ++b) {
+        const std::uint64_t base = b << L;
+        Amp* p = a + base;
+        for (std::size_t lo = 0; lo < lo_n; ++lo) {
+          if (lo & tb) continue;
+          const Amp x0 = p[lo], x1 = p[lo | tb];
+          p[lo] = mul(m00, x0) + mul(m01, x1);
+          p[lo | tb] = mul(m10, x0) + mul(m11, x1);
         }
+        if (make_f(base, f))
+          for (std::size_t lo = 0; lo < lo_n; ++lo) p[lo] = mul(p[lo], f[lo]);
       }
-      if (bits) {
-        f[0] = s;
-        for (int q = 0; q < L; ++q) {
-          const std::size_t w = std::size_t{1} << q;
-          Amp* __restrict upper = f + w;
-          const Amp* __restrict lower = f;
-          const Amp c1 = p1[q], c0 = p0[q];
-          for (std::size_t j = 0; j < w; ++j) upper[j] = mul(lower[j], c1);
-          if (c0 != Amp(1.0, 0.0))
-            for (std::size_t j = 0; j < w; ++j) f[j] = mul(f[j], c0);
-        }
-      } else if (!any_low) {
-        for (std::size_t lo = 0; lo < lo_n; ++lo) f[lo] = s;
+    });
+    return;
+  }
+  // Target above the block: blocks b and b | 2^(t - L) pair up.
+  const std::uint64_t tb = std::uint64_t{1} << (pre_target - L);
+  for_each_chunk(blocks / 2, bp, [=](std::uint64_t begin, std::uint64_t end) {
+    Amp f0[256], f1[256];
+    for (std::uint64_t pb = begin; pb < end; ++pb) {
+      const std::uint64_t b0 = ((pb & ~(tb - 1)) << 1) | (pb & (tb - 1));
+      const std::uint64_t base0 = b0 << L, base1 = (b0 | tb) << L;
+      Amp* __restrict q0 = a + base0;
+      Amp* __restrict q1 = a + base1;
+      for (std::size_t lo = 0; lo < lo_n; ++lo) {
+        const Amp x0 = q0[lo], x1 = q1[lo];
+        q0[lo] = mul(m00, x0) + mul(m01, x1);
+        q1[lo] = mul(m10, x0) + mul(m11, x1);
       }
-      if (any_low) {
-        if (bits)
-          for (std::size_t lo = 0; lo < lo_n; ++lo) f[lo] = mul(f[lo], A[lo]);
-        else
-          for (std::size_t lo = 0; lo < lo_n; ++lo) f[lo] = mul(s, A[lo]);
-      }
-      for (std::size_t i = 0; i < nh; ++i) {
-        const HighTerm& t = ht[i];
-        if (t.lbits < 2 || (base & t.hmask) != t.hvals) continue;
-        for (std::size_t lo = 0; lo < lo_n; ++lo)
-          if ((lo & t.lmask) == t.lvals) f[lo] = mul(f[lo], t.factor);
-      }
-      Amp* p = a + base;
-      for (std::size_t lo = 0; lo < lo_n; ++lo) p[lo] = mul(p[lo], f[lo]);
+      if (make_f(base0, f0))
+        for (std::size_t lo = 0; lo < lo_n; ++lo) q0[lo] = mul(q0[lo], f0[lo]);
+      if (make_f(base1, f1))
+        for (std::size_t lo = 0; lo < lo_n; ++lo) q1[lo] = mul(q1[lo], f1[lo]);
     }
   });
 }

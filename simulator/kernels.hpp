@@ -78,8 +78,10 @@ struct PhaseTerm {
 // Every term of a run of diagonal gates in one pass over the state: each amplitude is multiplied
 // by the product of the factors of the terms it satisfies. The low 8 index bits are handled by
 // tables built per run of 256 amplitudes, so the cost per amplitude hardly depends on the number
-// of terms (a QFT's controlled phases, CZ layers, ...).
-void apply_phase_terms(Amp* a, int n, std::span<const PhaseTerm> terms, const Parallel& par);
+// of terms (a QFT's controlled phases, CZ layers, ...). With pre_target >= 0, the uncontrolled
+// 2x2 matrix `pre` (row-major) is first applied on that qubit in the same pass.
+void apply_phase_terms(Amp* a, int n, std::span<const PhaseTerm> terms, const Parallel& par, int pre_target = -1,
+                       const Amp* pre = nullptr);
 // Most distinct qubits >= 2 one sequence pass handles (2^4 vectors of amplitudes in registers).
 inline constexpr int kMaxSequenceRows = 4;
 // The uncontrolled one-qubit gates matrices[4i .. 4i+3] on qubits[i], in order, in one pass over

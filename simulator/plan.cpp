@@ -99,14 +99,14 @@ void decode(const Gate& g, std::vector<Op>& out) {
 }
 
 bool is_diagonal(const Op& op) noexcept {
-  return op.kind == Kind::Phase || op.kind == Kind::Diagonal1 || op.kind == Kind::DiagRun;
+  return op.kind == Kind::Phase || op.kind == Kind::Diagonal1 || (op.kind == Kind::DiagRun && op.targets.empty());
 }
 
 std::uint64_t qubit_mask(const Op& op) noexcept {
   switch (op.kind) {
     case Kind::Phase: return op.cmask;
     case Kind::DiagRun: {
-      std::uint64_t m = 0;
+      std::uint64_t m = op.targets.empty() ? 0 : bit(op.targets[0]);
       for (std::size_t t = 0; t < op.terms.size(); t += 4) m |= op.terms[t];
       return m;
     }
@@ -682,6 +682,12 @@ std::vector<Op> gather_diagonal_runs(const std::vector<Op>& ops, int n) {
       add_terms(ops[j], run);
       used[j] = true;
     }
+    // An uncontrolled one-qubit matrix right before the run is applied in the run's pass.
+    if (!out.empty() && out.back().kind == Kind::Matrix1 && out.back().cmask == 0 && out.back().gmask == 0) {
+      run.targets = {out.back().t0};
+      std::copy(out.back().m, out.back().m + 4, run.m);
+      out.pop_back();
+    }
     out.push_back(std::move(run));
   }
   return out;
@@ -733,7 +739,10 @@ void apply_op(const Op& op, Amp* a, int n, std::uint64_t gbase, const Parallel& 
         const std::uint64_t* tm = op.terms.data() + 4 * t;
         if ((gbase & tm[2]) == tm[3]) active.push_back({tm[0], tm[1], op.matrix[t]});
       }
-      kernels::apply_phase_terms(a, n, active, par);
+      if (op.targets.empty())
+        kernels::apply_phase_terms(a, n, active, par);
+      else
+        kernels::apply_phase_terms(a, n, active, par, op.targets[0], op.m);
       return;
     }
   }

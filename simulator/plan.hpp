@@ -67,7 +67,8 @@ struct Op {
   std::uint64_t cmask = 0, cvals = 0;  // controls (Phase: the basis-state mask and values)
   std::uint64_t gmask = 0, gvals = 0;
   Amp m[4] = {};                       // Matrix1: row-major 2x2; Diagonal1: m[0], m[1]; Phase: m[0]
-  std::vector<int> targets;            // Dense: targets; Sequence: the qubit of each one-qubit gate
+  std::vector<int> targets;            // Dense: targets; Sequence: the qubit of each one-qubit gate;
+                                       // DiagRun: empty, or the qubit of the 2x2 m applied first
   std::vector<Amp> matrix;             // Dense: row-major; Sequence: four entries per gate; DiagRun: factors
   std::vector<std::uint64_t> terms;    // DiagRun: mask, values, gmask, gvals of each factor
 };
