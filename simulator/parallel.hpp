@@ -13,8 +13,10 @@ namespace qlasim {
 struct Parallel {
   // Loops over fewer indices than this run serially on the calling thread; a team gets one thread
   // per threshold / 2 indices at most (thread count from the work, never more than OpenMP's).
-  // Measured break-even on this machine: docs/performance.md ("The OpenMP threshold").
-  static constexpr std::uint64_t kDefaultThreshold = std::uint64_t{1} << 14;
+  // Chosen by measurement (tools/bench/threshold; docs/performance.md, "The OpenMP threshold"):
+  // with idle threads sleeping (passive wait policy) a team costs 5-10 times a 2^13-2^15 amplitude
+  // kernel on a busy machine, and only from about 2^19 amplitudes (2^18 indices) is it within 25%.
+  static constexpr std::uint64_t kDefaultThreshold = std::uint64_t{1} << 18;
   std::uint64_t threshold = kDefaultThreshold;
   // Thread count for parallel loops; 0 = the OpenMP default (OMP_NUM_THREADS or all cores).
   int threads = 0;

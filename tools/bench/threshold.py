@@ -11,7 +11,7 @@ def main(path):
     for b in data["benchmarks"]:
         if b.get("aggregate_name", "median") != "median":
             continue
-        kernel, n, t = b["run_name"].split("/")
+        kernel, n, t = b["run_name"].split("/")[:3]
         med[(kernel, int(n[2:]), int(t.split(":")[1]))] = b["real_time"]
     kernels = sorted({k for k, _, _ in med})
     print("| kernel | " + " | ".join("2^%d" % n for n in sorted({n for _, n, _ in med})) + " | break-even |")
