@@ -64,6 +64,7 @@ int ranks() { return comm().size(); }
 
 TEST(DistributedLayout, GlobalQubitsForRankCounts) {
   EXPECT_EQ(global_qubits_for(10, 1), 0);
+  EXPECT_EQ(global_qubits_for(0, 1), 0);  // one rank takes what one process takes
   EXPECT_EQ(global_qubits_for(10, 4), 2);
   EXPECT_THROW(global_qubits_for(10, 3), InvalidArgument);
   EXPECT_THROW(global_qubits_for(10, 6), InvalidArgument);
@@ -299,6 +300,24 @@ Circuit dynamic_circuit(int n, ref::RefRng& rng) {
   c.append(gates::measure(n - 1, 2));
   c.append(gates::measure(n - 2, 3));
   return c;
+}
+
+// DistributedState::run with mid-circuit measure, reset and if against Executor::run: the same
+// classical bits and the same final state for the same generator, shot after shot.
+TEST(DistributedRunCircuit, DynamicRunEqualsExecutor) {
+  ref::RefRng rng(18);
+  const int n = 10;
+  const Circuit c = dynamic_circuit(n, rng);
+  Rng a(21), b(21);
+  for (int shot = 0; shot < 20; ++shot) {
+    DistributedState st(comm(), n);
+    StateVector ref(n);
+    std::vector<std::uint8_t> got, want;
+    st.run(c, a, got);
+    Executor().run(c, ref, b, want);
+    EXPECT_EQ(got, want);
+    EXPECT_LT(max_error(st, ref), kTol);
+  }
 }
 
 TEST(DistributedRunCircuit, StaticAndDynamicCountsEqual) {
