@@ -102,7 +102,13 @@ echo "ok: learn on 1, 2, 3 ranks writes the same files"
 
 "$MPI" -np 2 --oversubscribe "$Q" $L --out "$W/lr" --checkpoint "$W/ck" --checkpoint-every 25 > /dev/null 2> "$W/err" &
 pid=$!
-sleep 1.5
+# Signal once the ranks are running and have saved a first checkpoint (a fixed sleep raced mpirun's
+# start-up on a loaded machine: the signal then came before qlasim had set its handlers).
+i=0
+while [ ! -e "$W/ck/run.ckpt" ] && [ "$i" -lt 600 ] && kill -0 "$pid" 2> /dev/null; do
+  sleep 0.1
+  i=$((i + 1))
+done
 kill -TERM "$pid" 2> /dev/null
 wait "$pid"
 rc=$?
