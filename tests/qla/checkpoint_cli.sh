@@ -35,11 +35,19 @@ delay() {
 }
 
 # signalled SIGNAL SECONDS ARGS...: runs qlasim with $ARGS $opts ARGS in the background (output in
-# $D/log, $D/err), sends SIGNAL after SECONDS and sets rc to its exit code.
+# $D/log, $D/err), sends SIGNAL SECONDS after its first checkpoint is saved and sets rc to its exit code.
 signalled() {
   s=$1; t=$2; shift 2
   "$Q" $ARGS $opts "$@" > "$D/log" 2> "$D/err" &
   pid=$!
+  # The moment is counted from the first saved checkpoint: a fixed delay from the start raced the
+  # start-up of slow builds (AddressSanitizer), and a SIGKILL before any checkpoint leaves nothing
+  # to resume from, which is right but tests nothing.
+  i=0
+  while [ ! -e "$D/ck/run.ckpt" ] && [ "$i" -lt 600 ] && kill -0 "$pid" 2> /dev/null; do
+    sleep 0.1
+    i=$((i + 1))
+  done
   sleep "$t"
   kill -s "$s" "$pid" 2> /dev/null
   wait "$pid"

@@ -1,6 +1,6 @@
 // Every gate kind, applied by the Executor, against the dense Kronecker reference on random
 // normalised states, for every ordered target placement and every control set with every
-// assignment of control values (|1> and |0> controls) on 1..6 qubits, under the serial path, the
+// assignment of control values (|1> and |0> controls) on 1..6 qubits (1..5 with QLASIM_TEST_QUICK=1, see sim_helpers.hpp), under the serial path, the
 // forced 2-thread path and the serial scalar (non-SIMD) path. Tolerance: 1e-12 per amplitude (kTol).
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
 // The kernels of simulator/kernels.hpp called directly (not through the Executor), each against the
 // dense Kronecker reference on random normalised states, for every target/control placement with
-// every control value on 1..6 qubits, under the serial, the forced 2-thread and the serial scalar
+// every control value on 1..6 qubits (1..5 with QLASIM_TEST_QUICK=1, see sim_helpers.hpp), under the serial, the forced 2-thread and the serial scalar
 // (non-SIMD) path.
 // Tolerance: 1e-12 per amplitude (kTol).
 #include <gtest/gtest.h>
@@ -22,6 +22,24 @@ using qlasim::test_support::to_vec;
 namespace {
 
 const int kMaxN = qlasim::test_support::placement_max_qubits();
+
+std::size_t pow3(int e) {
+  std::size_t r = 1;
+  for (int i = 0; i < e; ++i) r *= 3;
+  return r;
+}
+// One-qubit placements on 1..kMaxN qubits: n targets, each with 3^(n-1) control sets.
+std::size_t one_qubit_placements() {
+  std::size_t total = 0;
+  for (int n = 1; n <= kMaxN; ++n) total += static_cast<std::size_t>(n) * pow3(n - 1);
+  return total;
+}
+// (mask, values) pairs with values under mask on 1..kMaxN qubits: 3^n for each n.
+std::size_t mask_value_pairs() {
+  std::size_t total = 0;
+  for (int n = 1; n <= kMaxN; ++n) total += pow3(n);
+  return total;
+}
 using KernelCall = std::function<void(Amp* amps, int n, const Parallel& par)>;
 
 struct Tally {
@@ -103,7 +121,7 @@ TEST(Kernels, General2x2EveryPlacement) {
               one_qubit_unitary(m, q, controls), n, rng, t, "apply_1q " + ref::describe(one_qubit_unitary(m, q, controls)));
       }
   EXPECT_EQ(t.failed, 0u) << t.log.str();
-  EXPECT_GT(t.checked, 3000u);
+  EXPECT_EQ(t.checked, both_paths().size() * one_qubit_placements());
 }
 
 TEST(Kernels, DiagonalBothBranchesEveryPlacement) {
@@ -153,7 +171,7 @@ TEST(Kernels, BasisPhaseEveryMaskAndValue) {
       }
   }
   EXPECT_EQ(t.failed, 0u) << t.log.str();
-  EXPECT_EQ(t.checked, both_paths().size() * (3 + 9 + 27 + 81 + 243 + 729));
+  EXPECT_EQ(t.checked, both_paths().size() * mask_value_pairs());
 }
 
 // Touches only the amplitudes it changes: with every qubit in the mask, exactly one entry changes
