@@ -11,6 +11,7 @@
 #include <queue>
 #include <sstream>
 #include <nlohmann/json.hpp>
+#include <omp.h>
 
 #include "circuit/error.hpp"
 #include "circuit/io.hpp"
@@ -22,6 +23,7 @@
 #include "simulator/measure.hpp"
 #include "simulator/program_runner.hpp"
 #include "simulator/state_vector.hpp"
+#include "simulator/sweep_probe.hpp"
 #include "tools/commands.hpp"
 #include "tools/mpi_hooks.hpp"
 #include "tools/noise_cli.hpp"
@@ -107,6 +109,15 @@ void run_dynamic(const RunOptions& o, const qasm::Program& program) {
   if (shown < rows.size()) std::cout << "# " << rows.size() - shown << " more outcomes not shown (--top)\n";
 }
 
+// QLASIM_SWEEP_PROBE=1 (tools/bench/cli): the yardstick of the CLI speed figures, measured on the
+// final state of this run (simulator/sweep_probe.hpp; the state is unchanged), on standard error.
+void print_sweep_probe(StateVector& state) {
+  if (!std::getenv("QLASIM_SWEEP_PROBE")) return;
+  const int threads = omp_get_max_threads();
+  std::cerr << "qlasim: sweep probe: " << median_sweep_seconds(state, threads) << " s (median of 9 in-place sweeps of "
+            << state.size() << " amplitudes, " << threads << " thread" << (threads == 1 ? "" : "s") << ")\n";
+}
+
 void run_command(const RunOptions& o) {
   const qasm::Limits& limits = o.limits;
   const std::string text = cli_read_source(o.file, limits.max_file_bytes);
@@ -137,8 +148,9 @@ void run_command(const RunOptions& o) {
   // Split over the ranks under mpirun (where a register too big to list whole is never gathered:
   // the ranks merge their listings), else the executor of simulator/run.hpp; both with this
   // command's --no-fusion / --shot-by-shot / --branch-memory-mib.
-  const CliRun cr = cli_run_circuit(c, o.shots, rng, {list_all, o.threshold, top}, o.exec);
+  CliRun cr = cli_run_circuit(c, o.shots, rng, {list_all, o.threshold, top}, o.exec);
   if (!is_output_rank()) return;
+  if (cr.run.state) print_sweep_probe(*cr.run.state);
   const CircuitRun& r = cr.run;
   const std::optional<StateVector>& state = r.state;
   const std::uint64_t shots = r.shots;

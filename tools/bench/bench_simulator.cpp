@@ -33,6 +33,7 @@
 #include "simulator/kernels.hpp"
 #include "simulator/measure.hpp"
 #include "simulator/plan.hpp"
+#include "simulator/sweep_probe.hpp"
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -64,15 +65,9 @@ std::string name(const std::string& figure, int n, int threads) {
   return figure + "/n:" + std::to_string(n) + "/threads:" + std::to_string(threads);
 }
 
-// The in-place sweep: every double read, scaled by 1.0, written back (one read and one write of
-// the vector; the state does not change).
+// The in-place sweep (simulator/sweep_probe.hpp).
 void sweep(StateVector& s, int threads) {
-  double* d = reinterpret_cast<double*>(s.data());
-  const std::int64_t len = static_cast<std::int64_t>(2 * s.size());
-  double c = 1.0;
-  benchmark::DoNotOptimize(c);
-#pragma omp parallel for simd schedule(static) num_threads(threads)
-  for (std::int64_t i = 0; i < len; ++i) d[i] *= c;
+  sweep_in_place(s, threads);
   benchmark::ClobberMemory();
 }
 

@@ -16,6 +16,7 @@
 #include "simulator/measure.hpp"
 #include "simulator/plan.hpp"
 #include "simulator/state_vector.hpp"
+#include "simulator/sweep_probe.hpp"
 
 using namespace qlasim;
 
@@ -44,17 +45,12 @@ void run(benchmark::State& st, int n, int threads, Kernel kernel) {
 
 const Amp kH[4] = {Amp(M_SQRT1_2), Amp(M_SQRT1_2), Amp(M_SQRT1_2), Amp(-M_SQRT1_2)};
 
-// The in-place sweep tools/bench/cli divides by: every double read, scaled by 1.0, written back.
+// The in-place sweep the speed figures divide by (simulator/sweep_probe.hpp).
 void probe(benchmark::State& st, int n, int threads) {
   StateVector s(n, Parallel::serial());
   fill(s);
-  double* d = reinterpret_cast<double*>(s.data());
-  const std::int64_t len = static_cast<std::int64_t>(2 * s.size());
   for (auto _ : st) {
-    double c = 1.0;
-    benchmark::DoNotOptimize(c);
-#pragma omp parallel for simd schedule(static) num_threads(threads)
-    for (std::int64_t i = 0; i < len; ++i) d[i] *= c;
+    sweep_in_place(s, threads);
     benchmark::ClobberMemory();
   }
 }
