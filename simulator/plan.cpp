@@ -903,11 +903,61 @@ Amp* tile_buffer(int depth, std::size_t amps) {
 
 void exec_steps(const std::vector<Step>& steps, Amp* a, int n, std::uint64_t gbase, const Parallel& par, int depth);
 
+// How many runs ahead the gather and the scatter prefetch: the runs of a tile lie far apart (a
+// stride of at least 2^low amplitudes), where the hardware prefetcher starts late on every run.
+constexpr std::size_t kPrefetchRuns = 8;
+
+// Copies the runs of 2^Low amplitudes of one tile between the state (`a + (off | offsets[r])`)
+// and the tile buffer (`tile + r 2^Low`), Gather: state to tile. The size is a constant, so the
+// copy of a short run is a few inlined vector moves instead of a memcpy call per run.
+template <int Low, bool Gather>
+void copy_runs_fixed(Amp* tile, Amp* a, std::uint64_t off, const std::uint64_t* offsets, std::size_t count) {
+  constexpr std::size_t run = std::size_t{1} << Low;
+  constexpr std::size_t lines = run * sizeof(Amp) / 64;
+  for (std::size_t r = 0; r < count; ++r) {
+    if (r + kPrefetchRuns < count) {
+      const Amp* next = a + (off | offsets[r + kPrefetchRuns]);
+      for (std::size_t l = 0; l < std::max<std::size_t>(lines, 1); ++l)
+        __builtin_prefetch(reinterpret_cast<const char*>(next) + 64 * l, Gather ? 0 : 1);
+    }
+    Amp* s = a + (off | offsets[r]);
+    if constexpr (Gather) std::memcpy(static_cast<void*>(tile + r * run), s, run * sizeof(Amp));
+    else std::memcpy(static_cast<void*>(s), tile + r * run, run * sizeof(Amp));
+  }
+}
+
+template <bool Gather>
+void copy_runs(Amp* tile, Amp* a, std::uint64_t off, const std::vector<std::uint64_t>& offsets, int low) {
+  const std::uint64_t* o = offsets.data();
+  const std::size_t count = offsets.size();
+  switch (low) {
+    case 0: return copy_runs_fixed<0, Gather>(tile, a, off, o, count);
+    case 1: return copy_runs_fixed<1, Gather>(tile, a, off, o, count);
+    case 2: return copy_runs_fixed<2, Gather>(tile, a, off, o, count);
+    case 3: return copy_runs_fixed<3, Gather>(tile, a, off, o, count);
+    case 4: return copy_runs_fixed<4, Gather>(tile, a, off, o, count);
+    case 5: return copy_runs_fixed<5, Gather>(tile, a, off, o, count);
+    case 6: return copy_runs_fixed<6, Gather>(tile, a, off, o, count);
+    default: {
+      // Runs of at least 2 KiB: one memcpy each amortises its call; the next run's first lines
+      // are prefetched.
+      const std::size_t run = std::size_t{1} << low;
+      for (std::size_t r = 0; r < count; ++r) {
+        if (r + 1 < count)
+          for (int l = 0; l < 4; ++l)
+            __builtin_prefetch(reinterpret_cast<const char*>(a + (off | o[r + 1])) + 64 * l, Gather ? 0 : 1);
+        Amp* s = a + (off | o[r]);
+        if constexpr (Gather) std::memcpy(static_cast<void*>(tile + r * run), s, run * sizeof(Amp));
+        else std::memcpy(static_cast<void*>(s), tile + r * run, run * sizeof(Amp));
+      }
+    }
+  }
+}
+
 void exec_stage(const Step& st, Amp* a, int n, std::uint64_t gbase, const Parallel& par, int depth) {
   const int b = static_cast<int>(st.qubits.size());
   const std::uint64_t tiles = std::uint64_t{1} << (n - b);
   const bool in_place = st.low == b;
-  const std::size_t run = std::size_t{1} << st.low;
   // The loop runs over tiles of 2^b amplitudes: a fixed threshold in indices is scaled to tiles.
   Parallel tile_par = par.for_work(Work::Tiles, n);
   if (tile_par.threshold != 0 && tile_par.threshold != UINT64_MAX) {
@@ -926,12 +976,9 @@ void exec_stage(const Step& st, Amp* a, int n, std::uint64_t gbase, const Parall
         exec_steps(st.inner, a + off, b, g, inner_par, depth + 1);
         continue;
       }
-      for (std::size_t r = 0; r < st.run_offsets.size(); ++r)
-        std::memcpy(static_cast<void*>(tile + r * run), a + (off | st.run_offsets[r]), run * sizeof(Amp));
+      copy_runs<true>(tile, a, off, st.run_offsets, st.low);
       exec_steps(st.inner, tile, b, g, inner_par, depth + 1);
-      const std::vector<std::uint64_t>& out = st.scatter_offsets.empty() ? st.run_offsets : st.scatter_offsets;
-      for (std::size_t r = 0; r < out.size(); ++r)
-        std::memcpy(static_cast<void*>(a + (off | out[r])), tile + r * run, run * sizeof(Amp));
+      copy_runs<false>(tile, a, off, st.scatter_offsets.empty() ? st.run_offsets : st.scatter_offsets, st.low);
     }
   });
 }
