@@ -1,6 +1,7 @@
 add_library(qlasim_circuit
   gate.cpp
   circuit.cpp
+  families.cpp
   stats.cpp
   unitary.cpp
   io.cpp

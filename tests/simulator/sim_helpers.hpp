@@ -3,12 +3,15 @@
 // kernel test runs under.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "circuit/circuit.hpp"
 #include "reference/dense_reference.hpp"
+#include "simulator/executor.hpp"
 #include "simulator/parallel.hpp"
 #include "simulator/state_vector.hpp"
 
@@ -55,6 +58,40 @@ inline void load(StateVector& s, const ref::Vec& v) {
 inline StateVector from_vec(const ref::Vec& v, int n) {
   StateVector s(n, Parallel::serial());
   load(s, v);
+  return s;
+}
+
+inline Parallel with_simd(Parallel p, bool simd) {
+  p.simd = simd;
+  return p;
+}
+
+// Serial and forced 2-thread, each with the vector kernels and with the scalar path (the fast
+// path tests: plans and compiled circuits under every kernel implementation and thread policy).
+inline std::vector<Path> all_paths() {
+  return {{"serial/simd", with_simd(Parallel::serial(), true)},
+          {"serial/scalar", with_simd(Parallel::serial(), false)},
+          {"forced2/simd", with_simd(Parallel::forced(2), true)},
+          {"forced2/scalar", with_simd(Parallel::forced(2), false)}};
+}
+
+inline double max_diff(const StateVector& s, const ref::Vec& v) {
+  double d = 0.0;
+  for (std::uint64_t i = 0; i < s.size(); ++i) d = std::max(d, std::abs(s[i] - v(static_cast<Eigen::Index>(i))));
+  return d;
+}
+
+inline double max_diff(const StateVector& a, const StateVector& b) {
+  double d = 0.0;
+  for (std::uint64_t i = 0; i < a.size(); ++i) d = std::max(d, std::abs(a[i] - b[i]));
+  return d;
+}
+
+// The gate-by-gate result with the scalar kernels, serial, from the state v: the plain path the
+// fast paths are compared to.
+inline StateVector plain_run(const Circuit& c, const ref::Vec& v, int n) {
+  StateVector s = from_vec(v, n);
+  Executor(with_simd(Parallel::serial(), false)).run(c, s);
   return s;
 }
 

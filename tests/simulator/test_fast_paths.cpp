@@ -12,59 +12,22 @@
 #include "circuit/circuit.hpp"
 #include "circuit/error.hpp"
 #include "reference/dense_reference.hpp"
+#include "sim_helpers.hpp"
 #include "simulator/compiled.hpp"
 #include "simulator/executor.hpp"
 #include "simulator/kernels.hpp"
 #include "simulator/plan.hpp"
 
 using namespace qlasim;
+using qlasim::test_support::all_paths;
+using qlasim::test_support::from_vec;
+using qlasim::test_support::kTol;
+using qlasim::test_support::with_simd;
+using qlasim::test_support::max_diff;
+using qlasim::test_support::Path;
+using qlasim::test_support::plain_run;
 
 namespace {
-
-constexpr double kTol = 1e-12;
-
-struct NamedPath {
-  const char* name;
-  Parallel parallel;
-};
-
-Parallel with_simd(Parallel p, bool simd) {
-  p.simd = simd;
-  return p;
-}
-
-// Serial and forced 2-thread, each with the vector kernels and with the scalar path.
-std::vector<NamedPath> all_paths() {
-  return {{"serial/simd", with_simd(Parallel::serial(), true)},
-          {"serial/scalar", with_simd(Parallel::serial(), false)},
-          {"forced2/simd", with_simd(Parallel::forced(2), true)},
-          {"forced2/scalar", with_simd(Parallel::forced(2), false)}};
-}
-
-StateVector to_state(const ref::Vec& v, int n) {
-  StateVector s(n, Parallel::serial());
-  for (std::uint64_t i = 0; i < s.size(); ++i) s[i] = v(static_cast<Eigen::Index>(i));
-  return s;
-}
-
-double max_diff(const StateVector& s, const ref::Vec& v) {
-  double d = 0.0;
-  for (std::uint64_t i = 0; i < s.size(); ++i) d = std::max(d, std::abs(s[i] - v(static_cast<Eigen::Index>(i))));
-  return d;
-}
-
-double max_diff(const StateVector& a, const StateVector& b) {
-  double d = 0.0;
-  for (std::uint64_t i = 0; i < a.size(); ++i) d = std::max(d, std::abs(a[i] - b[i]));
-  return d;
-}
-
-// The gate-by-gate result with the scalar kernels, serial: the plain path everything is compared to.
-StateVector plain_run(const Circuit& c, const ref::Vec& v, int n) {
-  StateVector s = to_state(v, n);
-  Executor(with_simd(Parallel::serial(), false)).run(c, s);
-  return s;
-}
 
 // Applies every placement of `kind` (targets in every order, up to two controls with either value)
 // on n qubits under every path and compares with the reference. Returns failure descriptions.
@@ -79,7 +42,7 @@ std::string check_kind(GateKind kind, int k, int n, ref::RefRng& rng, int& check
       const ref::Vec v = ref::random_state(n, rng);
       const ref::Vec expected = ref::apply_gate(g, n, v);
       for (const auto& path : all_paths()) {
-        StateVector s = to_state(v, n);
+        StateVector s = from_vec(v, n);
         Executor(path.parallel).apply(s, g);
         const double d = max_diff(s, expected);
         ++checked;
@@ -122,7 +85,7 @@ TEST(FastKernels, RandomGatesOnSevenQubitsMatchReference) {
     const ref::Vec v = ref::random_state(n, rng);
     const ref::Vec expected = ref::apply_gate(g, n, v);
     for (const auto& path : all_paths()) {
-      StateVector s = to_state(v, n);
+      StateVector s = from_vec(v, n);
       Executor(path.parallel).apply(s, g);
       ASSERT_LE(max_diff(s, expected), kTol) << ref::describe(g) << " " << path.name;
     }
@@ -149,12 +112,12 @@ TEST(FastKernels, EveryTargetOfAnEighteenQubitStateMatchesScalarPath) {
     for (GateKind kind : kinds)
       for (const auto& controls : control_sets) {
         const Gate g = ref::make_gate(kind, {t}, controls, rng);
-        StateVector expected = to_state(v, n);
+        StateVector expected = from_vec(v, n);
         Executor(with_simd(Parallel::serial(), false)).apply(expected, g);
         // Three threads split the work at boundaries that depend on the alignment rounding.
         for (const Parallel& p : {with_simd(Parallel::serial(), true), with_simd(Parallel::forced(2), true),
                                   with_simd(Parallel::forced(3), true)}) {
-          StateVector s = to_state(v, n);
+          StateVector s = from_vec(v, n);
           Executor(p).apply(s, g);
           ASSERT_LE(max_diff(s, expected), kTol) << ref::describe(g) << " threads " << p.threads;
           ++checked;
@@ -173,7 +136,7 @@ TEST(FastKernels, MultiControlledPhaseOnAllQubitsTouchesOneAmplitude) {
   for (int q = 0; q < n - 1; ++q) controls.push_back(q);
   const Gate g = gates::mcz(controls, n - 1);
   for (const auto& path : all_paths()) {
-    StateVector s = to_state(v, n);
+    StateVector s = from_vec(v, n);
     Executor(path.parallel).apply(s, g);
     for (std::uint64_t i = 0; i < s.size(); ++i) {
       const Amp want = i == s.size() - 1 ? -v(static_cast<Eigen::Index>(i)) : v(static_cast<Eigen::Index>(i));
@@ -205,12 +168,12 @@ TEST(FastKernels, OneQubitSequenceInOnePassMatchesGateByGate) {
       else mats.insert(mats.end(), {u(0, 0), u(0, 1), u(1, 0), u(1, 1)});
     }
     const ref::Vec v = ref::random_state(n, rng);
-    StateVector want = to_state(v, n);
+    StateVector want = from_vec(v, n);
     for (int i = 0; i < count; ++i)
       kernels::apply_1q(want.data(), n, qubits[static_cast<std::size_t>(i)], mats.data() + 4 * i, {},
                         with_simd(Parallel::serial(), false));
     for (const auto& path : all_paths()) {
-      StateVector s = to_state(v, n);
+      StateVector s = from_vec(v, n);
       kernels::apply_sequence(s.data(), n, qubits, mats.data(), path.parallel);
       ASSERT_LE(max_diff(s, want), kTol) << "rep " << rep << " " << path.name;
     }
@@ -243,7 +206,7 @@ void expect_plan_matches(const Circuit& c, int n, PlanOptions opts, ref::RefRng&
   const StateVector want = plain_run(c, v, n);
   const Plan plan(c, n, opts);
   for (const auto& path : all_paths()) {
-    StateVector s = to_state(v, n);
+    StateVector s = from_vec(v, n);
     plan.run(s, path.parallel);
     ASSERT_LE(max_diff(s, want), kTol) << what << " " << path.name << " fuse=" << opts.fuse
                                       << " block=" << opts.block << " b=" << opts.block_qubits << "/"

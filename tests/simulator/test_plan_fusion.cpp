@@ -15,57 +15,25 @@
 
 #include "circuit/circuit.hpp"
 #include "circuit/error.hpp"
+#include "circuit/families.hpp"
 #include "reference/dense_reference.hpp"
+#include "sim_helpers.hpp"
 #include "simulator/executor.hpp"
 #include "simulator/kernels.hpp"
 #include "simulator/plan.hpp"
 
 using namespace qlasim;
+using qlasim::families::brickwork;
+using qlasim::families::qft;
+using qlasim::test_support::all_paths;
+using qlasim::test_support::from_vec;
+using qlasim::test_support::kTol;
+using qlasim::test_support::with_simd;
+using qlasim::test_support::max_diff;
+using qlasim::test_support::Path;
+using qlasim::test_support::plain_run;
 
 namespace {
-
-constexpr double kTol = 1e-12;
-
-struct NamedPath {
-  const char* name;
-  Parallel parallel;
-};
-
-Parallel with_simd(Parallel p, bool simd) {
-  p.simd = simd;
-  return p;
-}
-
-std::vector<NamedPath> all_paths() {
-  return {{"serial/simd", with_simd(Parallel::serial(), true)},
-          {"serial/scalar", with_simd(Parallel::serial(), false)},
-          {"forced2/simd", with_simd(Parallel::forced(2), true)},
-          {"forced2/scalar", with_simd(Parallel::forced(2), false)}};
-}
-
-StateVector to_state(const ref::Vec& v, int n) {
-  StateVector s(n, Parallel::serial());
-  for (std::uint64_t i = 0; i < s.size(); ++i) s[i] = v(static_cast<Eigen::Index>(i));
-  return s;
-}
-
-double max_diff(const StateVector& s, const ref::Vec& v) {
-  double d = 0.0;
-  for (std::uint64_t i = 0; i < s.size(); ++i) d = std::max(d, std::abs(s[i] - v(static_cast<Eigen::Index>(i))));
-  return d;
-}
-
-double max_diff(const StateVector& a, const StateVector& b) {
-  double d = 0.0;
-  for (std::uint64_t i = 0; i < a.size(); ++i) d = std::max(d, std::abs(a[i] - b[i]));
-  return d;
-}
-
-StateVector plain_run(const Circuit& c, const ref::Vec& v, int n) {
-  StateVector s = to_state(v, n);
-  Executor(with_simd(Parallel::serial(), false)).run(c, s);
-  return s;
-}
 
 // Top-level steps of a plan (describe() indents the ops inside a stage) that are diagonal passes.
 int diagonal_passes(const std::string& text) {
@@ -89,12 +57,12 @@ int count_of(const std::string& text, const std::string& word) {
 
 // The plan's result on a random state under every path equals gate-by-gate execution.
 void expect_plan_matches(const Circuit& c, int n, const PlanOptions& o, ref::RefRng& rng, const std::string& what,
-                         const std::vector<NamedPath>& paths = all_paths()) {
+                         const std::vector<Path>& paths = all_paths()) {
   const ref::Vec v = ref::random_state(n, rng);
   const StateVector want = plain_run(c, v, n);
   const Plan plan(c, n, o);
   for (const auto& path : paths) {
-    StateVector s = to_state(v, n);
+    StateVector s = from_vec(v, n);
     plan.run(s, path.parallel);
     ASSERT_LE(max_diff(s, want), kTol) << what << " " << path.name << " block=" << o.block << "/" << o.block_qubits
                                       << " k=" << o.max_fused_qubits << " diag=" << o.diagonal_runs << "\n"
@@ -165,24 +133,7 @@ Circuit biased_circuit(int n, int count, ref::RefRng& rng) {
   return c;
 }
 
-Circuit brickwork(int n, int layers) {
-  Circuit c(n);
-  for (int l = 0; l < layers; ++l) {
-    for (int q = 0; q < n; ++q) c.append(gates::rx(0.1 + 0.37 * q + 0.11 * l, q));
-    for (int q = l % 2; q + 1 < n; q += 2) c.append(gates::cz(q, q + 1));
-  }
-  return c;
-}
 
-Circuit qft(int n) {
-  Circuit c(n);
-  for (int i = n - 1; i >= 0; --i) {
-    c.append(gates::h(i));
-    for (int j = i - 1; j >= 0; --j) c.append(gates::cp(std::numbers::pi / std::ldexp(1.0, i - j), j, i));
-  }
-  for (int i = 0; i < n / 2; ++i) c.append(gates::swap(i, n - 1 - i));
-  return c;
-}
 
 }  // namespace
 
@@ -207,7 +158,7 @@ TEST(PlanKernels, RegisterDenseMatchesReferenceOnAnyTargetsAndControls) {
       const ref::Vec want = ref::apply_gate(g, n, v);
       const Eigen::Matrix<Amp, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rm = *g.matrix;
       for (const auto& path : all_paths()) {
-        StateVector s = to_state(v, n);
+        StateVector s = from_vec(v, n);
         kernels::apply_dense(s.data(), n, g.targets, rm.data(), kernels::ControlSet::from(g.controls), path.parallel);
         ASSERT_LE(max_diff(s, want), kTol) << ref::describe(g) << " " << path.name;
         ++checked;
@@ -245,10 +196,10 @@ TEST(PlanKernels, StructuredDenseMatricesMatchThePortableLoop) {
           m[r * dim + c] = rep % 3 == 0 ? Amp(x, 0.0) : (rep % 3 == 1 ? (odd ? Amp(0.0, y) : Amp(x, 0.0)) : Amp(x, y));
         }
       const ref::Vec v = ref::random_state(n, rng);
-      StateVector want = to_state(v, n);
+      StateVector want = from_vec(v, n);
       kernels::apply_dense(want.data(), n, targets, m.data(), cs, with_simd(Parallel::serial(), false));
       for (const auto& path : all_paths()) {
-        StateVector s = to_state(v, n);
+        StateVector s = from_vec(v, n);
         kernels::apply_dense(s.data(), n, targets, m.data(), cs, path.parallel);
         ASSERT_LE(max_diff(s, want), kTol) << "k=" << k << " rep " << rep << " " << path.name;
       }
@@ -277,7 +228,7 @@ TEST(PlanKernels, PhaseTermsMatchOneByOne) {
         for (const auto& t : terms)
           if ((static_cast<std::uint64_t>(i) & t.mask) == t.values) want(i) *= t.factor;
       for (const auto& path : all_paths()) {
-        StateVector s = to_state(v, n);
+        StateVector s = from_vec(v, n);
         kernels::apply_phase_terms(s.data(), n, terms, path.parallel);
         ASSERT_LE(max_diff(s, want), kTol) << "n=" << n << " rep " << rep << " " << path.name;
       }
@@ -298,7 +249,7 @@ TEST(PlanKernels, PhaseTermsMatchOneByOne) {
         for (const auto& term : terms)
           if ((static_cast<std::uint64_t>(i) & term.mask) == term.values) want_pre(i) *= term.factor;
       for (const auto& path : all_paths()) {
-        StateVector s = to_state(v, n);
+        StateVector s = from_vec(v, n);
         kernels::apply_phase_terms(s.data(), n, terms, path.parallel, t, m);
         ASSERT_LE(max_diff(s, want_pre), kTol) << "n=" << n << " rep " << rep << " pre on " << t << " " << path.name;
       }
@@ -326,7 +277,7 @@ TEST(PlanFusion, LargeRegistersMatchGateByGate) {
   // Few and big: 16 and 20 qubits with 15- and 12-qubit tiles (the greedy stages and tile
   // gathers of real sizes), serial vector path and forced 2 threads with both kernel sets.
   ref::RefRng rng(1104);
-  const std::vector<NamedPath> paths = {{"forced2/simd", with_simd(Parallel::forced(2), true)},
+  const std::vector<Path> paths = {{"forced2/simd", with_simd(Parallel::forced(2), true)},
                                         {"serial/scalar", with_simd(Parallel::serial(), false)}};
   expect_plan_matches(biased_circuit(16, 120, rng), 16, options(true, 12, 0), rng, "n=16", paths);
   expect_plan_matches(biased_circuit(20, 100, rng), 20, options(true, 15, 0), rng, "n=20", paths);

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "circuit/circuit.hpp"
+#include "circuit/families.hpp"
 #include "qla/compiler.hpp"
 #include "qla/experiment.hpp"
 #include "qla/register.hpp"
@@ -40,6 +41,8 @@
 #endif
 
 using namespace qlasim;
+using qlasim::families::brickwork;
+using qlasim::families::qft;
 
 namespace {
 
@@ -167,29 +170,8 @@ Circuit random_circuit(int n, int count = 0) {
   return c;
 }
 
-// Brickwork: `layers` layers of rx on every qubit, then cz on alternate neighbour pairs (even
-// pairs on even layers, odd pairs on odd ones).
-Circuit brickwork(int n, int layers) {
-  Circuit c(n);
-  for (int l = 0; l < layers; ++l) {
-    for (int q = 0; q < n; ++q) c.append(gates::rx(0.1 + 0.37 * q + 0.11 * l, q));
-    for (int q = l % 2; q + 1 < n; q += 2) c.append(gates::cz(q, q + 1));
-  }
-  return c;
-}
 constexpr int kBrickworkLayers = 12;
 
-// Quantum Fourier transform: H and controlled phases from the top qubit down, then the swaps that
-// reverse the qubit order (n(n+1)/2 + n/2 gates).
-Circuit qft(int n) {
-  Circuit c(n);
-  for (int i = n - 1; i >= 0; --i) {
-    c.append(gates::h(i));
-    for (int j = i - 1; j >= 0; --j) c.append(gates::cp(std::numbers::pi / std::ldexp(1.0, i - j), j, i));
-  }
-  for (int i = 0; i < n / 2; ++i) c.append(gates::swap(i, n - 1 - i));
-  return c;
-}
 
 void circuit_gate_by_gate(benchmark::State& st, int n, int threads, Circuit c) {
   StateVector& s = state(n, threads);

@@ -12,6 +12,7 @@
 
 #include "simulator/kernels.hpp"
 #include "circuit/circuit.hpp"
+#include "circuit/families.hpp"
 #include "circuit/gate.hpp"
 #include "simulator/measure.hpp"
 #include "simulator/plan.hpp"
@@ -57,14 +58,7 @@ void probe(benchmark::State& st, int n, int threads) {
 
 // A brickwork layer pair (rx on every qubit, cz on even then odd neighbours) as one Plan: on more
 // than 15 qubits every pass is a loop over 2^15-amplitude tiles (Work::Tiles).
-Circuit brickwork(int n) {
-  Circuit c(n);
-  for (int l = 0; l < 2; ++l) {
-    for (int q = 0; q < n; ++q) c.append(gates::rx(0.1 + 0.37 * q + 0.11 * l, q));
-    for (int q = l % 2; q + 1 < n; q += 2) c.append(gates::cz(q, q + 1));
-  }
-  return c;
-}
+Circuit brickwork(int n) { return families::brickwork(n, 2); }
 
 void tiles(benchmark::State& st, int n, int threads) {
   StateVector s(n, Parallel::serial());
