@@ -7,6 +7,7 @@
 #include "circuit/error.hpp"
 #include "simulator/classical.hpp"
 #include "simulator/noise/trajectory.hpp"
+#include "tools/mpi_hooks.hpp"
 #include "tools/noise_cli.hpp"
 
 namespace qlasim::cli {
@@ -39,7 +40,8 @@ bool run_noise_command(const Circuit& c, const NoiseRunOptions& o, std::uint64_t
     throw InvalidArgument("run: with --noise above " + std::to_string(kListAllUpTo) + " qubits only counts are printed; "
                           "give --shots N");
   const std::uint64_t trajectories = o.trajectories ? o.trajectories : noise::kDefaultTrajectories;
-  const noise::NoisyRunResult r = noise::run_noisy(c, model, asked, shots, want_probabilities, rng, trajectories);
+  // Split over the ranks under mpirun (every rank gets the result; only rank 0's output is shown).
+  const noise::NoisyRunResult r = cli_run_noisy(c, model, asked, shots, want_probabilities, rng, trajectories);
   if (json) {
     nlohmann::json j;
     j["num_qubits"] = n;

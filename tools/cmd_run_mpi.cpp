@@ -18,6 +18,7 @@
 #include "simulator/distributed/comm.hpp"
 #include "simulator/distributed/distributed_program.hpp"
 #include "simulator/distributed/distributed_run.hpp"
+#include "simulator/distributed/noisy_run.hpp"
 #include "simulator/state_vector.hpp"
 #include "tools/mpi_hooks.hpp"
 
@@ -110,6 +111,14 @@ int run_under_mpi(int argc, char** argv, int (*run)(int, char**)) {
     auto counts = run_program_shots(program, shots, m, num_qubits, num_clbits);
     print_stats(comm, m.global_qubits(), m.stats());
     return counts;
+  };
+  hooks.run_noisy = [&comm](const Circuit& c, const noise::NoiseModel& model, noise::Method method,
+                            std::uint64_t shots, bool want_probabilities, Rng& rng, std::uint64_t trajectories) {
+    check_same_generator(comm, rng);
+    distributed::DistributedNoisyRun d =
+        distributed::run_noisy_distributed(comm, c, model, method, shots, want_probabilities, rng, trajectories);
+    print_stats(comm, d.global_qubits, d.stats);
+    return std::move(d.result);
   };
   hooks.run_experiment = [&comm](const qla::ExperimentConfig& cfg, const qla::Progress& progress,
                                  const std::string& dump_dir, const qla::CheckpointOptions& ck) {

@@ -28,6 +28,12 @@ std::map<std::string, std::uint64_t> cli_run_program(const qasm::Program& progra
   return run_program_shots(program, shots, rng, num_qubits, num_clbits, options);
 }
 
+noise::NoisyRunResult cli_run_noisy(const Circuit& c, const noise::NoiseModel& model, noise::Method method,
+                                    std::uint64_t shots, bool want_probabilities, Rng& rng, std::uint64_t trajectories) {
+  if (mpi_hooks().run_noisy) return mpi_hooks().run_noisy(c, model, method, shots, want_probabilities, rng, trajectories);
+  return noise::run_noisy(c, model, method, shots, want_probabilities, rng, trajectories);
+}
+
 qla::ExperimentResult cli_run_experiment(const qla::ExperimentConfig& cfg, const qla::Progress& progress,
                                          const std::string& dump_dir, const qla::CheckpointOptions& ck) {
   if (mpi_hooks().run_experiment) return mpi_hooks().run_experiment(cfg, progress, dump_dir, ck);

@@ -15,6 +15,7 @@
 #include "circuit/qasm/program.hpp"
 #include "qla/experiment.hpp"
 #include "simulator/measure.hpp"
+#include "simulator/noise/trajectory.hpp"
 #include "simulator/random.hpp"
 #include "simulator/program_runner.hpp"
 #include "simulator/run.hpp"
@@ -41,6 +42,10 @@ struct MpiHooks {
   std::function<std::map<std::string, std::uint64_t>(const qasm::Program&, std::uint64_t shots, Rng&, int* num_qubits,
                                                      int* num_clbits, const StateMachineOptions&)>
       run_program;
+  // `run --noise` (noise::run_noisy), the trajectories on the split state.
+  std::function<noise::NoisyRunResult(const Circuit&, const noise::NoiseModel&, noise::Method, std::uint64_t shots,
+                                      bool want_probabilities, Rng&, std::uint64_t trajectories)>
+      run_noisy;
   std::function<qla::ExperimentResult(const qla::ExperimentConfig&, const qla::Progress&, const std::string& dump_dir,
                                       const qla::CheckpointOptions&)>
       run_experiment;
@@ -61,6 +66,10 @@ CliRun cli_run_circuit(const Circuit& circuit, std::uint64_t shots, Rng& rng, co
 std::map<std::string, std::uint64_t> cli_run_program(const qasm::Program& program, std::uint64_t shots, Rng& rng,
                                                      int* num_qubits, int* num_clbits,
                                                      const StateMachineOptions& options);
+// Under mpirun the trajectories on the split state (simulator/distributed/noisy_run.hpp; every rank
+// gets the result), else noise::run_noisy.
+noise::NoisyRunResult cli_run_noisy(const Circuit& circuit, const noise::NoiseModel& model, noise::Method method,
+                                    std::uint64_t shots, bool want_probabilities, Rng& rng, std::uint64_t trajectories);
 qla::ExperimentResult cli_run_experiment(const qla::ExperimentConfig& config, const qla::Progress& progress,
                                          const std::string& dump_dir, const qla::CheckpointOptions& checkpoint);
 // The text of `run`'s input file (`-`: standard input, which only rank 0 of mpirun receives), read

@@ -1,6 +1,5 @@
 #include "simulator/distributed/distributed_program.hpp"
 
-#include <cstring>
 #include <string>
 
 #include "simulator/distributed/comm.hpp"
@@ -54,14 +53,6 @@ void DistributedMachine::global_phase(double angle) {
   if (state_) state_->add_global_phase(angle);
 }
 
-std::uint64_t DistributedMachine::sample_one() {
-  const std::vector<std::uint64_t> at_root = state().sample(1, rng_, 0);
-  std::string bytes(sizeof(std::uint64_t), '\0');
-  if (comm_.rank() == 0) std::memcpy(bytes.data(), at_root.data(), sizeof(std::uint64_t));
-  comm_.bcast(bytes, 0);
-  std::uint64_t index = 0;
-  std::memcpy(&index, bytes.data(), sizeof index);
-  return index;
-}
+std::uint64_t DistributedMachine::sample_one() { return state().sample_one(rng_); }
 
 }  // namespace qlasim::distributed

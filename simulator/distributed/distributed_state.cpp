@@ -225,7 +225,7 @@ int DistributedState::choose_victim(const std::vector<int>& keep, std::span<cons
   return best;
 }
 
-void DistributedState::ensure_local(const std::vector<Qubit>& targets, std::span<const Gate> ahead) {
+void DistributedState::ensure_local(const std::vector<Qubit>& targets, std::span<const Gate> ahead, unsigned which) {
   if (static_cast<int>(targets.size()) > l_)
     throw InvalidArgument("distributed: a gate on " + std::to_string(targets.size()) + " targets needs them local; " +
                           std::to_string(comm_->size()) + " ranks leave " + std::to_string(l_) +
@@ -235,7 +235,7 @@ void DistributedState::ensure_local(const std::vector<Qubit>& targets, std::span
   for (Qubit q : targets) keep.push_back(perm_[static_cast<std::size_t>(q)]);
   for (std::size_t i = 0; i < targets.size(); ++i) {
     const int G = perm_[static_cast<std::size_t>(targets[i])];
-    if (G < l_) continue;
+    if (G < l_ || ((which >> i) & 1U) == 0) continue;
     const int p = choose_victim(keep, ahead);
     exchange(p, G);
     keep[i] = p;
@@ -344,6 +344,65 @@ void DistributedState::apply_at(const Gate& g, std::span<const Gate> ahead) {
 }
 
 void DistributedState::apply(const Gate& g) { apply_at(g, {}); }
+
+void DistributedState::apply(const Gate& g, std::span<const Gate> ahead) { apply_at(g, ahead); }
+
+void DistributedState::choose_layout(std::span<const Gate> ops) {
+  if (fresh_ && g_ > 0 && opt_.lookahead) place_initial(ops);
+}
+
+LocalPart DistributedState::local_part(const std::vector<Qubit>& qubits) const {
+  LocalPart part;
+  for (std::size_t t = 0; t < qubits.size(); ++t) {
+    const int pos = perm_[static_cast<std::size_t>(qubits[t])];
+    if (pos < l_) {
+      part.positions.push_back(pos);
+      part.which.push_back(static_cast<int>(t));
+    } else if (global_bit(pos)) {
+      part.fixed |= std::uint64_t{1} << t;
+    }
+  }
+  return part;
+}
+
+void DistributedState::make_local(const std::vector<Qubit>& qubits, std::span<const Gate> ahead, unsigned which) {
+  for (Qubit q : qubits) check_qubit(q, "make_local");
+  fresh_ = false;
+  ensure_local(qubits, ahead, which);
+}
+
+void DistributedState::apply_matrix(const std::vector<Qubit>& qubits, const Eigen::MatrixXcd& m,
+                                    std::span<const Gate> ahead) {
+  const int k = static_cast<int>(qubits.size());
+  if (k < 1 || k > 2 || m.rows() != (1 << k) || m.cols() != (1 << k))
+    throw InvalidArgument("apply_matrix: a " + std::to_string(m.rows()) + "x" + std::to_string(m.cols()) +
+                          " matrix on " + std::to_string(k) + " qubits, allowed 2x2 on 1 or 4x4 on 2");
+  // Global qubits whose bit the matrix changes (an entry between indices that differ there) move local.
+  unsigned changes = 0;
+  for (Eigen::Index j = 0; j < m.rows(); ++j)
+    for (Eigen::Index c = 0; c < m.cols(); ++c)
+      if (m(j, c) != Amp(0.0)) changes |= static_cast<unsigned>(j ^ c);
+  make_local(qubits, ahead, changes);
+  flush();
+  // This rank's block: the matrix indices whose global bits read this rank's, on the local targets.
+  const LocalPart part = local_part(qubits);
+  const std::vector<int>& local_pos = part.positions;
+  const Eigen::Index d = Eigen::Index{1} << local_pos.size();
+  Eigen::Matrix<Amp, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> block(d, d);
+  for (Eigen::Index j = 0; j < d; ++j)
+    for (Eigen::Index c = 0; c < d; ++c)
+      block(j, c) = m(static_cast<Eigen::Index>(part.index(static_cast<std::uint64_t>(j))),
+                      static_cast<Eigen::Index>(part.index(static_cast<std::uint64_t>(c))));
+  Amp* a = slice_.data();
+  if (local_pos.empty()) {
+    const Amp factor = block(0, 0);
+    for_each_index(slice_.size(), opt_.parallel.for_work(Work::Elementwise, l_), [=](std::uint64_t i) { a[i] *= factor; });
+  } else if (local_pos.size() == 1) {
+    kernels::apply_1q(a, l_, local_pos[0], block.data(), {}, opt_.parallel);
+  } else {
+    kernels::apply_dense(a, l_, local_pos, block.data(), {}, opt_.parallel);
+  }
+}
 
 // |0...0> is the same state under any layout: put on the global positions the qubits that are
 // needed local last (or never), so the first exchanges can evict qubits already done with.
@@ -593,6 +652,16 @@ std::vector<std::uint64_t> DistributedState::sample(std::uint64_t shots, Rng& rn
   std::vector<std::uint64_t> out(shots);
   for (std::size_t i = 0; i + 1 < all.size(); i += 2) out[all[i]] = all[i + 1];
   return out;
+}
+
+std::uint64_t DistributedState::sample_one(Rng& rng) {
+  const std::vector<std::uint64_t> at_root = sample(1, rng, 0);
+  std::string bytes(sizeof(std::uint64_t), '\0');
+  if (comm_->rank() == 0) std::memcpy(bytes.data(), at_root.data(), sizeof(std::uint64_t));
+  comm_->bcast(bytes, 0);
+  std::uint64_t index = 0;
+  std::memcpy(&index, bytes.data(), sizeof index);
+  return index;
 }
 
 }  // namespace qlasim::distributed

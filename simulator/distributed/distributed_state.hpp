@@ -54,6 +54,21 @@ int global_qubits_for(int num_qubits, int ranks, int max_targets = 1);
 // The largest number of non-diagonal targets of one gate of `circuit` (what must be local at once).
 int max_local_targets(const Circuit& circuit);
 
+// Where a few logical qubits sit on one rank (DistributedState::local_part): the matrix index of
+// an operator on them splits into the bits of the local ones and the bits the rank's global bits fix.
+struct LocalPart {
+  std::vector<int> positions;  // physical positions of the local qubits, in the order given
+  std::vector<int> which;      // their places in the list (bit which[b] of the matrix index)
+  std::uint64_t fixed = 0;     // the index bits of the global qubits, as this rank reads them
+  // The matrix index of local index j (bit b of j is bit which[b]).
+  std::uint64_t index(std::uint64_t j) const noexcept {
+    std::uint64_t i = fixed;
+    for (std::size_t b = 0; b < which.size(); ++b)
+      if ((j >> b) & 1U) i |= std::uint64_t{1} << which[b];
+    return i;
+  }
+};
+
 class DistributedState {
  public:
   // |0...0> on n qubits over comm.size() ranks. Throws as global_qubits_for, and ResourceLimit if
@@ -67,6 +82,8 @@ class DistributedState {
   const DistributedOptions& options() const noexcept { return opt_; }
   // logical qubit -> physical position (< num_local() is local).
   const std::vector<int>& layout() const noexcept { return perm_; }
+  // Where `qubits` sit on this rank now.
+  LocalPart local_part(const std::vector<Qubit>& qubits) const;
   // This rank's slice (pending local gates are applied first).
   const StateVector& slice();
   // The exchanges of this state and of every state copied from it (the branches of a dynamic
@@ -91,6 +108,19 @@ class DistributedState {
   void add_global_phase(double angle);
   // One unitary gate of a circuit on at most num_qubits() qubits (no look-ahead).
   void apply(const Gate& gate);
+  // The same, an exchange choosing its evicted local qubit by `ahead` (the ops that follow gate).
+  void apply(const Gate& gate, std::span<const Gate> ahead);
+  // For a state still at |0...0> (after set_basis_state(0)): takes the layout that keeps global the
+  // qubits `ops` need local last, as run() does; otherwise nothing.
+  void choose_layout(std::span<const Gate> ops);
+  // Makes qubits[i] local for every bit i set in `which` (an exchange for each global one, the
+  // evicted local qubits chosen by `ahead`, never one of `qubits`).
+  void make_local(const std::vector<Qubit>& qubits, std::span<const Gate> ahead = {}, unsigned which = ~0U);
+  // Any 2^k x 2^k matrix (not necessarily unitary: a Kraus operator) on k = 1 or 2 logical qubits,
+  // qubits[0] the least significant bit of its index. A global qubit on which the matrix never
+  // changes the bit (block-diagonal there) stays global: each rank applies its block; the others
+  // are made local first (make_local).
+  void apply_matrix(const std::vector<Qubit>& qubits, const Eigen::MatrixXcd& m, std::span<const Gate> ahead = {});
   // A whole circuit, as Executor::run: measurements write `clbits` (resized, zeroed), conditions
   // read them, `rng` (the same on every rank) drives measurement and reset; the global phase is
   // applied. The look-ahead reads the circuit's coming ops. `cancel` is checked before each op on
@@ -133,6 +163,8 @@ class DistributedState {
   // for the same generator state whatever the rank count, up to draws within rounding of a
   // boundary between two indices. At `root`, in draw order; empty elsewhere.
   std::vector<std::uint64_t> sample(std::uint64_t shots, Rng& rng, int root = 0);
+  // One index drawn as sample(1, rng), given to every rank.
+  std::uint64_t sample_one(Rng& rng);
 
  private:
   struct Literal {
@@ -144,7 +176,7 @@ class DistributedState {
   void place_initial(std::span<const Gate> ops);
   void apply_diagonal(const Gate& gate);
   void push_phase(std::vector<Literal> locals, double angle);
-  void ensure_local(const std::vector<Qubit>& targets, std::span<const Gate> ahead);
+  void ensure_local(const std::vector<Qubit>& targets, std::span<const Gate> ahead, unsigned which = ~0U);
   int choose_victim(const std::vector<int>& keep, std::span<const Gate> ahead) const;
   bool global_bit(int pos) const noexcept;
   void flush();

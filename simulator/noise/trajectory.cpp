@@ -18,6 +18,20 @@ Gate placed(Gate g, const std::vector<Qubit>& qubits) {
   return g;
 }
 
+// Bit t set if some K_i^dagger K_i of a Kraus channel has an entry between basis states that
+// differ on the channel's qubit t: the norms read rho's coherences there.
+unsigned coherences(const Channel& ch) {
+  unsigned mask = 0;
+  if (ch.is_mixture()) return mask;
+  for (const Eigen::MatrixXcd& k : ch.operators()) {
+    const Eigen::MatrixXcd m = k.adjoint() * k;
+    for (Eigen::Index j = 0; j < m.rows(); ++j)
+      for (Eigen::Index l = 0; l < m.cols(); ++l)
+        if (m(j, l) != Amp(0.0)) mask |= static_cast<unsigned>(j ^ l);
+  }
+  return mask;
+}
+
 }  // namespace
 
 NoisyCircuit::NoisyCircuit(const Circuit& circuit, const NoiseModel& model)
@@ -27,7 +41,7 @@ NoisyCircuit::NoisyCircuit(const Circuit& circuit, const NoiseModel& model)
   for (std::size_t i = 0; i < ops.size(); ++i) {
     if (ops[i].kind == GateKind::Measure) measures_ = true;
     for (const Placement& p : model.after(ops[i])) {
-      Step s{p.channel, p.qubits, {}};
+      Step s{p.channel, p.qubits, {}, coherences(*p.channel)};
       for (const Circuit& term : p.channel->unitaries()) {
         std::vector<Gate> gs;
         for (const Gate& g : term.ops()) gs.push_back(placed(g, p.qubits));
@@ -54,26 +68,33 @@ bool NoisyCircuit::read(Qubit q, bool value, Rng& rng) const {
   return uniform01(rng) < flip ? !value : value;
 }
 
-void NoisyCircuit::run_trajectory(StateVector& state, Rng& rng, std::vector<std::uint8_t>& clbits, const Executor& exec,
+void NoisyCircuit::run_trajectory(TrajectoryState& state, Rng& rng, std::vector<std::uint8_t>& clbits,
                                   std::size_t begin, std::size_t end) const {
-  const auto& ops = circuit_.ops();
+  const std::span<const Gate> ops(circuit_.ops());
   for (std::size_t i = begin; i < end; ++i) {
     const Gate& g = ops[i];
     if (!condition_holds(g, clbits)) continue;
     if (g.kind == GateKind::Measure) {
       for (std::size_t k = 0; k < g.targets.size(); ++k) {
-        const bool v = measure(state, g.targets[k], rng, exec.parallel());
+        const bool v = state.measure(g.targets[k], rng);
         clbits[static_cast<std::size_t>(g.clbits[k])] = read(g.targets[k], v, rng) ? 1 : 0;
       }
       continue;
     }
     if (g.kind == GateKind::Reset) {
-      for (Qubit q : g.targets) reset(state, q, rng, exec.parallel());
+      for (Qubit q : g.targets) state.reset(q, rng);
       continue;
     }
-    exec.apply(state, g);
-    for (const Step& s : steps_[i]) apply_sampled(state, s, rng, exec);
+    const std::span<const Gate> ahead = ops.subspan(i + 1);
+    state.apply(g, ahead);
+    for (const Step& s : steps_[i]) apply_sampled(state, s, rng, ahead);
   }
+}
+
+void NoisyCircuit::run_trajectory(StateVector& state, Rng& rng, std::vector<std::uint8_t>& clbits, const Executor& exec,
+                                  std::size_t begin, std::size_t end) const {
+  StateVectorTrajectory whole(state, exec);
+  run_trajectory(whole, rng, clbits, begin, end);
 }
 
 void NoisyCircuit::run_density(DensityMatrix& rho) const {
@@ -118,7 +139,7 @@ Eigen::MatrixXcd reduced_density(const StateVector& state, std::span<const Qubit
   return rho;
 }
 
-void apply_sampled(StateVector& state, const NoisyCircuit::Step& s, Rng& rng, const Executor& exec) {
+void apply_sampled(TrajectoryState& state, const NoisyCircuit::Step& s, Rng& rng, std::span<const Gate> ahead) {
   const Channel& ch = *s.channel;
   const double u = uniform01(rng);
   if (ch.is_mixture()) {
@@ -132,11 +153,11 @@ void apply_sampled(StateVector& state, const NoisyCircuit::Step& s, Rng& rng, co
         break;
       }
     }
-    for (const Gate& g : s.terms[pick]) exec.apply(state, g);
+    for (const Gate& g : s.terms[pick]) state.apply(g, ahead);
     return;
   }
   // p_i = tr(K_i rho_Q K_i^dagger) on the channel's qubits; the state's norm is 1.
-  const Eigen::MatrixXcd rho = reduced_density(state, s.qubits);
+  const Eigen::MatrixXcd rho = state.reduced_density(s.qubits, s.coherences, ahead);
   const auto& ops = ch.operators();
   std::size_t pick = ops.size();
   double total = 0.0, cumulative = 0.0;
@@ -155,12 +176,32 @@ void apply_sampled(StateVector& state, const NoisyCircuit::Step& s, Rng& rng, co
   if (pick == ops.size())  // rounding pushed u past the end: the last operator that can happen
     for (std::size_t i = 0; i < ops.size(); ++i)
       if (p[i] > 0.0) pick = i;
-  const Eigen::Matrix<Amp, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> m = ops[pick] / std::sqrt(p[pick] / total);
-  if (s.qubits.size() == 1) {
-    kernels::apply_1q(state.data(), state.num_qubits(), s.qubits[0], m.data(), {}, exec.parallel());
+  state.apply_matrix(s.qubits, ops[pick] / std::sqrt(p[pick] / total), ahead);
+}
+
+bool StateVectorTrajectory::measure(Qubit q, Rng& rng) { return qlasim::measure(state_, q, rng, exec_.parallel()); }
+
+void StateVectorTrajectory::reset(Qubit q, Rng& rng) { qlasim::reset(state_, q, rng, exec_.parallel()); }
+
+Eigen::MatrixXcd StateVectorTrajectory::reduced_density(const std::vector<Qubit>& qubits, unsigned,
+                                                        std::span<const Gate>) {
+  return noise::reduced_density(state_, qubits);
+}
+
+void StateVectorTrajectory::apply_matrix(const std::vector<Qubit>& qubits, const Eigen::MatrixXcd& matrix,
+                                         std::span<const Gate>) {
+  const Eigen::Matrix<Amp, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> m = matrix;
+  if (qubits.size() == 1) {
+    kernels::apply_1q(state_.data(), state_.num_qubits(), qubits[0], m.data(), {}, exec_.parallel());
   } else {
-    kernels::apply_dense(state.data(), state.num_qubits(), s.qubits, m.data(), {}, exec.parallel());
+    kernels::apply_dense(state_.data(), state_.num_qubits(), qubits, m.data(), {}, exec_.parallel());
   }
+}
+
+std::uint64_t StateVectorTrajectory::sample_one(Rng& rng) { return sample(state_, 1, rng).front(); }
+
+void StateVectorTrajectory::add_probabilities(std::vector<double>& sum) {
+  for (std::uint64_t i = 0; i < state_.size(); ++i) sum[i] += std::norm(state_[i]);
 }
 
 Method resolve_method(const Circuit& circuit, Method method) {
@@ -179,78 +220,110 @@ Method resolve_method(const Circuit& circuit, Method method) {
   return Method::DensityMatrix;
 }
 
-NoisyRunResult run_noisy(const Circuit& circuit, const NoiseModel& model, Method method, std::uint64_t shots,
-                         bool want_probabilities, Rng& rng, std::uint64_t trajectories, const Parallel& parallel) {
-  const NoisyCircuit nc(circuit, model);
-  const Circuit& c = nc.circuit();
-  const int n = c.num_qubits();
-  NoisyRunResult res;
-  res.method = resolve_method(c, method);
-  if (shots > kMaxShots) throw ResourceLimit("run: " + std::to_string(shots) + " shots, allowed at most 2^30");
-  std::vector<std::pair<Qubit, int>> finals;  // the final measurements: qubit -> clbit
-  for (std::size_t i = nc.final_start(); i < c.size(); ++i)
-    if (c.ops()[i].kind == GateKind::Measure)
-      for (std::size_t k = 0; k < c.ops()[i].targets.size(); ++k) finals.emplace_back(c.ops()[i].targets[k], c.ops()[i].clbits[k]);
-  std::vector<std::uint8_t> bits(static_cast<std::size_t>(c.num_clbits()));
+namespace {
+
+// The keys of `qlasim run`: the classical bits c[m-1]..c[0] if the circuit measures, else the
+// qubits q[n-1]..q[0], each read through its readout error.
+class Keys {
+ public:
+  explicit Keys(const NoisyCircuit& nc) : nc_(nc), bits_(static_cast<std::size_t>(nc.circuit().num_clbits())) {
+    const Circuit& c = nc.circuit();
+    for (std::size_t i = nc.final_start(); i < c.size(); ++i)
+      if (c.ops()[i].kind == GateKind::Measure)
+        for (std::size_t k = 0; k < c.ops()[i].targets.size(); ++k)
+          finals_.emplace_back(c.ops()[i].targets[k], c.ops()[i].clbits[k]);
+  }
   // The key of one outcome given the basis index of the state the final measurements read.
-  auto key_of = [&](std::uint64_t index) {
-    if (!nc.measures()) {
+  std::string of(std::uint64_t index, Rng& rng) {
+    const int n = nc_.circuit().num_qubits();
+    if (!nc_.measures()) {
       std::uint64_t read = 0;
       for (Qubit q = 0; q < n; ++q)
-        if (nc.read(q, (index >> q) & 1U, rng)) read |= std::uint64_t{1} << q;
+        if (nc_.read(q, (index >> q) & 1U, rng)) read |= std::uint64_t{1} << q;
       return bitstring(read, n);
     }
-    for (const auto& [q, b] : finals) bits[static_cast<std::size_t>(b)] = nc.read(q, (index >> q) & 1U, rng) ? 1 : 0;
-    return clbit_string(bits);
-  };
-
-  if (res.method == Method::DensityMatrix) {
-    if (nc.dynamic())
-      throw InvalidArgument("run: the density matrix does not run mid-circuit measurement or classically conditioned "
-                            "gates; use --method statevector (or auto)");
-    DensityMatrix rho(n, parallel);
-    nc.run_density(rho);
-    std::vector<double> p = rho.probabilities();
-    if (shots > 0) {
-      std::vector<double> cdf(p.size());
-      double total = 0.0;
-      for (std::size_t i = 0; i < p.size(); ++i) cdf[i] = (total += p[i]);
-      for (std::uint64_t s = 0; s < shots; ++s) {
-        const double u = uniform01(rng) * total;
-        auto it = std::upper_bound(cdf.begin(), cdf.end(), u);
-        if (it == cdf.end()) --it;
-        std::fill(bits.begin(), bits.end(), 0);
-        ++res.counts[key_of(static_cast<std::uint64_t>(it - cdf.begin()))];
-      }
-    }
-    if (want_probabilities) res.probabilities = std::move(p);
-    return res;
+    std::fill(bits_.begin(), bits_.end(), 0);
+    for (const auto& [q, b] : finals_) bits_[static_cast<std::size_t>(b)] = nc_.read(q, (index >> q) & 1U, rng) ? 1 : 0;
+    return clbit_string(bits_);
   }
 
-  const Executor exec(parallel);
+ private:
+  const NoisyCircuit& nc_;
+  std::vector<std::pair<Qubit, int>> finals_;  // the final measurements: qubit -> clbit
+  std::vector<std::uint8_t> bits_;
+};
+
+void check_shots(std::uint64_t shots) {
+  if (shots > kMaxShots) throw ResourceLimit("run: " + std::to_string(shots) + " shots, allowed at most 2^30");
+}
+
+}  // namespace
+
+NoisyRunResult run_trajectories(const NoisyCircuit& nc, TrajectoryState& st, std::uint64_t shots,
+                                bool want_probabilities, Rng& rng, std::uint64_t trajectories) {
+  check_shots(shots);
+  const Circuit& c = nc.circuit();
+  NoisyRunResult res;
+  res.method = Method::StateVector;
+  Keys keys(nc);
   const std::uint64_t runs = shots > 0 ? shots : trajectories;
   res.trajectories = runs;
-  StateVector st(n, parallel);
+  std::vector<std::uint8_t> bits(static_cast<std::size_t>(c.num_clbits()));
   std::vector<double> sum;
-  if (want_probabilities) sum.assign(st.size(), 0.0);
+  if (want_probabilities) sum.assign(std::size_t{1} << c.num_qubits(), 0.0);
   for (std::uint64_t r = 0; r < runs; ++r) {
-    st.set_basis_state(0);
+    st.set_zero();
     std::fill(bits.begin(), bits.end(), 0);
-    nc.run_trajectory(st, rng, bits, exec, 0, nc.final_start());
-    if (want_probabilities)
-      for (std::uint64_t i = 0; i < st.size(); ++i) sum[i] += std::norm(st[i]);
+    nc.run_trajectory(st, rng, bits, 0, nc.final_start());
+    if (want_probabilities) st.add_probabilities(sum);
     if (shots == 0) continue;
     if (nc.measures()) {
-      nc.run_trajectory(st, rng, bits, exec, nc.final_start(), c.size());
+      nc.run_trajectory(st, rng, bits, nc.final_start(), c.size());
       ++res.counts[clbit_string(bits)];
     } else {
-      ++res.counts[key_of(sample(st, 1, rng).front())];
+      ++res.counts[keys.of(st.sample_one(rng), rng)];
     }
   }
   if (want_probabilities) {
     for (double& x : sum) x /= static_cast<double>(runs);
     res.probabilities = std::move(sum);
   }
+  return res;
+}
+
+NoisyRunResult run_noisy(const Circuit& circuit, const NoiseModel& model, Method method, std::uint64_t shots,
+                         bool want_probabilities, Rng& rng, std::uint64_t trajectories, const Parallel& parallel) {
+  const NoisyCircuit nc(circuit, model);
+  const Circuit& c = nc.circuit();
+  const int n = c.num_qubits();
+  check_shots(shots);
+  if (resolve_method(c, method) == Method::StateVector) {
+    const Executor exec(parallel);
+    StateVector st(n, parallel);
+    StateVectorTrajectory whole(st, exec);
+    return run_trajectories(nc, whole, shots, want_probabilities, rng, trajectories);
+  }
+  if (nc.dynamic())
+    throw InvalidArgument("run: the density matrix does not run mid-circuit measurement or classically conditioned "
+                          "gates; use --method statevector (or auto)");
+  NoisyRunResult res;
+  res.method = Method::DensityMatrix;
+  DensityMatrix rho(n, parallel);
+  nc.run_density(rho);
+  std::vector<double> p = rho.probabilities();
+  if (shots > 0) {
+    Keys keys(nc);
+    std::vector<double> cdf(p.size());
+    double total = 0.0;
+    for (std::size_t i = 0; i < p.size(); ++i) cdf[i] = (total += p[i]);
+    for (std::uint64_t s = 0; s < shots; ++s) {
+      const double u = uniform01(rng) * total;
+      auto it = std::upper_bound(cdf.begin(), cdf.end(), u);
+      if (it == cdf.end()) --it;
+      ++res.counts[keys.of(static_cast<std::uint64_t>(it - cdf.begin()), rng)];
+    }
+  }
+  if (want_probabilities) res.probabilities = std::move(p);
   return res;
 }
 

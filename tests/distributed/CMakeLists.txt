@@ -1,6 +1,6 @@
 # The distributed state vector under mpirun with 1, 2 and 4 ranks (oversubscribed on small
 # machines; root allowed since CI runs as root). One GoogleTest binary, its own MPI main.
-add_executable(test_distributed test_distributed.cpp test_main.cpp)
+add_executable(test_distributed test_distributed.cpp test_noisy.cpp test_main.cpp)
 target_link_libraries(test_distributed PRIVATE qlasim::options qlasim::distributed qlasim_test_reference GTest::gtest)
 set(QLASIM_MPI_TEST_ENV OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS=1
     OMPI_MCA_rmaps_base_oversubscribe=1)

@@ -3,8 +3,9 @@
 #  - `mpirun -np 2|4 qlasim run --json` equals `qlasim run --json` (probabilities and amplitudes
 #    within 1e-12, counts identical for the same seed), static and dynamic circuits (these
 #    branched on the distributed state, with --shot-by-shot passed on), and an OpenQASM 3
-#    program with run-time classical control (shot by shot on the distributed state), and a
-#    branch memory budget (--branch-memory-mib, for the whole state as in one process);
+#    program with run-time classical control (shot by shot on the distributed state), a branch
+#    memory budget (--branch-memory-mib, for the whole state as in one process), and noisy
+#    trajectories (run --noise: counts, and trajectory-averaged probabilities);
 #  - a rank count that is not a power of two is refused (exit 1, naming the count);
 #  - a rank killed with SIGKILL mid-run: mpirun exits non-zero within seconds, no hang;
 #  - `mpirun -np 2|3 qlasim learn` writes the files one process writes (timing fields aside), and a
@@ -111,6 +112,43 @@ same_json "$W/one.json" "$W/np2.json" "np 2: run - (standard input)"
 mpi 2 "$Q" run "$W/no-such-file.qasm" > /dev/null 2> "$W/err" && fail "np 2: a missing file was accepted"
 grep -q "cannot open '$W/no-such-file.qasm'" "$W/err" || fail "np 2: missing file: message: $(cat "$W/err")"
 echo "ok: run - on 2 ranks reads standard input on rank 0; a missing file is refused by rank 0's message"
+
+# run --noise: the trajectories run on the split state (exchanges counted), with the one-process
+# counts for the same seed (a dynamic circuit through depolarizing, amplitude damping, thermal
+# relaxation and readout errors) and its trajectory-averaged probabilities (a static one).
+python3 - "$W/noisy.qasm" "$W/noisy_static.qasm" "$W/noise.json" <<'PY'
+import json, sys
+n = 9
+head = ['OPENQASM 2.0;', 'include "qelib1.inc";', f'qreg q[{n}];', f'creg c[{n}];']
+body = []
+for layer in range(3):
+    body += [f'{"h" if (q + layer) % 3 else "sx"} q[{q}];' for q in range(n)]
+    body += [f'cx q[{q}],q[{q + 1}];' for q in range(layer % 2, n - 1, 2)] + [f'rz({0.2 + layer}) q[{n - 1}];']
+mid = [f'measure q[{n - 1}] -> c[0];', 'if(c==1) x q[0];', f'reset q[{n - 2}];', f'h q[{n - 2}];']
+open(sys.argv[1], 'w').write('\n'.join(head + body + mid + body + [f'measure q[{q}] -> c[{q}];' for q in range(n)]) + '\n')
+open(sys.argv[2], 'w').write('\n'.join(head + body) + '\n')
+json.dump({"errors": [
+    {"type": "qerror", "operations": ["h", "sx", "x"], "channel": {"name": "depolarizing", "p": 0.03}},
+    {"type": "qerror", "operations": ["cx"], "channel": {"name": "depolarizing", "p": 0.05, "num_qubits": 2}},
+    {"type": "qerror", "operations": ["*"], "channel": {"name": "amplitude_damping", "gamma": 0.04}},
+    {"type": "qerror", "operations": ["rz"], "channel": {"name": "thermal_relaxation", "t1": 100, "t2": 80, "time": 20}},
+    {"type": "roerror", "operations": ["measure"], "probabilities": [[0.95, 0.05], [0.1, 0.9]]}]}, open(sys.argv[3], 'w'))
+PY
+for args in "noisy.qasm --json --shots 100 --seed 7" "noisy.qasm --shots 100 --seed 8" \
+            "noisy_static.qasm --json --method statevector --trajectories 40 --seed 9"; do
+  set -- $args
+  f=$1; shift
+  "$Q" run "$W/$f" --noise "$W/noise.json" "$@" > "$W/one.out" 2> /dev/null || fail "one process: run --noise $args"
+  QLASIM_MPI_STATS=1 mpi 2 "$Q" run "$W/$f" --noise "$W/noise.json" "$@" > "$W/np2.out" 2> "$W/err" ||
+    fail "np 2: run --noise $args: $(cat "$W/err")"
+  case "$args" in
+    *--json*) same_json "$W/one.out" "$W/np2.out" "np 2: run --noise $args" ;;
+    *) cmp -s "$W/one.out" "$W/np2.out" || fail "np 2: run --noise $args: the outputs differ" ;;
+  esac
+  grep -Eq "2 ranks, 1 global qubits, [1-9][0-9]* exchanges" "$W/err" ||
+    fail "np 2: run --noise $args: not on the distributed state: $(cat "$W/err")"
+  echo "ok: run --noise $args on 2 ranks"
+done
 
 # A register too big to list whole (over 20 qubits): the ranks merge their listings of the most
 # probable states (the state is never gathered), with X on global qubits (a relabel) on the way.

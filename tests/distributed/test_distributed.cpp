@@ -9,6 +9,7 @@
 #include <numbers>
 
 #include "circuit/error.hpp"
+#include "distributed/helpers.hpp"
 #include "reference/dense_reference.hpp"
 #include "simulator/distributed/comm.hpp"
 #include "circuit/qasm/program.hpp"
@@ -24,22 +25,6 @@ namespace qlasim::distributed {
 namespace {
 
 constexpr double kTol = 1e-12;
-
-const Comm& comm() {
-  static const Comm c;
-  return c;
-}
-
-// The largest |a - b| over the whole state, the same on every rank.
-double max_error(DistributedState& st, const StateVector& ref) {
-  st.canonicalize();
-  const StateVector& s = st.slice();
-  const std::uint64_t base = st.block() << st.num_local();
-  double err = 0.0;
-  for (std::uint64_t i = 0; i < s.size(); ++i) err = std::max(err, std::abs(s[i] - ref[base + i]));
-  const auto all = comm().allgather(err);
-  return *std::max_element(all.begin(), all.end());
-}
 
 StateVector random_state(int n, ref::RefRng& rng) {
   const ref::Vec v = ref::random_state(n, rng);
