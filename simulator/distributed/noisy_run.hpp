@@ -44,7 +44,8 @@ struct DistributedNoisyRun {
 };
 
 // noise::run_noisy on the ranks. Throws as it does, and as DistributedState for rank counts that
-// cannot split the state.
+// cannot split the state. With want_probabilities every rank holds 2^n sums (the command line asks
+// for them up to 20 qubits); counts need only the slices.
 DistributedNoisyRun run_noisy_distributed(const Comm& comm, const Circuit& circuit, const noise::NoiseModel& model,
                                           noise::Method method, std::uint64_t shots, bool want_probabilities, Rng& rng,
                                           std::uint64_t trajectories = noise::kDefaultTrajectories,
