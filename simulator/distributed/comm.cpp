@@ -6,6 +6,7 @@
 #include <chrono>
 #include <thread>
 #include <cstdlib>
+#include <string>
 
 #include "circuit/error.hpp"
 
@@ -134,14 +135,29 @@ std::vector<double> Comm::allgather(double value) const {
   return out;
 }
 
-void Comm::sendrecv(std::span<const std::complex<double>> send, std::span<std::complex<double>> recv,
-                    int partner) const {
-  if (send.size() != recv.size()) throw InvalidArgument("Comm::sendrecv: send and receive sizes differ");
-  for (std::size_t off = 0; off < send.size(); off += kMaxMessage) {
-    const std::size_t len = std::min(kMaxMessage, send.size() - off);
-    check(MPI_Sendrecv(send.data() + off, to_int(len), MPI_CXX_DOUBLE_COMPLEX, partner, 17, recv.data() + off,
-                       to_int(len), MPI_CXX_DOUBLE_COMPLEX, partner, 17, MPI_COMM_WORLD, MPI_STATUS_IGNORE),
-          "MPI_Sendrecv");
+void Comm::exchange_chunks(std::uint64_t chunks, std::size_t chunk, int partner, std::span<std::complex<double>> recv,
+                           std::span<std::complex<double>> scratch, const ChunkSource& source,
+                           const ChunkSink& sink) const {
+  if (chunk > kMaxMessage || recv.size() < 2 * chunk || (!scratch.empty() && scratch.size() < 2 * chunk))
+    throw InvalidArgument("Comm::exchange_chunks: chunks of " + std::to_string(chunk) + " amplitudes need two of " +
+                          "them in the receive buffer (and the scratch buffer, if any), at most " +
+                          std::to_string(kMaxMessage) + " each");
+  MPI_Request req[2][2];  // [chunk parity][receive, send]
+  for (std::uint64_t k = 0; k <= chunks; ++k) {
+    if (k < chunks) {  // chunk k goes in flight
+      const std::size_t at = (k & 1) * chunk;
+      const std::complex<double>* send = source(k, scratch.empty() ? nullptr : scratch.data() + at);
+      check(MPI_Irecv(recv.data() + at, to_int(chunk), MPI_CXX_DOUBLE_COMPLEX, partner, 17, MPI_COMM_WORLD,
+                      &req[k & 1][0]),
+            "MPI_Irecv");
+      check(MPI_Isend(send, to_int(chunk), MPI_CXX_DOUBLE_COMPLEX, partner, 17, MPI_COMM_WORLD, &req[k & 1][1]),
+            "MPI_Isend");
+    }
+    if (k > 0) {  // chunk k - 1 arrives and is stored while chunk k moves
+      const std::uint64_t j = k - 1;
+      check(MPI_Waitall(2, req[j & 1], MPI_STATUSES_IGNORE), "MPI_Waitall");
+      sink(j, recv.data() + (j & 1) * chunk);
+    }
   }
 }
 

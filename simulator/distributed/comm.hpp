@@ -7,6 +7,7 @@
 // tools/), which ends every rank with MPI_Abort, never a hang.
 #include <complex>
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <string>
 #include <vector>
@@ -45,9 +46,18 @@ class Comm {
   bool allreduce_max_within(std::span<std::uint64_t> values, double seconds) const;
   // Every rank's `value`, indexed by rank.
   std::vector<double> allgather(double value) const;
-  // Sends `send` to `partner` and receives as many amplitudes from it into `recv` (pairwise,
-  // MPI_Sendrecv). Both spans must have the same length on both ranks.
-  void sendrecv(std::span<const std::complex<double>> send, std::span<std::complex<double>> recv, int partner) const;
+  // Swaps `chunks` chunks of `chunk` amplitudes with `partner` (pairwise: both ranks call it with
+  // the same counts), double-buffered so that chunk k + 1 is in flight (MPI_Isend/MPI_Irecv) while
+  // chunk k is stored and chunk k + 2 is prepared. source(k, scratch) gives chunk k to send: a
+  // pointer into the caller's data, or `scratch` (room for `chunk` amplitudes) filled with it; the
+  // data must stay unchanged until sink(k) is called. sink(k, received) stores chunk k of the
+  // partner. `recv` holds two chunks; `scratch` two chunks too, or none if source never uses it.
+  // Chunk k is sent and received before sink(k), and sink(k) comes before source(k + 2).
+  using ChunkSource = std::function<const std::complex<double>*(std::uint64_t, std::complex<double>*)>;
+  using ChunkSink = std::function<void(std::uint64_t, const std::complex<double>*)>;
+  void exchange_chunks(std::uint64_t chunks, std::size_t chunk, int partner, std::span<std::complex<double>> recv,
+                       std::span<std::complex<double>> scratch, const ChunkSource& source,
+                       const ChunkSink& sink) const;
   // Broadcasts bytes from `root` (the size is broadcast first).
   void bcast(std::string& bytes, int root) const;
   // Gathers every rank's bytes at `root` (indexed by rank there, empty elsewhere).

@@ -168,22 +168,32 @@ void DistributedState::exchange(int p, int G) {
   const std::uint64_t chunk = std::min<std::uint64_t>(half, opt_.chunk_amplitudes);
   const std::uint64_t run = std::uint64_t{1} << p;  // contiguous amplitudes with bit p fixed
   const std::uint64_t flip = b ? 0 : run;           // the half that leaves: bit p == !b
+  const std::uint64_t chunks = half / chunk;
   Amp* a = slice_.data();
-  if (buf_->recv.size() < chunk) buf_->recv.resize(chunk);
-  if (run < chunk && buf_->send.size() < chunk) buf_->send.resize(chunk);
-  for (std::uint64_t off = 0; off < half; off += chunk) {
-    if (run >= chunk) {
-      // The chunk is contiguous in the slice: send it from there.
-      Amp* at = a + (insert_zero(off, p) | flip);
-      comm_->sendrecv({at, chunk}, {buf_->recv.data(), chunk}, partner);
-      std::memcpy(static_cast<void*>(at), buf_->recv.data(), chunk * sizeof(Amp));
-    } else {
-      for (std::uint64_t i = 0; i < chunk; i += run)
-        std::memcpy(static_cast<void*>(buf_->send.data() + i), a + (insert_zero(off + i, p) | flip), run * sizeof(Amp));
-      comm_->sendrecv({buf_->send.data(), chunk}, {buf_->recv.data(), chunk}, partner);
-      for (std::uint64_t i = 0; i < chunk; i += run)
-        std::memcpy(static_cast<void*>(a + (insert_zero(off + i, p) | flip)), buf_->recv.data() + i, run * sizeof(Amp));
-    }
+  // The slice positions of amplitude i of the leaving half (in order: runs of `run` amplitudes).
+  const auto at = [=](std::uint64_t i) { return a + (insert_zero(i, p) | flip); };
+  if (buf_->recv.size() < 2 * chunk) buf_->recv.resize(2 * chunk);
+  if (run >= chunk) {
+    // Every chunk is contiguous in the slice: sent from there, received into a buffer, copied back.
+    comm_->exchange_chunks(
+        chunks, chunk, partner, buf_->recv, {}, [&](std::uint64_t k, Amp*) -> const Amp* { return at(k * chunk); },
+        [&](std::uint64_t k, const Amp* in) {
+          std::memcpy(static_cast<void*>(at(k * chunk)), in, chunk * sizeof(Amp));
+        });
+  } else {
+    // Runs shorter than a chunk: packed into a send buffer, unpacked from the receive buffer.
+    if (buf_->send.size() < 2 * chunk) buf_->send.resize(2 * chunk);
+    comm_->exchange_chunks(
+        chunks, chunk, partner, buf_->recv, buf_->send,
+        [&](std::uint64_t k, Amp* out) -> const Amp* {
+          for (std::uint64_t i = 0; i < chunk; i += run)
+            std::memcpy(static_cast<void*>(out + i), at(k * chunk + i), run * sizeof(Amp));
+          return out;
+        },
+        [&](std::uint64_t k, const Amp* in) {
+          for (std::uint64_t i = 0; i < chunk; i += run)
+            std::memcpy(static_cast<void*>(at(k * chunk + i)), in + i, run * sizeof(Amp));
+        });
   }
   const int qa = inv_[static_cast<std::size_t>(p)], qb = inv_[static_cast<std::size_t>(G)];
   perm_[static_cast<std::size_t>(qa)] = G;

@@ -5,9 +5,10 @@
 // read r, as an ordinary StateVector of l = n - g qubits that the existing kernels and Plan run on.
 // Logical qubits map to physical positions lazily (layout()): a gate whose non-diagonal target
 // sits on a global position first swaps that position with a local one by a pairwise exchange
-// (MPI_Sendrecv of half the slice in bounded chunks), and the qubit stays local afterwards, so a
-// run of gates on the same qubits costs one exchange. The local position given up is chosen by a
-// look-ahead over the coming gates (the one needed furthest in the future). Diagonal gates and
+// (half the slice in bounded chunks, double-buffered MPI_Isend/MPI_Irecv), and the qubit stays
+// local afterwards, so a run of gates on the same qubits costs one exchange. The local position
+// given up is chosen by a look-ahead over the coming gates (the one needed furthest in the
+// future). Diagonal gates and
 // controls on global qubits need no communication (a rank knows its global bits); an uncontrolled
 // SWAP only relabels, and so does an uncontrolled X on a global qubit (the ranks' global bits are
 // read inverted there: rank r holds the logical block r ^ flips). A state still at |0...0> starts from the layout that keeps global the qubits
@@ -35,7 +36,7 @@ class Comm;
 struct DistributedOptions {
   bool lookahead = true;            // choose the evicted local qubit by the coming gates (else the highest free one)
   std::size_t lookahead_ops = 4096; // how far ahead the look-ahead reads
-  std::size_t chunk_amplitudes = std::size_t{1} << 18;  // per MPI message (4 MiB): the extra buffers of an exchange
+  std::size_t chunk_amplitudes = std::size_t{1} << 18;  // per MPI message (4 MiB); an exchange buffers 2 or 4 of them
   // run_circuit_distributed takes these two from its ExecutionOptions (fusion, parallel).
   bool use_plan = true;             // run local gates through Plan (fused, cache-blocked), else gate by gate
   Parallel parallel{};              // the kernels' thread policy on each rank's slice
@@ -191,7 +192,7 @@ class DistributedState {
   StateVector slice_;
   Circuit pending_;              // local gates on physical positions, not yet applied
   // Shared by the state and its copies: exchanges run one at a time on a rank (every call is
-  // collective), so one pair of exchange buffers (at most two chunks) serves them all, and the
+  // collective), so one pair of exchange buffers (two chunks each) serves them all, and the
   // counts are those of the whole run.
   struct Buffers {
     std::vector<Amp> send, recv;

@@ -4,7 +4,7 @@
 // reports. tools/bench/distributed runs it at 1 and 2 ranks and prints the tables.
 //   Memcpy     memcpy of one rank's slice (the memory bandwidth of this run)
 //   LocalSweep one gate (H) on a local qubit: one pass over the slice
-//   Exchange   one global/local qubit swap: MPI_Sendrecv of half the slice in chunks
+//   Exchange   one global/local qubit swap: half the slice in chunks (MPI_Isend/MPI_Irecv, double-buffered)
 //   Grover     one Grover iteration (oracle + diffusion) on all n qubits
 //   QFT        the QFT of n qubits from |0..0>; look-ahead on (1) or off (0)
 //   Random     200 random one- and two-qubit gates (fixed seed); look-ahead on (1) or off (0)
