@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <memory>
+#include <span>
 #include <string>
 #include <utility>
 
@@ -16,10 +17,15 @@ namespace {
 // reductions give every rank the same probabilities, so every rank takes the same branches. The
 // Brancher asks probability_one (is the outcome certainly 0?) and then, if it is not zero,
 // outcome_probabilities of the same state and qubit: here both come from one reduction (p1 is 0
-// in both exactly when every amplitude of the |1> half is zero).
+// in both exactly when every amplitude of the |1> half is zero). The look-ahead of a segment or a
+// conditioned gate reads the rest of the body after it (`later`), measures and conditioned gates
+// included, so an exchange does not evict a qubit that the next segment needs.
 struct Backend {
   using State = DistributedState;
   const BodySteps& body;
+  const std::vector<Gate>& rest;                 // the body's gates in step order
+  const std::vector<std::size_t>& after_segment;  // where in `rest` the gates after segment i start
+  const std::vector<std::size_t>& after_op;       // ... after body.ops[i]
   struct Last {
     const DistributedState* state = nullptr;
     Qubit qubit = -1;
@@ -29,12 +35,14 @@ struct Backend {
 
   void segment(std::size_t index, DistributedState& st) const {
     last = {};
-    st.run(body.segments[index]);
+    st.run(body.segments[index], later(after_segment[index]));
   }
   void apply(DistributedState& st, const Gate& g) const {
     last = {};
-    st.apply(g);
+    // The Brancher passes the conditioned gate of body.ops itself: its index gives what follows it.
+    st.apply(g, later(after_op[static_cast<std::size_t>(&g - body.ops.data())]));
   }
+  std::span<const Gate> later(std::size_t from) const { return std::span<const Gate>(rest).subspan(from); }
   double probability_one(DistributedState& st, Qubit q) const {
     last = {&st, q, st.outcome_probabilities(q)};
     return last.p.second;
@@ -98,7 +106,19 @@ DistributedRun run_circuit_distributed(const Comm& comm, const Circuit& c, std::
   if (split.body_dynamic) {
     // Step 4 as in one process (simulator/branching.hpp): shots split binomially between outcomes,
     // each branch a copy of every rank's slice, the budget counted in per-rank memory.
-    const Backend backend{body};
+    std::vector<Gate> rest;
+    std::vector<std::size_t> after_segment(body.segments.size()), after_op(body.ops.size());
+    for (const BodySteps::Step& step : body.steps) {
+      if (step.segment) {
+        const auto& ops = body.segments[step.index].ops();
+        rest.insert(rest.end(), ops.begin(), ops.end());
+        after_segment[step.index] = rest.size();
+      } else {
+        rest.push_back(body.ops[step.index]);
+        after_op[step.index] = rest.size();
+      }
+    }
+    const Backend backend{body, rest, after_segment, after_op};
     const Brancher<Backend>::Leaf leaf = [&](DistributedState& s, const std::vector<std::uint8_t>& clbits,
                                              std::uint64_t k) {
       for (std::uint64_t idx : s.sample(k, rng, 0)) count_outcome(r, idx, split.tail, clbits);

@@ -208,7 +208,7 @@ void DistributedState::exchange(int p, int G) {
 // The local position to give up, not one of `keep`: the one whose logical qubit is next needed
 // local furthest ahead (never needed: at once), ties to the highest position (longest runs to
 // exchange). Without look-ahead, the highest position not kept.
-int DistributedState::choose_victim(const std::vector<int>& keep, std::span<const Gate> ahead) const {
+int DistributedState::choose_victim(const std::vector<int>& keep, const Ahead& ahead) const {
   std::vector<std::size_t> next(static_cast<std::size_t>(l_), std::numeric_limits<std::size_t>::max());
   if (opt_.lookahead) {
     std::vector<bool> seen(static_cast<std::size_t>(l_), false);
@@ -235,7 +235,7 @@ int DistributedState::choose_victim(const std::vector<int>& keep, std::span<cons
   return best;
 }
 
-void DistributedState::ensure_local(const std::vector<Qubit>& targets, std::span<const Gate> ahead, unsigned which) {
+void DistributedState::ensure_local(const std::vector<Qubit>& targets, const Ahead& ahead, unsigned which) {
   if (static_cast<int>(targets.size()) > l_)
     throw InvalidArgument("distributed: a gate on " + std::to_string(targets.size()) + " targets needs them local; " +
                           std::to_string(comm_->size()) + " ranks leave " + std::to_string(l_) +
@@ -304,7 +304,7 @@ void DistributedState::apply_diagonal(const Gate& g) {
   push_phase(std::move(locals), std::arg(d));
 }
 
-void DistributedState::apply_at(const Gate& g, std::span<const Gate> ahead) {
+void DistributedState::apply_at(const Gate& g, const Ahead& ahead) {
   fresh_ = false;
   switch (g.kind) {
     case GateKind::Barrier:
@@ -416,7 +416,7 @@ void DistributedState::apply_matrix(const std::vector<Qubit>& qubits, const Eige
 
 // |0...0> is the same state under any layout: put on the global positions the qubits that are
 // needed local last (or never), so the first exchanges can evict qubits already done with.
-void DistributedState::place_initial(std::span<const Gate> ops) {
+void DistributedState::place_initial(const Ahead& ops) {
   const auto never = std::numeric_limits<std::size_t>::max();
   std::vector<std::size_t> first(static_cast<std::size_t>(n_), never);
   const std::size_t horizon = std::min(ops.size(), opt_.lookahead_ops);
@@ -440,12 +440,17 @@ void DistributedState::place_initial(std::span<const Gate> ops) {
 }
 
 void DistributedState::run(const Circuit& c, Rng& rng, std::vector<std::uint8_t>& clbits, const CancelCheck& cancel) {
+  run_ops(c, {}, rng, clbits, cancel);
+}
+
+void DistributedState::run_ops(const Circuit& c, std::span<const Gate> later, Rng& rng,
+                               std::vector<std::uint8_t>& clbits, const CancelCheck& cancel) {
   if (c.num_qubits() > n_)
     throw InvalidArgument("run: circuit has " + std::to_string(c.num_qubits()) + " qubits, the state only " +
                           std::to_string(n_));
   clbits.assign(static_cast<std::size_t>(c.num_clbits()), 0);
   const std::span<const Gate> ops(c.ops());
-  if (fresh_ && g_ > 0 && opt_.lookahead) place_initial(ops);
+  if (fresh_ && g_ > 0 && opt_.lookahead) place_initial({ops, later});
   for (std::size_t i = 0; i < ops.size(); ++i) {
     const Gate& g = ops[i];
     if (cancel && cancel()) throw Cancelled("run: cancelled");
@@ -456,19 +461,19 @@ void DistributedState::run(const Circuit& c, Rng& rng, std::vector<std::uint8_t>
     } else if (g.kind == GateKind::Reset) {
       for (Qubit q : g.targets) reset(q, rng);
     } else {
-      apply_at(g, ops.subspan(i + 1));
+      apply_at(g, {ops.subspan(i + 1), later});
     }
   }
   if (c.global_phase() != 0.0) pending_.add_global_phase(c.global_phase());
   flush();
 }
 
-void DistributedState::run(const Circuit& c) {
+void DistributedState::run(const Circuit& c, std::span<const Gate> later) {
   if (!c.is_unitary())
     throw InvalidArgument("run: the circuit measures, resets or is conditioned; pass a generator and classical bits");
   Rng unused(0);
   std::vector<std::uint8_t> bits;
-  run(c, unused, bits);
+  run_ops(c, later, unused, bits, {});
 }
 
 // ---- reading -----------------------------------------------------------------------------------

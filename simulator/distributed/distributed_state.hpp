@@ -128,8 +128,10 @@ class DistributedState {
   // each rank: it must give the same answer on every rank at every check (a flag agreed over the
   // ranks), or a rank that stops leaves the others waiting in a collective.
   void run(const Circuit& circuit, Rng& rng, std::vector<std::uint8_t>& clbits, const CancelCheck& cancel = {});
-  // A unitary circuit (throws InvalidArgument otherwise).
-  void run(const Circuit& circuit);
+  // A unitary circuit (throws InvalidArgument otherwise). The look-ahead reads the circuit's
+  // coming ops and then `later`, the gates that come after the circuit (a dynamic circuit's
+  // segment: the rest of the body, measures and conditioned gates included); they are not applied.
+  void run(const Circuit& circuit, std::span<const Gate> later = {});
 
   // As measure.hpp, by one reduction over the ranks (outcome_probabilities(), then collapse()):
   // outcome 1 when uniform01 * (p0 + p1) < p1, the single-process draws up to rounding (p0 and
@@ -172,13 +174,22 @@ class DistributedState {
     int pos;
     bool value;
   };
+  // The gates the look-ahead reads: the rest of the current circuit, then the gates after it.
+  struct Ahead {
+    Ahead(std::span<const Gate> rest = {}, std::span<const Gate> after = {}) : now(rest), later(after) {}
+    std::span<const Gate> now, later;
+    std::size_t size() const noexcept { return now.size() + later.size(); }
+    const Gate& operator[](std::size_t j) const { return j < now.size() ? now[j] : later[j - now.size()]; }
+  };
+  void run_ops(const Circuit& circuit, std::span<const Gate> later, Rng& rng, std::vector<std::uint8_t>& clbits,
+               const CancelCheck& cancel);
   bool measure_or_reset(int qubit, Rng& rng, bool reset);
-  void apply_at(const Gate& gate, std::span<const Gate> ahead);
-  void place_initial(std::span<const Gate> ops);
+  void apply_at(const Gate& gate, const Ahead& ahead);
+  void place_initial(const Ahead& ops);
   void apply_diagonal(const Gate& gate);
   void push_phase(std::vector<Literal> locals, double angle);
-  void ensure_local(const std::vector<Qubit>& targets, std::span<const Gate> ahead, unsigned which = ~0U);
-  int choose_victim(const std::vector<int>& keep, std::span<const Gate> ahead) const;
+  void ensure_local(const std::vector<Qubit>& targets, const Ahead& ahead, unsigned which = ~0U);
+  int choose_victim(const std::vector<int>& keep, const Ahead& ahead) const;
   bool global_bit(int pos) const noexcept;
   void flush();
   void exchange(int local_pos, int global_pos);

@@ -657,3 +657,76 @@ TEST(DistributedState, CopiesShareExchangeCounts) {
 
 }  // namespace
 }  // namespace qlasim::distributed
+
+namespace qlasim::distributed {
+namespace {
+
+// The look-ahead of a segment reads the gates after it. On 2 ranks and 4 qubits (3 local): H on
+// qubits 0..3 needs qubit 3 (global) local, and every local qubit is free at that point. Reading
+// only the segment, all three are never needed again and the highest position (qubit 2) goes,
+// so the next segment's H on qubit 2 exchanges again: 2 exchanges. Reading the next segment too,
+// qubit 2 is kept and qubit 1 goes: 1 exchange.
+TEST(DistributedLookahead, SegmentSeesTheGatesAfterIt) {
+  if (ranks() != 2) GTEST_SKIP() << "the hand-checked counts are for 2 ranks";
+  Circuit first(4), next(4);
+  for (int q = 0; q < 4; ++q) first.append(gates::h(q));
+  next.append(gates::h(2));
+  StateVector ref(4);
+  Executor().run(first, ref);
+  Executor().run(next, ref);
+  for (bool later : {false, true}) {
+    DistributedState st(comm(), 4);
+    st.run(first, later ? std::span<const Gate>(next.ops()) : std::span<const Gate>());
+    st.run(next);
+    EXPECT_EQ(st.stats().exchanges, later ? 1u : 2u);
+    EXPECT_LT(max_error(st, ref), kTol);
+  }
+}
+
+// The exchanges of the old look-ahead, one segment at a time, as the slow obvious reference: the
+// body cut as run_circuit cuts it, each segment run with the look-ahead reading only its own
+// gates, then the return to logical order that sampling makes. For circuits whose measures are
+// certain and whose conditions fail (one path, no branch), so no other step moves the layout.
+std::uint64_t exchanges_segment_by_segment(const Circuit& c) {
+  const BodySteps body = cut_body(split_run(c, true).body);
+  DistributedState st(comm(), c.num_qubits(), {}, max_local_targets(c));
+  for (const BodySteps::Step& step : body.steps)
+    if (step.segment) st.run(body.segments[step.index]);
+  st.canonicalize();
+  return st.stats().exchanges;
+}
+
+// A dynamic circuit (qubit 0 measured first, while certainly |0>) cut into segments by gates
+// conditioned on that bit, which never hold: segments of H on every qubit alternate with short
+// ones on a qubit or two, which a segment-by-segment look-ahead evicts just before they are
+// needed. Fewer exchanges than the reference above, no branch, and the counts of one process.
+TEST(DistributedLookahead, DynamicCircuitExchangesLess) {
+  if (ranks() < 2) GTEST_SKIP() << "needs global qubits";
+  const int n = 8;
+  Circuit c(n, n);
+  c.append(gates::measure(0, 0));
+  const std::vector<std::vector<int>> rounds = {{0, 1, 2, 3, 4, 5, 6, 7}, {6}, {0, 1, 2, 3, 4, 5, 6, 7}, {5}, {3, 4, 5, 6, 7}, {6, 5}};
+  for (int rep = 0; rep < 2; ++rep) {
+    for (const auto& round : rounds) {
+      for (int q : round) c.append(gates::h(q));
+      Gate never = gates::x(0);
+      never.condition = Condition{0, 1, 1};
+      c.append(never);
+    }
+  }
+  for (int q = 1; q < n; ++q) c.append(gates::h(q)).append(gates::measure(q, q));
+  Rng a(5), b(5);
+  const DistributedRun d = run_circuit_distributed(comm(), c, 500, a);
+  const CircuitRun s = run_circuit(c, 500, b);
+  const std::uint64_t old = exchanges_segment_by_segment(c);
+  EXPECT_LT(d.stats.exchanges, old);  // 5 < 10 on 2 ranks, 12 < 17 on 4
+  EXPECT_EQ(d.run.execution.branches, 0u);
+  EXPECT_EQ(a(), b());
+  if (comm().rank() == 0) {
+    EXPECT_EQ(d.run.counts, s.counts);
+    EXPECT_GT(d.run.counts.size(), 4u);
+  }
+}
+
+}  // namespace
+}  // namespace qlasim::distributed
