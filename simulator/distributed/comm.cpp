@@ -13,8 +13,7 @@
 namespace qlasim::distributed {
 namespace {
 
-// Largest message of one MPI call, in elements (counts are int): 2^26 amplitudes = 1 GiB.
-constexpr std::size_t kMaxMessage = std::size_t{1} << 26;
+constexpr std::size_t kMaxMessage = Comm::kMaxMessage;
 
 void check(int rc, const char* call) {
   if (rc == MPI_SUCCESS) return;

@@ -28,6 +28,9 @@ class Comm {
   // True if the process was started by mpirun (OpenMPI's or PMIx's environment variables).
   static bool launched_by_mpirun() noexcept;
 
+  // The largest message of one MPI call, in elements (MPI counts are int): 2^26 amplitudes = 1 GiB.
+  static constexpr std::size_t kMaxMessage = std::size_t{1} << 26;
+
   int rank() const noexcept { return rank_; }
   int size() const noexcept { return size_; }
   // The MPI library's version string.

@@ -72,9 +72,9 @@ DistributedState::DistributedState(const Comm& comm, int n, DistributedOptions o
       l_(n - g_),
       slice_(l_, opt_.parallel),
       pending_(l_) {
-  if (opt_.chunk_amplitudes == 0 || !std::has_single_bit(opt_.chunk_amplitudes))
+  if (!std::has_single_bit(opt_.chunk_amplitudes) || opt_.chunk_amplitudes > Comm::kMaxMessage)
     throw InvalidArgument("distributed: chunk_amplitudes is " + std::to_string(opt_.chunk_amplitudes) +
-                          ", allowed a power of two");
+                          ", allowed a power of two up to 2^26 (one MPI message)");
   perm_.resize(static_cast<std::size_t>(n));
   std::iota(perm_.begin(), perm_.end(), 0);
   inv_ = perm_;

@@ -661,6 +661,25 @@ TEST(DistributedState, CopiesShareExchangeCounts) {
 namespace qlasim::distributed {
 namespace {
 
+// A chunk size that is not a power of two, or more than one MPI message holds, is refused by name.
+TEST(DistributedState, ChunkSizeRefused) {
+  for (std::size_t chunk : {std::size_t{0}, std::size_t{96}, Comm::kMaxMessage * 2}) {
+    DistributedOptions opt;
+    opt.chunk_amplitudes = chunk;
+    try {
+      DistributedState st(comm(), 4, opt);
+      ADD_FAILURE() << chunk << " was accepted";
+    } catch (const InvalidArgument& e) {
+      EXPECT_NE(std::string(e.what()).find("chunk_amplitudes is " + std::to_string(chunk) + ", allowed a power of two"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+  DistributedOptions opt;
+  opt.chunk_amplitudes = Comm::kMaxMessage;
+  EXPECT_NO_THROW(DistributedState(comm(), 4, opt));
+}
+
 // The look-ahead of a segment reads the gates after it. On 2 ranks and 4 qubits (3 local): H on
 // qubits 0..3 needs qubit 3 (global) local, and every local qubit is free at that point. Reading
 // only the segment, all three are never needed again and the highest position (qubit 2) goes,
