@@ -105,9 +105,13 @@ std::vector<std::uint8_t> measure_qubits(StateVector& s, std::span<const int> qu
   return out;
 }
 
-void collapse(StateVector& s, int q, bool one, double kept, const Parallel& par) {
+namespace {
+
+// Keeps the half of the state where qubit q reads `one`, divided by sqrt(kept); with `to_zero`,
+// moves it to where q reads 0 (a reset). `what` names the caller in the range error.
+void collapse_qubit(StateVector& s, int q, bool one, double kept, const Parallel& par, bool to_zero, const char* what) {
   if (q < 0 || q >= s.num_qubits())
-    throw InvalidArgument("collapse: qubit " + std::to_string(q) + " is out of range, allowed 0.." +
+    throw InvalidArgument(std::string(what) + ": qubit " + std::to_string(q) + " is out of range, allowed 0.." +
                           std::to_string(s.num_qubits() - 1));
   const Amp factor = kept > 0.0 ? 1.0 / std::sqrt(kept) : 0.0;
   const std::uint64_t b = std::uint64_t{1} << q;
@@ -115,24 +119,24 @@ void collapse(StateVector& s, int q, bool one, double kept, const Parallel& par)
   Amp* a = s.data();
   for_each_index(s.size() / 2, par.for_work(Work::Elementwise, s.num_qubits()), [=](std::uint64_t i) {
     const std::uint64_t i0 = fixed.insert_zeros(i);
-    a[i0] = one ? Amp(0.0) : a[i0] * factor;
-    a[i0 | b] = one ? a[i0 | b] * factor : Amp(0.0);
+    if (to_zero) {
+      a[i0] = (one ? a[i0 | b] : a[i0]) * factor;
+      a[i0 | b] = Amp(0.0);
+    } else {
+      a[i0] = one ? Amp(0.0) : a[i0] * factor;
+      a[i0 | b] = one ? a[i0 | b] * factor : Amp(0.0);
+    }
   });
 }
 
+}  // namespace
+
+void collapse(StateVector& s, int q, bool one, double kept, const Parallel& par) {
+  collapse_qubit(s, q, one, kept, par, false, "collapse");
+}
+
 void collapse_to_zero(StateVector& s, int q, bool one, double kept, const Parallel& par) {
-  if (q < 0 || q >= s.num_qubits())
-    throw InvalidArgument("collapse_to_zero: qubit " + std::to_string(q) + " is out of range, allowed 0.." +
-                          std::to_string(s.num_qubits() - 1));
-  const Amp factor = kept > 0.0 ? 1.0 / std::sqrt(kept) : 0.0;
-  const std::uint64_t b = std::uint64_t{1} << q;
-  const auto fixed = kernels::BitPositions::from_mask(b);
-  Amp* a = s.data();
-  for_each_index(s.size() / 2, par.for_work(Work::Elementwise, s.num_qubits()), [=](std::uint64_t i) {
-    const std::uint64_t i0 = fixed.insert_zeros(i);
-    a[i0] = (one ? a[i0 | b] : a[i0]) * factor;
-    a[i0 | b] = Amp(0.0);
-  });
+  collapse_qubit(s, q, one, kept, par, true, "collapse_to_zero");
 }
 
 void reset(StateVector& s, int q, Rng& rng, const Parallel& par) {

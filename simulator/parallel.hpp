@@ -68,30 +68,9 @@ inline void for_each_index(std::uint64_t count, const Parallel& p, Body&& body) 
   for (std::uint64_t i = 0; i < count; ++i) body(i);
 }
 
-// body(begin, end) over contiguous chunks covering [0, count), one chunk per thread (or one chunk
-// in all when serial). For kernels that need per-thread scratch space.
-template <class Body>
-inline void for_each_chunk(std::uint64_t count, const Parallel& p, Body&& body) {
-  if (!p.runs_parallel(count)) {
-    body(std::uint64_t{0}, count);
-    return;
-  }
-  const int threads = detail::team_size(p, count);
-#pragma omp parallel num_threads(threads)
-  {
-#ifdef _OPENMP
-    const auto t = static_cast<std::uint64_t>(omp_get_thread_num());
-    const auto nt = static_cast<std::uint64_t>(omp_get_num_threads());
-#else
-    const std::uint64_t t = 0, nt = 1;
-#endif
-    const std::uint64_t begin = count * t / nt, end = count * (t + 1) / nt;
-    body(begin, end);
-  }
-}
-
-// Like for_each_chunk, but every chunk boundary is a multiple of `align` (a power of two), so
-// vector kernels never split a vector between threads.
+// body(begin, end) over contiguous chunks covering [0, count), one per thread (or one in all when
+// serial), every chunk boundary a multiple of `align` (a power of two), so vector kernels never
+// split a vector between threads.
 template <class Body>
 inline void for_each_chunk_aligned(std::uint64_t count, std::uint64_t align, const Parallel& p, Body&& body) {
   if (!p.runs_parallel(count) || count < 2 * align) {
@@ -111,6 +90,13 @@ inline void for_each_chunk_aligned(std::uint64_t count, std::uint64_t align, con
     const std::uint64_t end = t + 1 == nt ? count : (count * (t + 1) / nt) & ~(align - 1);
     if (begin < end) body(begin, end);
   }
+}
+
+// body(begin, end) over contiguous chunks covering [0, count), one chunk per thread (or one chunk
+// in all when serial). For kernels that need per-thread scratch space.
+template <class Body>
+inline void for_each_chunk(std::uint64_t count, const Parallel& p, Body&& body) {
+  for_each_chunk_aligned(count, 1, p, std::forward<Body>(body));
 }
 
 // Sum of term(i) over [0, count), with the same scheduling rule. Serial and parallel sums may differ
