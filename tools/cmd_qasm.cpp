@@ -61,7 +61,8 @@ qasm::Inputs parse_params(const std::vector<std::string>& params) {
   return inputs;
 }
 
-// --max-ops / --max-file-mib: the reader's limits that a user may legitimately need to raise.
+// --max-ops / --max-file-mib / --max-loop-iterations: the reader's limits that a user may
+// legitimately need to raise.
 void add_limit_options(CLI::App* cmd, qasm::Limits& limits) {
   static const qasm::Limits defaults;
   cmd->add_option("--max-ops", limits.max_operations,
@@ -71,6 +72,10 @@ void add_limit_options(CLI::App* cmd, qasm::Limits& limits) {
          "--max-file-mib", [&limits](std::size_t mib) { limits.max_file_bytes = mib << 20; },
          "Refuse input files larger than N MiB (default " + std::to_string(defaults.max_file_bytes >> 20) + ")")
       ->check(CLI::Range(std::size_t{1}, std::size_t{1} << 14));
+  cmd->add_option("--max-loop-iterations", limits.max_loop_iterations,
+                  "OpenQASM 3: refuse programs whose loops run more than N iterations in one run (all loops, per "
+                  "shot; default " + std::to_string(defaults.max_loop_iterations) + ")")
+      ->check(CLI::Range(std::uint64_t{1}, std::uint64_t{1} << 40));
 }
 
 nlohmann::json amp_json(const Amp& a) { return nlohmann::json::array({a.real(), a.imag()}); }

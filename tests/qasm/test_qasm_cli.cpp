@@ -188,3 +188,18 @@ TEST(QasmCli, WideCircuitsConvertAndOnlySimulationIsBounded) {
   EXPECT_EQ(r.status, 3);
   EXPECT_NE(r.out.find("100 qubits need 2^104 bytes"), std::string::npos) << r.out;
 }
+
+TEST(QasmCli, LoopLimitIsAnOption) {
+  // 30 iterations of a for loop: refused under --max-loop-iterations 20, run under 30 and by default.
+  const std::string loop = "include \"stdgates.inc\";\nqubit q;\nbit c;\nfor int i in [1:30] { x q; }\nc = measure q;\n";
+  const std::string path = write("loop30.qasm", loop);
+  const Result low = qlasim("run '" + path + "' --shots 4 --max-loop-iterations 20", true);
+  EXPECT_EQ(low.status, 3) << low.out;
+  EXPECT_NE(low.out.find("loops ran more than 20 iterations"), std::string::npos) << low.out;
+  for (const std::string& limit : {std::string(" --max-loop-iterations 30"), std::string()}) {
+    const Result ok = qlasim("run '" + path + "' --shots 4 --seed 1 --json" + limit);
+    ASSERT_EQ(ok.status, 0) << limit << ok.out;
+    EXPECT_EQ(nlohmann::json::parse(ok.out).at("counts"), nlohmann::json({{"0", 4}})) << limit;
+  }
+  EXPECT_EQ(qlasim("run '" + path + "' --max-loop-iterations 0", true).status, 2);
+}
