@@ -1,6 +1,7 @@
 #include "simulator/distributed/distributed_run.hpp"
 
 #include <algorithm>
+#include <functional>
 #include <memory>
 #include <span>
 #include <string>
@@ -39,8 +40,12 @@ struct Backend {
   }
   void apply(DistributedState& st, const Gate& g) const {
     last = {};
-    // The Brancher passes the conditioned gate of body.ops itself: its index gives what follows it.
-    st.apply(g, later(after_op[static_cast<std::size_t>(&g - body.ops.data())]));
+    // The Brancher passes the conditioned gate of body.ops itself: its index gives what follows it
+    // (any other gate: no look-ahead).
+    const std::less<const Gate*> before;
+    const Gate* ops = body.ops.data();
+    const bool ours = !before(&g, ops) && before(&g, ops + body.ops.size());
+    st.apply(g, ours ? later(after_op[static_cast<std::size_t>(&g - ops)]) : std::span<const Gate>());
   }
   std::span<const Gate> later(std::size_t from) const { return std::span<const Gate>(rest).subspan(from); }
   double probability_one(DistributedState& st, Qubit q) const {

@@ -16,6 +16,7 @@
 #include "simulator/distributed/distributed_program.hpp"
 #include "simulator/distributed/distributed_run.hpp"
 #include "simulator/distributed/distributed_state.hpp"
+#include "simulator/classical.hpp"
 #include "simulator/executor.hpp"
 #include "simulator/measure.hpp"
 #include "simulator/program_runner.hpp"
@@ -704,21 +705,53 @@ TEST(DistributedLookahead, SegmentSeesTheGatesAfterIt) {
 
 // The exchanges of the old look-ahead, one segment at a time, as the slow obvious reference: the
 // body cut as run_circuit cuts it, each segment run with the look-ahead reading only its own
-// gates, then the return to logical order that sampling makes. For circuits whose measures are
-// certain and whose conditions fail (one path, no branch), so no other step moves the layout.
+// gates and a conditioned gate that holds none, then the return to logical order that sampling
+// makes. For circuits whose measures certainly read 0 (one path, no branch, no collapse).
 std::uint64_t exchanges_segment_by_segment(const Circuit& c) {
   const BodySteps body = cut_body(split_run(c, true).body);
   DistributedState st(comm(), c.num_qubits(), {}, max_local_targets(c));
-  for (const BodySteps::Step& step : body.steps)
-    if (step.segment) st.run(body.segments[step.index]);
+  const std::vector<std::uint8_t> zeros(static_cast<std::size_t>(c.num_clbits()), 0);
+  for (const BodySteps::Step& step : body.steps) {
+    if (step.segment) {
+      st.run(body.segments[step.index]);
+    } else if (const Gate& g = body.ops[step.index]; g.condition && condition_holds(g, zeros)) {
+      st.apply(g);
+    }
+  }
   st.canonicalize();
   return st.stats().exchanges;
 }
 
+// The same for a conditioned gate that holds, through run_circuit_distributed, on 2 ranks and 4
+// qubits: qubit 0 is measured first (certainly 0), H on 0..2, then `if (c0 == 0) h q3` needs qubit
+// 3 local, then H on 2 and 3. Reading the gates after it, the conditioned H evicts qubit 1 (never
+// needed again), and the last segment runs locally: 1 exchange, and 1 more to return to logical
+// order for sampling. Segment by segment it evicts qubit 2 (the highest position), whose H then
+// exchanges again (evicting qubit 1), and the return takes one more: 3.
+TEST(DistributedLookahead, ConditionedGateSeesTheGatesAfterIt) {
+  if (ranks() != 2) GTEST_SKIP() << "the hand-checked counts are for 2 ranks";
+  Circuit c(4, 4);
+  c.append(gates::measure(0, 0)).append(gates::h(0)).append(gates::h(1)).append(gates::h(2));
+  Gate held = gates::h(3);
+  held.condition = Condition{0, 1, 0};
+  c.append(held).append(gates::h(2)).append(gates::h(3));
+  for (int q = 1; q < 4; ++q) c.append(gates::measure(q, q));
+  Rng a(3), b(3);
+  const DistributedRun d = run_circuit_distributed(comm(), c, 400, a);
+  const CircuitRun s = run_circuit(c, 400, b);
+  EXPECT_EQ(d.stats.exchanges, 2u);
+  EXPECT_EQ(exchanges_segment_by_segment(c), 3u);
+  if (comm().rank() == 0) {
+    EXPECT_EQ(d.run.counts, s.counts);
+    EXPECT_EQ(d.run.counts.size(), 2u);  // c1 is 0 or 1; q2 and q3 are back to |0>
+  }
+}
+
 // A dynamic circuit (qubit 0 measured first, while certainly |0>) cut into segments by gates
-// conditioned on that bit, which never hold: segments of H on every qubit alternate with short
-// ones on a qubit or two, which a segment-by-segment look-ahead evicts just before they are
-// needed. Fewer exchanges than the reference above, no branch, and the counts of one process.
+// conditioned on that bit, in turn one that never holds and an H that always does (on the first
+// qubit of the next segment): segments of H on every qubit alternate with short ones on a qubit
+// or two, which a segment-by-segment look-ahead evicts just before they are needed. Fewer
+// exchanges than the reference above, no branch, and the counts of one process.
 TEST(DistributedLookahead, DynamicCircuitExchangesLess) {
   if (ranks() < 2) GTEST_SKIP() << "needs global qubits";
   const int n = 8;
@@ -726,11 +759,11 @@ TEST(DistributedLookahead, DynamicCircuitExchangesLess) {
   c.append(gates::measure(0, 0));
   const std::vector<std::vector<int>> rounds = {{0, 1, 2, 3, 4, 5, 6, 7}, {6}, {0, 1, 2, 3, 4, 5, 6, 7}, {5}, {3, 4, 5, 6, 7}, {6, 5}};
   for (int rep = 0; rep < 2; ++rep) {
-    for (const auto& round : rounds) {
-      for (int q : round) c.append(gates::h(q));
-      Gate never = gates::x(0);
-      never.condition = Condition{0, 1, 1};
-      c.append(never);
+    for (std::size_t r = 0; r < rounds.size(); ++r) {
+      for (int q : rounds[r]) c.append(gates::h(q));
+      Gate cut = r % 2 == 0 ? gates::x(0) : gates::h(rounds[(r + 1) % rounds.size()][0]);
+      cut.condition = Condition{0, 1, r % 2 == 0 ? 1u : 0u};
+      c.append(cut);
     }
   }
   for (int q = 1; q < n; ++q) c.append(gates::h(q)).append(gates::measure(q, q));
@@ -738,7 +771,7 @@ TEST(DistributedLookahead, DynamicCircuitExchangesLess) {
   const DistributedRun d = run_circuit_distributed(comm(), c, 500, a);
   const CircuitRun s = run_circuit(c, 500, b);
   const std::uint64_t old = exchanges_segment_by_segment(c);
-  EXPECT_LT(d.stats.exchanges, old);  // 5 < 10 on 2 ranks, 12 < 17 on 4
+  EXPECT_LT(d.stats.exchanges, old);  // 7 < 10 on 2 ranks, 14 < 17 on 4
   EXPECT_EQ(d.run.execution.branches, 0u);
   EXPECT_EQ(a(), b());
   if (comm().rank() == 0) {
