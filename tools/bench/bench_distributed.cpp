@@ -9,6 +9,9 @@
 //   QFT        the QFT of n qubits from |0..0>; look-ahead on (1) or off (0)
 //   Random     200 random one- and two-qubit gates (fixed seed); look-ahead on (1) or off (0)
 //   Single*    the same circuits in one process on a StateVector (Executor + Plan): the 1-rank baseline
+//   Dynamic    a dynamic circuit (segments cut by conditions), one shot: its exchanges with the
+//              look-ahead reading past each segment (1: run_circuit_distributed) or segment by
+//              segment (0: each segment run on its own, as before), the return for sampling included
 #include <benchmark/benchmark.h>
 
 #include <chrono>
@@ -22,6 +25,7 @@
 
 #include "circuit/circuit.hpp"
 #include "simulator/distributed/comm.hpp"
+#include "simulator/distributed/distributed_run.hpp"
 #include "simulator/distributed/distributed_state.hpp"
 #include "simulator/executor.hpp"
 
@@ -76,6 +80,29 @@ Circuit random_circuit(int n) {
       case 3: c.append(gates::cp(angle(rng), a, b)); break;
       default: c.append(gates::u(angle(rng), angle(rng), angle(rng), a)); break;
     }
+  }
+  return c;
+}
+
+// Qubit 0 measured first (certainly 0), then segments cut by a gate conditioned on that bit that
+// never holds, four times: H on every qubit, H on qubit n - 2, H on every qubit, H on n - 3, H on
+// the top half, H on n - 2 and n - 3.
+Circuit dynamic_circuit(int n) {
+  Circuit c(n, 1);
+  c.append(gates::measure(0, 0));
+  Gate never = gates::x(0);
+  never.condition = Condition{0, 1, 1};
+  const auto layer = [&](int from, int to) {
+    for (int q = from; q < to; ++q) c.append(gates::h(q));
+    c.append(never);
+  };
+  for (int round = 0; round < 4; ++round) {
+    layer(0, n);
+    layer(n - 2, n - 1);
+    layer(0, n);
+    layer(n - 3, n - 2);
+    layer(n / 2, n);
+    layer(n - 3, n - 1);
   }
   return c;
 }
@@ -179,6 +206,28 @@ void BM_Grover(benchmark::State& state) { run_circuit_bench(state, grover_iterat
 void BM_QFT(benchmark::State& state) { run_circuit_bench(state, qft(static_cast<int>(state.range(0)))); }
 void BM_Random(benchmark::State& state) { run_circuit_bench(state, random_circuit(static_cast<int>(state.range(0)))); }
 
+void BM_Dynamic(benchmark::State& state) {
+  const Circuit c = dynamic_circuit(static_cast<int>(state.range(0)));
+  std::uint64_t exchanges = 0;
+  for (auto _ : state) {
+    state.SetIterationTime(timed([&] {
+      if (state.range(1) != 0) {
+        Rng rng(1);
+        exchanges = run_circuit_distributed(*g_comm, c, 1, rng).stats.exchanges;
+      } else {  // its measure is certain and its conditions fail: the segments are the whole run
+        const BodySteps body = cut_body(split_run(c, true).body);
+        DistributedState st(*g_comm, c.num_qubits());
+        for (const BodySteps::Step& step : body.steps)
+          if (step.segment) st.run(body.segments[step.index]);
+        st.canonicalize();
+        exchanges = st.stats().exchanges;
+      }
+    }));
+  }
+  set_common(state, c.num_qubits());
+  state.counters["exchanges"] = static_cast<double>(exchanges);
+}
+
 void single_bench(benchmark::State& state, const Circuit& c) {
   if (g_comm->size() != 1) {
     state.SkipWithError("the single-process baseline runs with one rank");
@@ -220,6 +269,7 @@ void register_all() {
     fixed(benchmark::RegisterBenchmark("Grover", BM_Grover)->Args({n, 1}), 1);
     fixed(benchmark::RegisterBenchmark("QFT", BM_QFT)->Args({n, 1})->Args({n, 0}), 1);
     fixed(benchmark::RegisterBenchmark("Random", BM_Random)->Args({n, 1})->Args({n, 0}), 1);
+    fixed(benchmark::RegisterBenchmark("Dynamic", BM_Dynamic)->Args({n, 1})->Args({n, 0}), 1);
     fixed(benchmark::RegisterBenchmark("SingleGrover", BM_SingleGrover)->Arg(n), 1);
     fixed(benchmark::RegisterBenchmark("SingleQFT", BM_SingleQFT)->Arg(n), 1);
     fixed(benchmark::RegisterBenchmark("SingleRandom", BM_SingleRandom)->Arg(n), 1);

@@ -49,7 +49,9 @@ def main(paths):
         print("|---|" + "---|" * len(runs))
         for title, key in [("Grover iteration", f"Grover/{n}/1"), ("QFT, look-ahead", f"QFT/{n}/1"),
                            ("QFT, no look-ahead", f"QFT/{n}/0"), ("random, look-ahead", f"Random/{n}/1"),
-                           ("random, no look-ahead", f"Random/{n}/0")]:
+                           ("random, no look-ahead", f"Random/{n}/0"),
+                           ("dynamic, look-ahead past segments", f"Dynamic/{n}/1"),
+                           ("dynamic, segment by segment", f"Dynamic/{n}/0")]:
             cells = []
             for r in runs:
                 b = r["b"].get(key)
