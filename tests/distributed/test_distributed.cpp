@@ -9,6 +9,7 @@
 #include <numbers>
 
 #include "circuit/error.hpp"
+#include "circuit/families.hpp"
 #include "distributed/helpers.hpp"
 #include "reference/dense_reference.hpp"
 #include "simulator/distributed/comm.hpp"
@@ -23,6 +24,8 @@
 #include "simulator/run.hpp"
 
 namespace qlasim::distributed {
+using qlasim::families::qft;
+
 namespace {
 
 constexpr double kTol = 1e-12;
@@ -132,16 +135,6 @@ TEST(DistributedCircuits, RandomCircuits8To16Qubits) {
       }
     }
   }
-}
-
-Circuit qft(int n) {
-  Circuit c(n);
-  for (int j = n - 1; j >= 0; --j) {
-    c.append(gates::h(j));
-    for (int k = j - 1; k >= 0; --k) c.append(gates::cp(std::numbers::pi / static_cast<double>(1 << (j - k)), k, j));
-  }
-  for (int i = 0; i < n / 2; ++i) c.append(gates::swap(i, n - 1 - i));
-  return c;
 }
 
 // QFT on 2^g ranks from |0...0> needs at most g exchanges with the look-ahead (the swapped qubits

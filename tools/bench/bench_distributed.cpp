@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "circuit/circuit.hpp"
+#include "circuit/families.hpp"
 #include "simulator/distributed/comm.hpp"
 #include "simulator/distributed/distributed_run.hpp"
 #include "simulator/distributed/distributed_state.hpp"
@@ -32,20 +33,11 @@
 namespace {
 
 using namespace qlasim;
+using qlasim::families::qft;
 using namespace qlasim::distributed;
 using Clock = std::chrono::steady_clock;
 
 const Comm* g_comm = nullptr;
-
-Circuit qft(int n) {
-  Circuit c(n);
-  for (int j = n - 1; j >= 0; --j) {
-    c.append(gates::h(j));
-    for (int k = j - 1; k >= 0; --k) c.append(gates::cp(std::numbers::pi / static_cast<double>(1 << (j - k)), k, j));
-  }
-  for (int i = 0; i < n / 2; ++i) c.append(gates::swap(i, n - 1 - i));
-  return c;
-}
 
 Circuit grover_iteration(int n, std::uint64_t marked) {
   Circuit c(n);
