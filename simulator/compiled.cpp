@@ -418,8 +418,9 @@ CompiledCircuit::CompiledCircuit(const Circuit& circuit, bool fuse) : num_qubits
         std::memcpy(static_cast<void*>(dense_.data() + at), offs.data(), offs.size() * sizeof(std::uint32_t));
         break;
       }
-      case PKind::Sequence:  // only plans merge sequences and runs; decode_circuit never returns one
-      case PKind::DiagRun:
+      case PKind::Sequence:  // only plans merge sequences and runs and find reflections; decode_circuit
+      case PKind::DiagRun:   // never returns one
+      case PKind::Reflect:
         break;
     }
     ops_.push_back(op);

@@ -112,7 +112,8 @@ std::uint64_t qubit_mask(const Op& op) noexcept {
     }
     case Kind::Swap: return op.cmask | bit(op.t0) | bit(op.t1);
     case Kind::Dense:
-    case Kind::Sequence: {
+    case Kind::Sequence:
+    case Kind::Reflect: {
       std::uint64_t m = op.cmask;
       for (int t : op.targets) m |= bit(t);
       return m;
@@ -239,6 +240,145 @@ std::vector<Op> fuse_one_qubit_runs(const std::vector<Op>& ops, int n, double gl
   }
   for (int q = 0; q < n; ++q) flush(q);
   return out;
+}
+
+// ---- rank-one reflections ----
+
+bool near_identity(const M2& m) noexcept {
+  return std::abs(m[0] - 1.0) < 1e-13 && std::abs(m[1]) < 1e-13 && std::abs(m[2]) < 1e-13 && std::abs(m[3] - 1.0) < 1e-13;
+}
+
+// Rewrites, from kMinReflectQubits qubits on, each phase on one basis state |b> of all n qubits
+// whose neighbours are one-qubit ops A (before it) and B (after it), each on at least half the
+// qubits (layers of one-qubit gates on both sides, whose passes the rewrite saves): B P A = C R with R = A^-1 P A = I + (e^{i phi} - 1)|u><u|,
+// u = A^dagger |b> a product state (u_q[i] = conj(A_q(b_q, i))), and C = B A, kept where it is
+// not the identity. The ops A and B are the uncontrolled one-qubit ops next to the phase (their
+// products per qubit, as fuse_one_qubit_runs leaves them: one per qubit between other ops).
+std::vector<Op> find_reflections(const std::vector<Op>& ops, int n) {
+  if (n < kMinReflectQubits || n > 62) return ops;
+  const std::uint64_t all = bit(n) - 1;
+  const M2 identity{1.0, 0.0, 0.0, 1.0};
+  std::vector<Op> out;
+  out.reserve(ops.size());
+  std::size_t i = 0;
+  while (i < ops.size()) {
+    // The next full-register basis phase at or after i, and the one-qubit ops around it.
+    std::size_t p = i;
+    while (p < ops.size() && !(ops[p].kind == Kind::Phase && ops[p].cmask == all && ops[p].gmask == 0)) ++p;
+    if (p == ops.size()) break;
+    std::vector<M2> A(static_cast<std::size_t>(n), identity), B = A;
+    std::vector<bool> hasA(static_cast<std::size_t>(n), false), hasB = hasA;
+    std::size_t first = p, last = p + 1;
+    int q = 0;
+    M2 m;
+    while (first > i && as_one_qubit(ops[first - 1], q, m)) {  // earlier ops: A_q = A_q * m
+      A[static_cast<std::size_t>(q)] = mat_mul(A[static_cast<std::size_t>(q)], m);
+      hasA[static_cast<std::size_t>(q)] = true;
+      --first;
+    }
+    while (last < ops.size() && as_one_qubit(ops[last], q, m)) {  // later ops: B_q = m * B_q
+      B[static_cast<std::size_t>(q)] = mat_mul(m, B[static_cast<std::size_t>(q)]);
+      hasB[static_cast<std::size_t>(q)] = true;
+      ++last;
+    }
+    const auto count = [](const std::vector<bool>& v) { return std::count(v.begin(), v.end(), true); };
+    if (2 * count(hasA) < n || 2 * count(hasB) < n) {  // no layer on each side: two passes would not pay
+      out.insert(out.end(), ops.begin() + static_cast<std::ptrdiff_t>(i), ops.begin() + static_cast<std::ptrdiff_t>(p + 1));
+      i = p + 1;
+      continue;
+    }
+    out.insert(out.end(), ops.begin() + static_cast<std::ptrdiff_t>(i), ops.begin() + static_cast<std::ptrdiff_t>(first));
+    const Op& phase = ops[p];
+    Op r;
+    r.kind = Kind::Reflect;
+    r.m[0] = phase.m[0] - 1.0;
+    for (int k = 0; k < n; ++k) {
+      const M2& a = A[static_cast<std::size_t>(k)];
+      const int b = static_cast<int>((phase.cvals >> k) & 1U);
+      r.targets.push_back(k);
+      r.matrix.push_back(std::conj(a[static_cast<std::size_t>(2 * b)]));
+      r.matrix.push_back(std::conj(a[static_cast<std::size_t>(2 * b + 1)]));
+    }
+    out.push_back(std::move(r));
+    for (int k = 0; k < n; ++k) {
+      const M2 c = mat_mul(B[static_cast<std::size_t>(k)], A[static_cast<std::size_t>(k)]);
+      if (!near_identity(c)) out.push_back(one_qubit_op(k, c));
+    }
+    i = last;
+  }
+  out.insert(out.end(), ops.begin() + static_cast<std::ptrdiff_t>(i), ops.end());
+  return out;
+}
+
+// sum t[k] v[k] and sum r[k] v[k] over k < len.
+void dot_two(const double* __restrict t, const double* __restrict r, const double* __restrict v, std::size_t len,
+             double& st, double& sr) {
+  double a = 0.0, b = 0.0;
+#pragma omp simd reduction(+ : a, b)
+  for (std::size_t k = 0; k < len; ++k) {
+    a += t[k] * v[k];
+    b += r[k] * v[k];
+  }
+  st = a, sr = b;
+}
+
+// v[k] += x t[k] + y r[k] over k < len.
+void add_two(double* __restrict v, const double* __restrict t, const double* __restrict r, double x, double y,
+             std::size_t len) {
+#pragma omp simd
+  for (std::size_t k = 0; k < len; ++k) v[k] += x * t[k] + y * r[k];
+}
+
+// R = I + f |u><u| on the whole state, u = (x)_q u_q: u(x) = Thi[x >> L] Tlo[x & (2^L - 1)].
+// One pass sums <u|psi> (per block of 2^L amplitudes, then the blocks in order, so the sum does
+// not depend on the thread count), one pass adds f <u|psi> u.
+void apply_reflection(Amp* a, int n, const Op& op, const Parallel& par) {
+  const int L = (n + 1) / 2;
+  const auto table = [&](int from, int to) {
+    std::vector<Amp> t{Amp(1.0, 0.0)};
+    for (int q = from; q < to; ++q) {
+      const Amp u0 = op.matrix[static_cast<std::size_t>(2 * q)], u1 = op.matrix[static_cast<std::size_t>(2 * q + 1)];
+      const std::size_t half = t.size();
+      t.resize(2 * half);
+      for (std::size_t x = 0; x < half; ++x) {
+        t[half + x] = t[x] * u1;
+        t[x] *= u0;
+      }
+    }
+    return t;
+  };
+  const std::vector<Amp> lo = table(0, L), hi = table(L, n);
+  const std::uint64_t blocks = hi.size(), len = lo.size();
+  Parallel bp = par.for_work(Work::Elementwise, n);
+  if (bp.threshold != 0 && bp.threshold != UINT64_MAX) bp.threshold = std::max<std::uint64_t>(bp.threshold >> L, 1);
+  // In doubles: t = lo (re, im interleaved) and r = i conj(lo) (-im, re), so that with v the
+  // amplitudes as doubles, <lo|v> = sum t v + i sum r v and v + w lo = v + re(w) t + im(w) r:
+  // unit-stride loops.
+  const double* t = reinterpret_cast<const double*>(lo.data());
+  std::vector<double> rot(2 * len);
+  for (std::uint64_t x = 0; x < len; ++x) rot[2 * x] = -t[2 * x + 1], rot[2 * x + 1] = t[2 * x];
+  const double* r = rot.data();
+  const std::size_t dlen = 2 * len;
+  std::vector<Amp> part(blocks);
+  for_each_chunk(blocks, bp, [&](std::uint64_t begin, std::uint64_t end) {
+    for (std::uint64_t y = begin; y < end; ++y) {
+      const double* v = reinterpret_cast<const double*>(a + (y << L));
+      double sr = 0.0, si = 0.0;
+      dot_two(t, r, v, dlen, sr, si);
+      part[y] = std::conj(hi[y]) * Amp(sr, si);
+    }
+  });
+  Amp s(0.0, 0.0);
+  for (const Amp& x : part) s += x;
+  const Amp c = op.m[0] * s;
+  if (c == Amp(0.0, 0.0)) return;
+  for_each_chunk(blocks, bp, [&](std::uint64_t begin, std::uint64_t end) {
+    for (std::uint64_t y = begin; y < end; ++y) {
+      const Amp w = c * hi[y];
+      double* v = reinterpret_cast<double*>(a + (y << L));
+      add_two(v, t, r, w.real(), w.imag(), dlen);
+    }
+  });
 }
 
 // ---- grouping into cache-blocked stages ----
@@ -496,6 +636,7 @@ double op_cost(const Op& op) {
     case Kind::Dense: return frac * (kPass + std::ldexp(1.0, static_cast<int>(op.targets.size()) - 1));
     case Kind::Sequence: return kPass;
     case Kind::DiagRun: return kDiagRunCost;
+    case Kind::Reflect: return 3 * kPass;
   }
   return kPass;
 }
@@ -862,6 +1003,7 @@ void apply_op(const Op& op, Amp* a, int n, std::uint64_t gbase, const Parallel& 
     case Kind::Swap: kernels::apply_swap(a, n, op.t0, op.t1, cs, par); return;
     case Kind::Dense: kernels::apply_dense(a, n, op.targets, op.matrix.data(), cs, par); return;
     case Kind::Sequence: kernels::apply_sequence(a, n, op.targets, op.matrix.data(), par); return;
+    case Kind::Reflect: apply_reflection(a, n, op, par); return;
     case Kind::DiagRun: {
       thread_local std::vector<kernels::PhaseTerm> active;
       active.clear();
@@ -993,7 +1135,7 @@ void exec_steps(const std::vector<Step>& steps, Amp* a, int n, std::uint64_t gba
 }
 
 void describe_steps(const std::vector<Step>& steps, int depth, std::string& out) {
-  static const char* names[] = {"matrix1", "diagonal1", "x", "phase", "swap", "dense", "sequence", "diagrun"};
+  static const char* names[] = {"matrix1", "diagonal1", "x", "phase", "swap", "dense", "sequence", "diagrun", "reflect"};
   for (const Step& s : steps) {
     out.append(static_cast<std::size_t>(2 * depth), ' ');
     if (s.qubits.empty()) {
@@ -1054,7 +1196,8 @@ Plan::Plan(const Circuit& circuit, int num_qubits, PlanOptions options) : num_qu
   if (options.block && (options.block_qubits < kMinLowQubits + 1 || options.block_qubits > 30))
     throw InvalidArgument("Plan: block_qubits is " + std::to_string(options.block_qubits) + ", allowed " +
                           std::to_string(kMinLowQubits + 1) + "..30");
-  const std::vector<Op> ops = plan_detail::decode_circuit(circuit, num_qubits, options.fuse);
+  std::vector<Op> ops = plan_detail::decode_circuit(circuit, num_qubits, options.fuse);
+  if (options.fuse && options.reflections) ops = find_reflections(ops, num_qubits);
   std::vector<int> levels;
   if (options.block) {
     levels.push_back(options.block_qubits);

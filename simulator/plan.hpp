@@ -5,6 +5,9 @@
 //  1. decodes every gate into a kernel operation (matrix, diagonal, X, basis phase, swap, dense);
 //  2. fuses (PlanOptions::fuse) each run of uncontrolled one-qubit gates on one qubit into a single
 //     2x2 operation, the circuit's global phase included;
+//  2b. (fuse, reflections) rewrites a product of one-qubit gates, a phase on one basis state and
+//     one-qubit gates as a rank-one reflection (PlanOptions::reflections): two passes, not
+//     two layers of one-qubit gates;
 //  3. (fuse) merges consecutive uncontrolled one-qubit operations on qubits 0, 1 and at most
 //     PlanOptions::sequence_rows others into one pass that keeps the touched amplitudes in registers (kernels::apply_sequence);
 //  4. groups (PlanOptions::block) operations into cache-blocked stages. A stage has a set S of at
@@ -54,22 +57,31 @@ struct PlanOptions {
   // also moved past non-diagonal gates on other qubits, are applied as one pass
   // (kernels::apply_phase_terms) when the cost model says so.
   bool diagonal_runs = true;
+  // (with fuse) One-qubit gates A on every qubit, a phase e^{i phi} on one basis state |b> of all
+  // the qubits, then one-qubit gates B on every qubit (Grover's diffusion H^n X^n MCZ X^n H^n, and
+  // its oracle between two H layers) run as C R: R = I + (e^{i phi} - 1)|u><u| with the product
+  // state u = A^dagger |b>, one reduction and one update pass (kernel apply_reflection in plan.cpp),
+  // then the one-qubit gates C = B A where they are not the identity. From kMinReflectQubits qubits.
+  bool reflections = true;
 };
+inline constexpr int kMinReflectQubits = 10;
 
 namespace plan_detail {
 
 // One kernel call. Qubits are positions in the array the op runs on; gmask/gvals is a condition on
 // the global basis index bits that lie outside that array (the op is skipped where it fails).
 struct Op {
-  enum class Kind : std::uint8_t { Matrix1, Diagonal1, X, Phase, Swap, Dense, Sequence, DiagRun };
+  enum class Kind : std::uint8_t { Matrix1, Diagonal1, X, Phase, Swap, Dense, Sequence, DiagRun, Reflect };
   Kind kind = Kind::Matrix1;
   int t0 = 0, t1 = 0;
   std::uint64_t cmask = 0, cvals = 0;  // controls (Phase: the basis-state mask and values)
   std::uint64_t gmask = 0, gvals = 0;
   Amp m[4] = {};                       // Matrix1: row-major 2x2; Diagonal1: m[0], m[1]; Phase: m[0]
   std::vector<int> targets;            // Dense: targets; Sequence: the qubit of each one-qubit gate;
-                                       // DiagRun: empty, or the qubit of the 2x2 m applied first
-  std::vector<Amp> matrix;             // Dense: row-major; Sequence: four entries per gate; DiagRun: factors
+                                       // DiagRun: empty, or the qubit of the 2x2 m applied first;
+                                       // Reflect: every qubit 0..n-1
+  std::vector<Amp> matrix;             // Dense: row-major; Sequence: four entries per gate; DiagRun: factors;
+                                       // Reflect: u_q[0], u_q[1] of each qubit q (m[0] = e^{i phi} - 1)
   std::vector<std::uint64_t> terms;    // DiagRun: mask, values, gmask, gvals of each factor
 };
 

@@ -360,6 +360,88 @@ TEST(PlanFusion, GatesOnHighQubitsRunInTiles) {
   expect_plan_matches(c, n, options(true, 8, 0), rng, "high");
 }
 
+// Layers of random one-qubit unitaries on `layer` qubits, a phase e^{i angle} on the basis state
+// `b` of all n qubits (mcp with X on b's zero bits), then another layer (the pattern a Plan runs as
+// a rank-one reflection).
+Circuit conjugated_phase(int n, std::uint64_t b, double angle, int before, int after, ref::RefRng& rng) {
+  Circuit c(n);
+  auto layer = [&](int count) {
+    for (int q = 0; q < count; ++q) c.append(gates::unitary(ref::random_unitary(1, rng), {q}));
+  };
+  layer(before);
+  std::vector<Qubit> controls;
+  for (int q = 0; q + 1 < n; ++q) controls.push_back(q);
+  for (int q = 0; q < n; ++q)
+    if (!((b >> q) & 1U)) c.append(gates::x(q));
+  c.append(gates::mcp(angle, controls, n - 1));
+  for (int q = 0; q < n; ++q)
+    if (!((b >> q) & 1U)) c.append(gates::x(q));
+  layer(after);
+  return c;
+}
+
+// Grover iterations as the CLI benchmark writes them: H layer, then oracle (X on the marked
+// state's zero bits, MCZ, X) and diffusion (H^n X^n MCZ X^n H^n).
+Circuit grover_iterations(int n, std::uint64_t marked, int iterations) {
+  Circuit c(n);
+  std::vector<Qubit> controls;
+  for (int q = 0; q + 1 < n; ++q) controls.push_back(q);
+  auto layer = [&](bool h, std::uint64_t skip) {
+    for (int q = 0; q < n; ++q)
+      if (!((skip >> q) & 1U)) c.append(h ? gates::h(q) : gates::x(q));
+  };
+  layer(true, 0);
+  for (int it = 0; it < iterations; ++it) {
+    layer(false, marked);
+    c.append(gates::mcz(controls, n - 1));
+    layer(false, marked);
+    layer(true, 0);
+    layer(false, 0);
+    c.append(gates::mcz(controls, n - 1));
+    layer(false, 0);
+    layer(true, 0);
+  }
+  return c;
+}
+
+TEST(PlanFusion, ConjugatedBasisPhasesRunAsReflections) {
+  // Grover's iterations and random conjugations (A and B independent, so C = B A remains; the
+  // phase on a random basis state with a random angle) against gate by gate, whole-state and
+  // tiled, every path; each plan has the reflections it should.
+  ref::RefRng rng(1107);
+  for (int n : {kMinReflectQubits, 12, 16}) {
+    const std::uint64_t marked = static_cast<std::uint64_t>(ref::random_int(rng, 0, (1 << n) - 1));
+    const Circuit g = grover_iterations(n, marked, 3);
+    for (const PlanOptions& o : {options(false, 15, 0), options(true, 8, 0)}) {
+      EXPECT_EQ(count_of(Plan(g, n, o).describe(), "reflect"), 3) << n << "\n" << Plan(g, n, o).describe();
+      expect_plan_matches(g, n, o, rng, "grover n=" + std::to_string(n));
+    }
+    for (int rep = 0; rep < 3; ++rep) {
+      const std::uint64_t b = static_cast<std::uint64_t>(ref::random_int(rng, 0, (1 << n) - 1));
+      const Circuit c = conjugated_phase(n, b, ref::random_angle(rng), n - rep, n / 2 + rep, rng);
+      EXPECT_EQ(count_of(Plan(c, n, options(true, 8, 0)).describe(), "reflect"), 1) << n << " rep " << rep;
+      expect_plan_matches(c, n, options(true, 8, 0), rng, "conjugated phase n=" + std::to_string(n));
+    }
+  }
+}
+
+TEST(PlanFusion, ReflectionsOnlyWhereBothSidesHaveLayers) {
+  // A layer on fewer than half the qubits on one side, too few qubits, or the option off: no
+  // reflection (and the same result).
+  ref::RefRng rng(1108);
+  const int n = 12;
+  const Circuit thin = conjugated_phase(n, 5, 0.7, n, n / 2 - 1, rng);
+  EXPECT_EQ(count_of(Plan(thin, n, options(true, 8, 0)).describe(), "reflect"), 0);
+  expect_plan_matches(thin, n, options(true, 8, 0), rng, "thin");
+  const Circuit small = grover_iterations(kMinReflectQubits - 1, 3, 2);
+  EXPECT_EQ(count_of(Plan(small, kMinReflectQubits - 1, options(false, 15, 0)).describe(), "reflect"), 0);
+  PlanOptions off = options(true, 8, 0);
+  off.reflections = false;
+  const Circuit g = grover_iterations(n, 9, 2);
+  EXPECT_EQ(count_of(Plan(g, n, off).describe(), "reflect"), 0);
+  expect_plan_matches(g, n, off, rng, "reflections off");
+}
+
 TEST(PlanFusion, RejectsBadFusionWidth) {
   Circuit c(3);
   c.append(gates::h(0));
