@@ -19,13 +19,7 @@
 #include "simulator/plan.hpp"
 
 using namespace qlasim;
-using qlasim::test_support::all_paths;
-using qlasim::test_support::from_vec;
-using qlasim::test_support::kTol;
-using qlasim::test_support::with_simd;
-using qlasim::test_support::max_diff;
-using qlasim::test_support::Path;
-using qlasim::test_support::plain_run;
+using namespace qlasim::test_support;
 
 namespace {
 
