@@ -250,7 +250,8 @@ bool near_identity(const M2& m) noexcept {
 
 // Rewrites, from kMinReflectQubits qubits on, each phase on one basis state |b> of all n qubits
 // whose neighbours are one-qubit ops A (before it) and B (after it), each on at least half the
-// qubits (layers of one-qubit gates on both sides, whose passes the rewrite saves): B P A = C R with R = A^-1 P A = I + (e^{i phi} - 1)|u><u|,
+// qubits, with B A the identity on at least half the qubits (layers on both sides that mostly
+// cancel, as in Grover's diffusion, so the rewrite saves their passes): B P A = C R with R = A^-1 P A = I + (e^{i phi} - 1)|u><u|,
 // u = A^dagger |b> a product state (u_q[i] = conj(A_q(b_q, i))), and C = B A, kept where it is
 // not the identity. The ops A and B are the uncontrolled one-qubit ops next to the phase (their
 // products per qubit, as fuse_one_qubit_runs leaves them: one per qubit between other ops).
@@ -282,7 +283,15 @@ std::vector<Op> find_reflections(const std::vector<Op>& ops, int n) {
       ++last;
     }
     const auto count = [](const std::vector<bool>& v) { return std::count(v.begin(), v.end(), true); };
-    if (2 * count(hasA) < n || 2 * count(hasB) < n) {  // no layer on each side: two passes would not pay
+    std::vector<M2> C(static_cast<std::size_t>(n));
+    int leftover = 0;  // qubits where C = B A is not the identity: a layer of gates after R
+    for (int k = 0; k < n; ++k) {
+      C[static_cast<std::size_t>(k)] = mat_mul(B[static_cast<std::size_t>(k)], A[static_cast<std::size_t>(k)]);
+      leftover += near_identity(C[static_cast<std::size_t>(k)]) ? 0 : 1;
+    }
+    // Layers on each side, and most of them cancelling (B close to A^-1): otherwise R and the
+    // layer C would cost more passes than A, P and B do.
+    if (2 * count(hasA) < n || 2 * count(hasB) < n || 2 * leftover > n) {
       out.insert(out.end(), ops.begin() + static_cast<std::ptrdiff_t>(i), ops.begin() + static_cast<std::ptrdiff_t>(p + 1));
       i = p + 1;
       continue;
@@ -300,10 +309,8 @@ std::vector<Op> find_reflections(const std::vector<Op>& ops, int n) {
       r.matrix.push_back(std::conj(a[static_cast<std::size_t>(2 * b + 1)]));
     }
     out.push_back(std::move(r));
-    for (int k = 0; k < n; ++k) {
-      const M2 c = mat_mul(B[static_cast<std::size_t>(k)], A[static_cast<std::size_t>(k)]);
-      if (!near_identity(c)) out.push_back(one_qubit_op(k, c));
-    }
+    for (int k = 0; k < n; ++k)
+      if (!near_identity(C[static_cast<std::size_t>(k)])) out.push_back(one_qubit_op(k, C[static_cast<std::size_t>(k)]));
     i = last;
   }
   out.insert(out.end(), ops.begin() + static_cast<std::ptrdiff_t>(i), ops.end());
@@ -351,9 +358,9 @@ void apply_reflection(Amp* a, int n, const Op& op, const Parallel& par) {
   const std::uint64_t blocks = hi.size(), len = lo.size();
   Parallel bp = par.for_work(Work::Elementwise, n);
   if (bp.threshold != 0 && bp.threshold != UINT64_MAX) bp.threshold = std::max<std::uint64_t>(bp.threshold >> L, 1);
-  // In doubles: t = lo (re, im interleaved) and r = i conj(lo) (-im, re), so that with v the
-  // amplitudes as doubles, <lo|v> = sum t v + i sum r v and v + w lo = v + re(w) t + im(w) r:
-  // unit-stride loops.
+  // In doubles: t = lo (re, im interleaved) and r = i lo (-im, re), so that with v the amplitudes
+  // as doubles, <lo|v> = sum t v + i sum r v and v + w lo = v + re(w) t + im(w) r: unit-stride
+  // loops.
   const double* t = reinterpret_cast<const double*>(lo.data());
   std::vector<double> rot(2 * len);
   for (std::uint64_t x = 0; x < len; ++x) rot[2 * x] = -t[2 * x + 1], rot[2 * x + 1] = t[2 * x];
@@ -1144,7 +1151,8 @@ void describe_steps(const std::vector<Step>& steps, int depth, std::string& out)
       // The op's positions (a diagonal run: the folded matrix's, then its factor count), and its
       // control and condition counts.
       std::vector<int> at;
-      if (op.kind == Kind::Dense || op.kind == Kind::Sequence || op.kind == Kind::DiagRun) at = op.targets;
+      if (op.kind == Kind::Dense || op.kind == Kind::Sequence || op.kind == Kind::DiagRun || op.kind == Kind::Reflect)
+        at = op.targets;
       else if (op.kind == Kind::Swap) at = {op.t0, op.t1};
       else if (op.kind != Kind::Phase) at = {op.t0};
       out += " [";

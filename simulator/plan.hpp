@@ -57,9 +57,9 @@ struct PlanOptions {
   // also moved past non-diagonal gates on other qubits, are applied as one pass
   // (kernels::apply_phase_terms) when the cost model says so.
   bool diagonal_runs = true;
-  // (with fuse) One-qubit gates A on every qubit, a phase e^{i phi} on one basis state |b> of all
-  // the qubits, then one-qubit gates B on every qubit (Grover's diffusion H^n X^n MCZ X^n H^n, and
-  // its oracle between two H layers) run as C R: R = I + (e^{i phi} - 1)|u><u| with the product
+  // (with fuse) One-qubit gates A on most qubits, a phase e^{i phi} on one basis state |b> of all
+  // the qubits, then one-qubit gates B on most qubits, B A the identity on most (Grover's diffusion
+  // H^n X^n MCZ X^n H^n, and its oracle between two H layers) run as C R: R = I + (e^{i phi} - 1)|u><u| with the product
   // state u = A^dagger |b>, one reduction and one update pass (kernel apply_reflection in plan.cpp),
   // then the one-qubit gates C = B A where they are not the identity. From kMinReflectQubits qubits.
   bool reflections = true;

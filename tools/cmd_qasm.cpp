@@ -11,7 +11,6 @@
 #include <queue>
 #include <sstream>
 #include <nlohmann/json.hpp>
-#include <omp.h>
 
 #include "circuit/error.hpp"
 #include "circuit/io.hpp"
@@ -118,7 +117,7 @@ void run_dynamic(const RunOptions& o, const qasm::Program& program) {
 // final state of this run (simulator/sweep_probe.hpp; the state is unchanged), on standard error.
 void print_sweep_probe(StateVector& state) {
   if (!std::getenv("QLASIM_SWEEP_PROBE")) return;
-  const int threads = omp_get_max_threads();
+  const int threads = parallel_threads(Parallel{});  // the team the run's kernels used
   std::cerr << "qlasim: sweep probe: " << median_sweep_seconds(state, threads) << " s (median of 9 in-place sweeps of "
             << state.size() << " amplitudes, " << threads << " thread" << (threads == 1 ? "" : "s") << ")\n";
 }
