@@ -5,6 +5,7 @@ add_library(qlasim_simulator
   measure.cpp
   executor.cpp
   plan.cpp
+  product_state.cpp
   compiled.cpp
   program_runner.cpp
   run.cpp)

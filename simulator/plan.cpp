@@ -11,6 +11,7 @@
 
 #include "circuit/error.hpp"
 #include "simulator/kernels.hpp"
+#include "simulator/product_state.hpp"
 
 namespace qlasim {
 namespace {
@@ -317,75 +318,11 @@ std::vector<Op> find_reflections(const std::vector<Op>& ops, int n) {
   return out;
 }
 
-// sum t[k] v[k] and sum r[k] v[k] over k < len.
-void dot_two(const double* __restrict t, const double* __restrict r, const double* __restrict v, std::size_t len,
-             double& st, double& sr) {
-  double a = 0.0, b = 0.0;
-#pragma omp simd reduction(+ : a, b)
-  for (std::size_t k = 0; k < len; ++k) {
-    a += t[k] * v[k];
-    b += r[k] * v[k];
-  }
-  st = a, sr = b;
-}
-
-// v[k] += x t[k] + y r[k] over k < len.
-void add_two(double* __restrict v, const double* __restrict t, const double* __restrict r, double x, double y,
-             std::size_t len) {
-#pragma omp simd
-  for (std::size_t k = 0; k < len; ++k) v[k] += x * t[k] + y * r[k];
-}
-
-// R = I + f |u><u| on the whole state, u = (x)_q u_q: u(x) = Thi[x >> L] Tlo[x & (2^L - 1)].
-// One pass sums <u|psi> (per block of 2^L amplitudes, then the blocks in order, so the sum does
-// not depend on the thread count), one pass adds f <u|psi> u.
+// R = I + f |u><u| on the whole state (f = op.m[0], u = op.matrix): simulator/product_state.hpp.
 void apply_reflection(Amp* a, int n, const Op& op, const Parallel& par) {
-  const int L = (n + 1) / 2;
-  const auto table = [&](int from, int to) {
-    std::vector<Amp> t{Amp(1.0, 0.0)};
-    for (int q = from; q < to; ++q) {
-      const Amp u0 = op.matrix[static_cast<std::size_t>(2 * q)], u1 = op.matrix[static_cast<std::size_t>(2 * q + 1)];
-      const std::size_t half = t.size();
-      t.resize(2 * half);
-      for (std::size_t x = 0; x < half; ++x) {
-        t[half + x] = t[x] * u1;
-        t[x] *= u0;
-      }
-    }
-    return t;
-  };
-  const std::vector<Amp> lo = table(0, L), hi = table(L, n);
-  const std::uint64_t blocks = hi.size(), len = lo.size();
-  Parallel bp = par.for_work(Work::Elementwise, n);
-  if (bp.threshold != 0 && bp.threshold != UINT64_MAX) bp.threshold = std::max<std::uint64_t>(bp.threshold >> L, 1);
-  // In doubles: t = lo (re, im interleaved) and r = i lo (-im, re), so that with v the amplitudes
-  // as doubles, <lo|v> = sum t v + i sum r v and v + w lo = v + re(w) t + im(w) r: unit-stride
-  // loops.
-  const double* t = reinterpret_cast<const double*>(lo.data());
-  std::vector<double> rot(2 * len);
-  for (std::uint64_t x = 0; x < len; ++x) rot[2 * x] = -t[2 * x + 1], rot[2 * x + 1] = t[2 * x];
-  const double* r = rot.data();
-  const std::size_t dlen = 2 * len;
-  std::vector<Amp> part(blocks);
-  for_each_chunk(blocks, bp, [&](std::uint64_t begin, std::uint64_t end) {
-    for (std::uint64_t y = begin; y < end; ++y) {
-      const double* v = reinterpret_cast<const double*>(a + (y << L));
-      double sr = 0.0, si = 0.0;
-      dot_two(t, r, v, dlen, sr, si);
-      part[y] = std::conj(hi[y]) * Amp(sr, si);
-    }
-  });
-  Amp s(0.0, 0.0);
-  for (const Amp& x : part) s += x;
-  const Amp c = op.m[0] * s;
-  if (c == Amp(0.0, 0.0)) return;
-  for_each_chunk(blocks, bp, [&](std::uint64_t begin, std::uint64_t end) {
-    for (std::uint64_t y = begin; y < end; ++y) {
-      const Amp w = c * hi[y];
-      double* v = reinterpret_cast<double*>(a + (y << L));
-      add_two(v, t, r, w.real(), w.imag(), dlen);
-    }
-  });
+  const ProductState u(n, op.matrix);
+  const Amp c = op.m[0] * u.overlap(a, par);
+  if (c != Amp(0.0, 0.0)) u.add_to(a, c, par);
 }
 
 // ---- grouping into cache-blocked stages ----

@@ -15,6 +15,7 @@
 #include "simulator/kernels.hpp"
 #include "simulator/measure.hpp"
 #include "simulator/plan.hpp"
+#include "simulator/product_state.hpp"
 
 namespace qlasim::distributed {
 namespace {
@@ -439,6 +440,108 @@ void DistributedState::place_initial(const Ahead& ops) {
   fresh_ = false;
 }
 
+// Grover's diffusion and its oracle without an exchange, as Plan runs them in one process
+// (simulator/plan.hpp, PlanOptions::reflections): from ops[i], one-qubit gates A on at least half
+// the qubits, a phase e^{i phi} on one basis state |b> of all n qubits, then the run of one-qubit
+// gates B after it, cut where B A is the identity on the most qubits (at least half; the longest
+// such cut). B P A = C R, R = I + (e^{i phi} - 1)|u><u|, u = A^dagger |b> a product state: the
+// overlap <u|psi> of each slice (a global qubit's factor is the one of the rank's bit), one
+// reduction, one local update; then C = B A as gates. A u that is a basis state is left to the
+// plain path (one amplitude). With one rank the slice's Plan does it (and folds the X's first). Returns {the index after the gates it ran, or i when ops[i] starts
+// no such run; the index before which no run can start}.
+std::pair<std::size_t, std::size_t> DistributedState::run_reflection(std::span<const Gate> ops, std::size_t i,
+                                                                     std::span<const Gate> later) {
+  // Without global qubits the slice's Plan finds the same reflections, after folding the X's.
+  if (!opt_.use_plan || g_ == 0 || n_ < kMinReflectQubits) return {i, ops.size()};
+  const auto one_qubit = [](const Gate& g) {
+    return g.controls.empty() && !g.condition && g.targets.size() == 1 && g.is_unitary() &&
+           (g.kind != GateKind::Unitary || (g.matrix && g.matrix->rows() == 2));
+  };
+  std::size_t p = i;
+  while (p < ops.size() && one_qubit(ops[p])) ++p;
+  if (p == ops.size()) return {i, p};
+  const Gate& ph = ops[p];
+  if (p == i || ph.condition || ph.targets.size() != 1 || static_cast<int>(ph.controls.size()) != n_ - 1 ||
+      !kind_is_diagonal(ph.kind) || ph.kind == GateKind::RZ || ph.kind == GateKind::I)
+    return {i, p + 1};
+  const Amp phase = one_qubit_matrix(ph.kind, ph.params)(1, 1);
+  std::uint64_t b = std::uint64_t{1} << ph.targets[0], seen = b;
+  for (const Control& c : ph.controls) {
+    seen |= std::uint64_t{1} << c.qubit;
+    if (c.value) b |= std::uint64_t{1} << c.qubit;
+  }
+  if (seen != (std::uint64_t{1} << n_) - 1) return {i, p + 1};
+  const auto matrix = [](const Gate& g) -> Eigen::Matrix2cd {
+    return g.kind == GateKind::Unitary ? Eigen::Matrix2cd(*g.matrix) : one_qubit_matrix(g.kind, g.params);
+  };
+  const auto n = static_cast<std::size_t>(n_);
+  std::vector<Eigen::Matrix2cd> A(n, Eigen::Matrix2cd::Identity()), B = A, C(n);
+  std::vector<bool> hasA(n, false), hasB(n, false);
+  for (std::size_t k = i; k < p; ++k) {
+    const auto q = static_cast<std::size_t>(ops[k].targets[0]);
+    A[q] = matrix(ops[k]) * A[q];
+    hasA[q] = true;
+  }
+  const auto count = [](const std::vector<bool>& v) { return static_cast<int>(std::count(v.begin(), v.end(), true)); };
+  if (2 * count(hasA) < n_) return {i, i + 1};
+  const auto is_identity = [](const Eigen::Matrix2cd& m) {
+    return (m - Eigen::Matrix2cd::Identity()).cwiseAbs().maxCoeff() < 1e-13;
+  };
+  // B grows gate by gate; leftover(B A) is updated on the one qubit each gate changes.
+  int leftover = 0;
+  std::vector<bool> off(n);
+  for (std::size_t q = 0; q < n; ++q) leftover += (off[q] = !is_identity(A[q])) ? 1 : 0;
+  std::size_t end = 0;
+  int best = n_ + 1;
+  for (std::size_t k = p + 1; k < ops.size() && one_qubit(ops[k]); ++k) {
+    const auto q = static_cast<std::size_t>(ops[k].targets[0]);
+    B[q] = matrix(ops[k]) * B[q];
+    hasB[q] = true;
+    const bool now = !is_identity(B[q] * A[q]);
+    leftover += (now ? 1 : 0) - (off[q] ? 1 : 0);
+    off[q] = now;
+    if (2 * count(hasB) >= n_ && 2 * leftover <= n_ && leftover <= best) best = leftover, end = k + 1;
+  }
+  if (end == 0) return {i, i + 1};
+  // B and C for the cut at `end`.
+  std::fill(B.begin(), B.end(), Eigen::Matrix2cd::Identity());
+  for (std::size_t k = p + 1; k < end; ++k) {
+    const auto q = static_cast<std::size_t>(ops[k].targets[0]);
+    B[q] = matrix(ops[k]) * B[q];
+  }
+  std::vector<Amp> local(2 * static_cast<std::size_t>(l_));
+  Amp global(1.0, 0.0);  // u's factor of this rank's global bits
+  bool basis = true;     // u a basis state: one amplitude, the plain path's
+  for (int q = 0; q < n_; ++q) {
+    const auto bq = static_cast<Eigen::Index>((b >> q) & 1U);
+    const Eigen::Matrix2cd& a = A[static_cast<std::size_t>(q)];
+    const Amp u0 = std::conj(a(bq, 0)), u1 = std::conj(a(bq, 1));
+    basis = basis && (std::abs(u0) < 1e-15 || std::abs(u1) < 1e-15);
+    const int pos = perm_[static_cast<std::size_t>(q)];
+    if (pos < l_) {
+      local[2 * static_cast<std::size_t>(pos)] = u0;
+      local[2 * static_cast<std::size_t>(pos) + 1] = u1;
+    } else {
+      global *= global_bit(pos) ? u1 : u0;
+    }
+  }
+  if (basis) return {i, i + 1};
+
+  flush();
+  fresh_ = false;
+  const ProductState u(l_, local);
+  const Amp mine = std::conj(global) * u.overlap(slice_.data(), opt_.parallel);
+  double v[2] = {mine.real(), mine.imag()};
+  comm_->allreduce_sum(v);
+  const Amp c = (phase - 1.0) * Amp(v[0], v[1]) * global;
+  if (c != Amp(0.0, 0.0)) u.add_to(slice_.data(), c, opt_.parallel);
+  for (int q = 0; q < n_; ++q) {
+    const Eigen::Matrix2cd m = B[static_cast<std::size_t>(q)] * A[static_cast<std::size_t>(q)];
+    if (!is_identity(m)) apply_at(gates::unitary(m, {q}), Ahead(ops.subspan(end), later));
+  }
+  return {end, end};
+}
+
 void DistributedState::run(const Circuit& c, Rng& rng, std::vector<std::uint8_t>& clbits, const CancelCheck& cancel) {
   run_ops(c, {}, rng, clbits, cancel);
 }
@@ -451,6 +554,7 @@ void DistributedState::run_ops(const Circuit& c, std::span<const Gate> later, Rn
   clbits.assign(static_cast<std::size_t>(c.num_clbits()), 0);
   const std::span<const Gate> ops(c.ops());
   if (fresh_ && g_ > 0 && opt_.lookahead) place_initial({ops, later});
+  std::size_t no_window_before = 0;  // run_reflection's hint
   for (std::size_t i = 0; i < ops.size(); ++i) {
     const Gate& g = ops[i];
     if (cancel && cancel()) throw Cancelled("run: cancelled");
@@ -461,6 +565,14 @@ void DistributedState::run_ops(const Circuit& c, std::span<const Gate> later, Rn
     } else if (g.kind == GateKind::Reset) {
       for (Qubit q : g.targets) reset(q, rng);
     } else {
+      if (i >= no_window_before) {
+        const auto [next, hint] = run_reflection(ops, i, later);
+        no_window_before = hint;
+        if (next > i) {
+          i = next - 1;
+          continue;
+        }
+      }
       apply_at(g, {ops.subspan(i + 1), later});
     }
   }

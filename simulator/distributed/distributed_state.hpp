@@ -185,6 +185,8 @@ class DistributedState {
                const CancelCheck& cancel);
   bool measure_or_reset(int qubit, Rng& rng, bool reset);
   void apply_at(const Gate& gate, const Ahead& ahead);
+  std::pair<std::size_t, std::size_t> run_reflection(std::span<const Gate> ops, std::size_t i,
+                                                     std::span<const Gate> later);
   void place_initial(const Ahead& ops);
   void apply_diagonal(const Gate& gate);
   void push_phase(std::vector<Literal> locals, double angle);

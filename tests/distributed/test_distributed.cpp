@@ -205,6 +205,52 @@ TEST(DistributedCircuits, Grover) {
   }
 }
 
+// Grover's oracle and diffusion run as rank-one reflections (one reduction, no exchange), as
+// Plan runs them in one process: only the last H layer exchanges. With fusion off (no
+// reflections) every H layer does. Both equal one process; and a random conjugation (A random,
+// B = A^-1 on most qubits and random on the others, a random phase on a random basis state).
+TEST(DistributedCircuits, ReflectionsNeedNoExchange) {
+  const int n = 12;
+  const Circuit c = grover(n, 1234, 3);
+  StateVector ref(n);
+  Executor().run(c, ref);
+  DistributedState st(comm(), n);
+  st.run(c);
+  EXPECT_LE(st.stats().exchanges, static_cast<std::uint64_t>(st.num_global()));  // before reading (it canonicalizes)
+  EXPECT_LT(max_error(st, ref), kTol);
+  DistributedOptions plain;
+  plain.use_plan = false;
+  DistributedState slow(comm(), n, plain);
+  slow.run(c);
+  EXPECT_GE(slow.stats().exchanges, static_cast<std::uint64_t>(3 * st.num_global()));
+  EXPECT_LT(max_error(slow, ref), kTol);
+
+  ref::RefRng rng(77);
+  for (int m : {11, 12}) {
+    Circuit r(m);
+    std::vector<ref::Mat> u;
+    for (int q = 0; q < m; ++q) {
+      u.push_back(ref::random_unitary(1, rng));
+      r.append(gates::unitary(u.back(), {q}));
+    }
+    std::vector<Control> with_values;
+    for (int q = 0; q + 1 < m; ++q) with_values.push_back({q, ref::random_int(rng, 0, 1) == 1});
+    Gate phase = gates::p(ref::random_angle(rng), m - 1);
+    phase.controls = with_values;
+    r.append(phase);
+    for (int q = 0; q < m; ++q)
+      r.append(gates::unitary(q < m - 2 ? ref::Mat(u[static_cast<std::size_t>(q)].adjoint()) : ref::random_unitary(1, rng), {q}));
+    const ref::Vec v = ref::random_state(m, rng);
+    StateVector want(m);
+    want.assign(std::span<const Amp>(v.data(), static_cast<std::size_t>(v.size())));
+    Executor().run(r, want);
+    DistributedState got(comm(), m);
+    got.assign(std::span<const Amp>(v.data(), static_cast<std::size_t>(v.size())));
+    got.run(r);
+    EXPECT_LT(max_error(got, want), kTol) << m;
+  }
+}
+
 // The look-ahead needs no more exchanges than evicting the highest free qubit, and on a circuit
 // that alternates between a few qubits, fewer.
 TEST(DistributedCircuits, LookaheadSavesExchanges) {
