@@ -65,17 +65,29 @@ def run_python(code):
 
 
 def test_ctrl_c_interrupts_simulate_and_learn():
+    # The circuit is doubled until one run takes 2 s here (a fixed size was once fast enough to
+    # finish before the signal came: cache-blocked plans run these layers in few passes).
     p = run_python("""
         import os, signal, threading, time
         import qlasim
-        c = qlasim.Circuit(22)
-        for _ in range(2000):  # h and cz layers: fusion cannot merge them away
-            for q in range(22):
-                c.h(q)
-            for q in range(0, 21, 2):
-                c.cz(q, q + 1)
+        def layers(count):  # h and cz layers: fusion cannot merge them away
+            c = qlasim.Circuit(22)
+            for _ in range(count):
+                for q in range(22):
+                    c.h(q)
+                for q in range(0, 21, 2):
+                    c.cz(q, q + 1)
+            return c
+        count = 250
+        while True:
+            c = layers(count)
+            t0 = time.perf_counter()
+            qlasim.simulate(c)
+            if time.perf_counter() - t0 >= 2.0:
+                break
+            count *= 2
         def interrupt():
-            time.sleep(0.5)
+            time.sleep(0.3)
             os.kill(os.getpid(), signal.SIGINT)
         for call in (lambda: qlasim.simulate(c),
                      lambda: qlasim.qla.learn("paper13", ["qla", "qla-phase"], episodes=100000, seeds=50)):
