@@ -55,6 +55,9 @@ void print_info(const distributed::Comm& comm, std::ostream& out) {
   out << "mpi: built in, " << distributed::Comm::library_version() << '\n';
   out << "mpi ranks: " << comm.size() << " (" << here << " on this node)\n";
   out << "memory per rank: " << (per_rank >> 20) << " MiB (available on this node / its ranks)\n";
+  if (comm.size() > 1)
+    out << "exchanges: " << (comm.shares_memory() ? "through shared memory (every rank on this node)" : "by messages")
+        << '\n';
   int g = 0;
   while ((1 << (g + 1)) <= comm.size()) ++g;
   int local = 0;

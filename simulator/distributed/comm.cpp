@@ -5,7 +5,10 @@
 #include <algorithm>
 #include <chrono>
 #include <thread>
+#include <cstdint>
 #include <cstdlib>
+#include <cstring>
+#include <exception>
 #include <string>
 
 #include "circuit/error.hpp"
@@ -27,6 +30,73 @@ int to_int(std::size_t n) { return static_cast<int>(n); }
 
 }  // namespace
 
+// Two chunks per rank of memory every rank of the node maps (MPI_Win_allocate_shared), for
+// Comm::exchange_chunks: a rank writes its chunk, the partner reads it, with the pairwise sync of
+// MPI's shared-memory model in between.
+struct Comm::Shared {
+  MPI_Comm node = MPI_COMM_NULL;
+  MPI_Win win = MPI_WIN_NULL;
+  std::vector<std::complex<double>*> bases;  // rank r's two chunks, page-aligned
+
+  // Collective: null unless every rank of the job is on this node (then every node sees fewer
+  // ranks than the job, so the ranks agree).
+  static std::unique_ptr<Shared> allocate(int rank, int size) {
+    auto s = std::make_unique<Shared>();
+    check(MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, rank, MPI_INFO_NULL, &s->node),
+          "MPI_Comm_split_type");
+    int node_ranks = 0;
+    check(MPI_Comm_size(s->node, &node_ranks), "MPI_Comm_size");
+    if (node_ranks != size) {
+      MPI_Comm_free(&s->node);
+      return nullptr;
+    }
+    // One page more than the chunks, the base rounded up to a page: Open MPI 4.1 puts a header
+    // before the first rank's segment and packs the others after it. The segments map at the
+    // same page offset in every process, so every rank rounds every base alike.
+    constexpr std::size_t kPage = 4096;
+    const std::size_t bytes = 2 * kSharedChunk * sizeof(std::complex<double>);
+    void* mine = nullptr;
+    // A failure from here on throws without freeing: freeing is collective, and the other ranks
+    // may have gone on (the exception ends the job by MPI_Abort).
+    check(MPI_Win_allocate_shared(static_cast<MPI_Aint>(bytes + kPage), 1, MPI_INFO_NULL, s->node, &mine, &s->win),
+          "MPI_Win_allocate_shared");
+    s->bases.resize(static_cast<std::size_t>(size));
+    for (int r = 0; r < size; ++r) {  // node rank r is world rank r (split with key = world rank)
+      MPI_Aint got = 0;
+      int unit = 0;
+      void* base = nullptr;
+      check(MPI_Win_shared_query(s->win, r, &got, &unit, &base), "MPI_Win_shared_query");
+      const std::uintptr_t at = reinterpret_cast<std::uintptr_t>(base), aligned = (at + kPage - 1) / kPage * kPage;
+      if (static_cast<std::size_t>(got) < bytes + (aligned - at))
+        throw ResourceLimit("MPI: MPI_Win_allocate_shared gave rank " + std::to_string(r) + " " +
+                            std::to_string(got) + " bytes, asked " + std::to_string(bytes + kPage));
+      s->bases[static_cast<std::size_t>(r)] = reinterpret_cast<std::complex<double>*>(aligned);
+    }
+    check(MPI_Win_lock_all(MPI_MODE_NOCHECK, s->win), "MPI_Win_lock_all");
+    return s;
+  }
+
+  // Collective over the node; skipped after MPI_Finalize.
+  void release() noexcept {
+    int finalized = 0;
+    MPI_Finalized(&finalized);
+    if (finalized) return;
+    MPI_Win_unlock_all(win);
+    MPI_Win_free(&win);
+    MPI_Comm_free(&node);
+  }
+
+  // Pairwise: every store this rank or `partner` made before is visible to the other after.
+  void sync(int partner) const {
+    check(MPI_Win_sync(win), "MPI_Win_sync");
+    char none = 0;
+    check(MPI_Sendrecv(&none, 0, MPI_CHAR, partner, 29, &none, 0, MPI_CHAR, partner, 29, MPI_COMM_WORLD,
+                       MPI_STATUS_IGNORE),
+          "MPI_Sendrecv");
+    check(MPI_Win_sync(win), "MPI_Win_sync");
+  }
+};
+
 Comm::Comm(int* argc, char*** argv) {
   if (!initialized()) {
     int provided = 0;
@@ -37,9 +107,13 @@ Comm::Comm(int* argc, char*** argv) {
   }
   check(MPI_Comm_rank(MPI_COMM_WORLD, &rank_), "MPI_Comm_rank");
   check(MPI_Comm_size(MPI_COMM_WORLD, &size_), "MPI_Comm_size");
+  if (size_ > 1) shared_ = Shared::allocate(rank_, size_);
 }
 
 Comm::~Comm() {
+  // Freeing the window is collective: not while an exception unwinds (the job is then ending by
+  // MPI_Abort, and a collective call could hang).
+  if (shared_ && std::uncaught_exceptions() == 0) shared_->release();
   if (!owns_) return;
   int finalized = 0;
   MPI_Finalized(&finalized);
@@ -136,7 +210,8 @@ std::vector<double> Comm::allgather(double value) const {
 
 void Comm::exchange_chunks(std::uint64_t chunks, std::size_t chunk, int partner, std::span<std::complex<double>> recv,
                            std::span<std::complex<double>> scratch, const ChunkSource& source,
-                           const ChunkSink& sink) const {
+                           const ChunkSink& sink, bool shared) const {
+  if (shared && shared_ && chunk <= kSharedChunk) return exchange_shared(chunks, chunk, partner, source, sink);
   if (chunk > kMaxMessage || recv.size() < 2 * chunk || (!scratch.empty() && scratch.size() < 2 * chunk))
     throw InvalidArgument("Comm::exchange_chunks: chunks of " + std::to_string(chunk) + " amplitudes need two of " +
                           "them in the receive buffer (and the scratch buffer, if any), at most " +
@@ -158,6 +233,24 @@ void Comm::exchange_chunks(std::uint64_t chunks, std::size_t chunk, int partner,
       sink(j, recv.data() + (j & 1) * chunk);
     }
   }
+}
+
+// Chunk k is written to this rank's shared chunk k % 2 and read from the partner's once both have
+// written: one sync per chunk. Before this rank writes chunk k % 2 again (chunk k + 2), the sync
+// of chunk k + 1 has shown that the partner has stored chunk k; the last sync does the same for
+// the next call.
+void Comm::exchange_shared(std::uint64_t chunks, std::size_t chunk, int partner, const ChunkSource& source,
+                           const ChunkSink& sink) const {
+  std::complex<double>* const mine = shared_->bases[static_cast<std::size_t>(rank_)];
+  const std::complex<double>* const theirs = shared_->bases[static_cast<std::size_t>(partner)];
+  for (std::uint64_t k = 0; k < chunks; ++k) {
+    std::complex<double>* slot = mine + (k & 1) * chunk;
+    const std::complex<double>* out = source(k, slot);
+    if (out != slot) std::memcpy(static_cast<void*>(slot), out, chunk * sizeof(std::complex<double>));
+    shared_->sync(partner);
+    sink(k, theirs + (k & 1) * chunk);
+  }
+  shared_->sync(partner);
 }
 
 void Comm::bcast(std::string& bytes, int root) const {

@@ -8,6 +8,7 @@
 #include <complex>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -18,6 +19,7 @@ class Comm {
  public:
   // Initialises MPI if it is not yet (MPI_THREAD_FUNNELED: only the calling thread talks to MPI;
   // OpenMP threads work on the slices in between). Finalises on destruction if it initialised.
+  // Collective: with more than one rank, all on one node, allocates the exchanges' shared chunks.
   Comm(int* argc = nullptr, char*** argv = nullptr);
   ~Comm();
   Comm(const Comm&) = delete;
@@ -30,6 +32,9 @@ class Comm {
 
   // The largest message of one MPI call, in elements (MPI counts are int): 2^26 amplitudes = 1 GiB.
   static constexpr std::size_t kMaxMessage = std::size_t{1} << 26;
+  // The largest chunk exchange_chunks moves through shared memory: 2^14 amplitudes = 256 KiB, so
+  // that a chunk stays in cache between the rank that writes it and the partner that reads it.
+  static constexpr std::size_t kSharedChunk = std::size_t{1} << 14;
 
   int rank() const noexcept { return rank_; }
   int size() const noexcept { return size_; }
@@ -50,17 +55,23 @@ class Comm {
   // Every rank's `value`, indexed by rank.
   std::vector<double> allgather(double value) const;
   // Swaps `chunks` chunks of `chunk` amplitudes with `partner` (pairwise: both ranks call it with
-  // the same counts), double-buffered so that chunk k + 1 is in flight (MPI_Isend/MPI_Irecv) while
-  // chunk k is stored and chunk k + 2 is prepared. source(k, scratch) gives chunk k to send: a
-  // pointer into the caller's data, or `scratch` (room for `chunk` amplitudes) filled with it; the
-  // data must stay unchanged until sink(k) is called. sink(k, received) stores chunk k of the
-  // partner. `recv` holds two chunks; `scratch` two chunks too, or none if source never uses it.
-  // Chunk k is sent and received before sink(k), and sink(k) comes before source(k + 2).
+  // the same counts and the same `shared`). source(k, scratch) gives chunk k to send: a pointer into
+  // the caller's data, or `scratch` (room for `chunk` amplitudes) filled with it; the data must stay
+  // unchanged until sink(k) is called. sink(k, received) stores chunk k of the partner. Chunk k is
+  // sent and received before sink(k), and sink(k) comes before source(k + 2).
+  // Through shared memory (when `shared`, shares_memory() and chunk <= kSharedChunk): chunk k is
+  // written to this rank's shared chunk k % 2 (or built there: it is the scratch), then, once both
+  // ranks have written theirs, stored from the partner's; `recv` and `scratch` are not used.
+  // Otherwise by messages, double-buffered so that chunk k + 1 is in flight (MPI_Isend/MPI_Irecv)
+  // while chunk k is stored and chunk k + 2 is prepared: `recv` holds two chunks, `scratch` two
+  // chunks too, or none if source never uses it.
   using ChunkSource = std::function<const std::complex<double>*(std::uint64_t, std::complex<double>*)>;
   using ChunkSink = std::function<void(std::uint64_t, const std::complex<double>*)>;
   void exchange_chunks(std::uint64_t chunks, std::size_t chunk, int partner, std::span<std::complex<double>> recv,
-                       std::span<std::complex<double>> scratch, const ChunkSource& source,
-                       const ChunkSink& sink) const;
+                       std::span<std::complex<double>> scratch, const ChunkSource& source, const ChunkSink& sink,
+                       bool shared = true) const;
+  // Whether every rank runs on this node, so that exchange_chunks can go through shared memory.
+  bool shares_memory() const noexcept { return shared_ != nullptr; }
   // Broadcasts bytes from `root` (the size is broadcast first).
   void bcast(std::string& bytes, int root) const;
   // Gathers every rank's bytes at `root` (indexed by rank there, empty elsewhere).
@@ -74,8 +85,15 @@ class Comm {
   [[noreturn]] static void abort(int code) noexcept;
 
  private:
+  // Memory every rank of the node reads and writes (MPI_Win_allocate_shared): two chunks of
+  // kSharedChunk per rank. Null with one rank or ranks on several nodes.
+  struct Shared;
+  void exchange_shared(std::uint64_t chunks, std::size_t chunk, int partner, const ChunkSource& source,
+                       const ChunkSink& sink) const;
+
   bool owns_ = false;
   int rank_ = 0, size_ = 1;
+  std::unique_ptr<Shared> shared_;
 };
 
 }  // namespace qlasim::distributed

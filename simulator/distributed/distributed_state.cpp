@@ -166,24 +166,28 @@ void DistributedState::exchange(int p, int G) {
   const int partner = comm_->rank() ^ (1 << (G - l_));
   const bool b = global_bit(G);
   const std::uint64_t half = slice_.size() / 2;
-  const std::uint64_t chunk = std::min<std::uint64_t>(half, opt_.chunk_amplitudes);
+  // Through the node's shared memory in chunks that stay in cache, else by messages.
+  const bool shared = opt_.shared_memory && comm_->shares_memory();
+  const std::uint64_t chunk =
+      std::min<std::uint64_t>({half, opt_.chunk_amplitudes, shared ? Comm::kSharedChunk : Comm::kMaxMessage});
   const std::uint64_t run = std::uint64_t{1} << p;  // contiguous amplitudes with bit p fixed
   const std::uint64_t flip = b ? 0 : run;           // the half that leaves: bit p == !b
   const std::uint64_t chunks = half / chunk;
   Amp* a = slice_.data();
   // The slice positions of amplitude i of the leaving half (in order: runs of `run` amplitudes).
   const auto at = [=](std::uint64_t i) { return a + (insert_zero(i, p) | flip); };
-  if (buf_->recv.size() < 2 * chunk) buf_->recv.resize(2 * chunk);
+  if (!shared && buf_->recv.size() < 2 * chunk) buf_->recv.resize(2 * chunk);
   if (run >= chunk) {
     // Every chunk is contiguous in the slice: sent from there, received into a buffer, copied back.
     comm_->exchange_chunks(
         chunks, chunk, partner, buf_->recv, {}, [&](std::uint64_t k, Amp*) -> const Amp* { return at(k * chunk); },
         [&](std::uint64_t k, const Amp* in) {
           std::memcpy(static_cast<void*>(at(k * chunk)), in, chunk * sizeof(Amp));
-        });
+        },
+        shared);
   } else {
     // Runs shorter than a chunk: packed into a send buffer, unpacked from the receive buffer.
-    if (buf_->send.size() < 2 * chunk) buf_->send.resize(2 * chunk);
+    if (!shared && buf_->send.size() < 2 * chunk) buf_->send.resize(2 * chunk);
     comm_->exchange_chunks(
         chunks, chunk, partner, buf_->recv, buf_->send,
         [&](std::uint64_t k, Amp* out) -> const Amp* {
@@ -194,7 +198,8 @@ void DistributedState::exchange(int p, int G) {
         [&](std::uint64_t k, const Amp* in) {
           for (std::uint64_t i = 0; i < chunk; i += run)
             std::memcpy(static_cast<void*>(at(k * chunk + i)), in + i, run * sizeof(Amp));
-        });
+        },
+        shared);
   }
   const int qa = inv_[static_cast<std::size_t>(p)], qb = inv_[static_cast<std::size_t>(G)];
   perm_[static_cast<std::size_t>(qa)] = G;

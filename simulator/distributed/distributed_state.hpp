@@ -40,6 +40,9 @@ struct DistributedOptions {
   // run_circuit_distributed takes these two from its ExecutionOptions (fusion, parallel).
   bool use_plan = true;             // run local gates through Plan (fused, cache-blocked), else gate by gate
   Parallel parallel{};              // the kernels' thread policy on each rank's slice
+  // With every rank on one node, exchange through the memory the ranks share (Comm::kSharedChunk
+  // at a time, at most chunk_amplitudes) instead of by messages.
+  bool shared_memory = true;
 };
 
 struct ExchangeStats {

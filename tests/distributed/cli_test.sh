@@ -6,6 +6,7 @@
 #    program with run-time classical control (shot by shot on the distributed state), a branch
 #    memory budget (--branch-memory-mib, for the whole state as in one process), and noisy
 #    trajectories (run --noise: counts, and trajectory-averaged probabilities);
+#  - `mpirun -np 2 qlasim info` names the rank count and the shared-memory exchanges;
 #  - a rank count that is not a power of two is refused (exit 1, naming the count);
 #  - a rank killed with SIGKILL mid-run: mpirun exits non-zero within seconds, no hang;
 #  - `mpirun -np 2|3 qlasim learn` writes the files one process writes (timing fields aside), and a
@@ -40,6 +41,12 @@ def same(x, y, path):
 same(a, b, "$")
 PY
 }
+
+# info: the rank count and the exchange path (every rank of this test is on this node).
+mpi 2 "$Q" info > "$W/info" 2>&1 || fail "np 2: info: $(cat "$W/info")"
+grep -q "^mpi ranks: 2 " "$W/info" || fail "np 2: info has no rank count: $(cat "$W/info")"
+grep -q "^exchanges: through shared memory" "$W/info" || fail "np 2: info: no shared-memory exchanges: $(cat "$W/info")"
+echo "ok: info on 2 ranks"
 
 for args in "every_gate14.qasm --json --statevector" "every_gate14.qasm --json --shots 3000 --seed 5" \
             "dynamic10.qasm --json --shots 400 --seed 2" "feedforward9.qasm --json --shots 600 --seed 4" \

@@ -54,6 +54,9 @@ double gate_error(int n, const Gate& g, ref::RefRng& rng, const Circuit* before 
 
 int ranks() { return comm().size(); }
 
+// CI starts every rank on one node: the exchanges can go through shared memory there.
+TEST(DistributedLayout, RanksOnOneNodeShareMemory) { EXPECT_EQ(comm().shares_memory(), ranks() > 1); }
+
 TEST(DistributedLayout, GlobalQubitsForRankCounts) {
   EXPECT_EQ(global_qubits_for(10, 1), 0);
   EXPECT_EQ(global_qubits_for(0, 1), 0);  // one rank takes what one process takes
@@ -118,15 +121,17 @@ TEST(DistributedCircuits, RandomCircuits8To16Qubits) {
   ref::RefRng rng(13);
   for (int n : {8, 10, 12, 14, 16}) {
     const Circuit c = ref::random_circuit(n, n == 16 ? 120 : 200, rng, 3);
-    for (bool plan : {true, false}) {
+    for (int path = 0; path < 3; ++path) {
+      const bool plan = path != 1, shared = path != 2;  // Plan or gate by gate; shared memory or messages
       DistributedOptions opt;
       opt.use_plan = plan;
-      opt.chunk_amplitudes = 64;  // many chunks per exchange
+      opt.shared_memory = shared;
+      if (path != 1) opt.chunk_amplitudes = 64;  // many chunks per exchange
       StateVector ref(n);
       Executor().run(c, ref);
       DistributedState st(comm(), n, opt, 3);
       st.run(c);
-      EXPECT_LT(max_error(st, ref), kTol) << "n=" << n << " plan=" << plan;
+      EXPECT_LT(max_error(st, ref), kTol) << "n=" << n << " plan=" << plan << " shared=" << shared;
       EXPECT_NEAR(st.norm_squared(), 1.0, 1e-12);
       if (ranks() == 1) {
         EXPECT_EQ(st.stats().exchanges, 0u);

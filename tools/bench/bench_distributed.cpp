@@ -4,11 +4,13 @@
 // reports. tools/bench/distributed runs it at 1 and 2 ranks and prints the tables.
 //   Memcpy     memcpy of one rank's slice (the memory bandwidth of this run)
 //   LocalSweep one gate (H) on a local qubit: one pass over the slice
-//   Exchange   one global/local qubit swap: half the slice in chunks (MPI_Isend/MPI_Irecv, double-buffered)
+//   Exchange   one global/local qubit swap, half the slice in chunks: through the memory the ranks
+//              of a node share (1, the default) or by messages (0: MPI_Isend/MPI_Irecv, double-buffered)
 //   Grover     one Grover iteration (oracle + diffusion) on all n qubits
 //   QFT        the QFT of n qubits from |0..0>; look-ahead on (1) or off (0)
 //   Random     200 random one- and two-qubit gates (fixed seed); look-ahead on (1) or off (0)
-//   Single*    the same circuits in one process on a StateVector (Executor + Plan): the 1-rank baseline
+//   Single*    the same circuits in one process on a StateVector (planned and run by Plan, both
+//              timed): the 1-rank baseline
 //   Dynamic    a dynamic circuit (segments cut by conditions), one shot: its exchanges with the
 //              look-ahead reading past each segment (1: run_circuit_distributed) or segment by
 //              segment (0: each segment run on its own, as before), the return for sampling included
@@ -131,6 +133,12 @@ void BM_Memcpy(benchmark::State& state) {
   state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(2 * a.size() * sizeof(Amp)));
 }
 
+DistributedOptions memory_option(const benchmark::State& state) {
+  DistributedOptions opt;
+  opt.shared_memory = state.range(1) != 0;
+  return opt;
+}
+
 void BM_LocalSweep(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   DistributedState st(*g_comm, n);
@@ -152,7 +160,7 @@ void BM_Exchange(benchmark::State& state) {
     }
     return;
   }
-  DistributedState st(*g_comm, n);
+  DistributedState st(*g_comm, n, memory_option(state));
   std::uint64_t bytes = 0;
   for (auto _ : state) {
     // The logical qubit on the lowest global position: H on it needs one exchange.
@@ -227,10 +235,10 @@ void single_bench(benchmark::State& state, const Circuit& c) {
     }
     return;
   }
-  const Plan plan(c, c.num_qubits());
   for (auto _ : state) {
     StateVector s(c.num_qubits());
     const auto t0 = Clock::now();
+    const Plan plan(c, c.num_qubits());  // planned in the timed run, as DistributedState::run plans its gates
     plan.run(s);
     state.SetIterationTime(std::chrono::duration<double>(Clock::now() - t0).count());
   }
@@ -257,7 +265,7 @@ void register_all() {
     };
     fixed(benchmark::RegisterBenchmark("Memcpy", BM_Memcpy)->Arg(n), 3);
     fixed(benchmark::RegisterBenchmark("LocalSweep", BM_LocalSweep)->Arg(n), 3);
-    fixed(benchmark::RegisterBenchmark("Exchange", BM_Exchange)->Arg(n), 3);
+    fixed(benchmark::RegisterBenchmark("Exchange", BM_Exchange)->Args({n, 1})->Args({n, 0}), 3);
     fixed(benchmark::RegisterBenchmark("Grover", BM_Grover)->Args({n, 1}), 1);
     fixed(benchmark::RegisterBenchmark("QFT", BM_QFT)->Args({n, 1})->Args({n, 0}), 1);
     fixed(benchmark::RegisterBenchmark("Random", BM_Random)->Args({n, 1})->Args({n, 0}), 1);

@@ -37,8 +37,10 @@ def main(paths):
         print(f"\n### n = {n} (median ms of the slowest rank)\n")
         print("| figure | " + " | ".join(label) + " |")
         print("|---|" + "---|" * len(runs))
-        rows = [("memcpy of a slice", f"Memcpy/{n}"), ("local sweep (H on qubit 0)", f"LocalSweep/{n}"),
-                ("one exchange", f"Exchange/{n}"), ("Grover iteration", f"Grover/{n}/1"),
+        rows = [("memcpy of a slice", f"Memcpy/{n}"),
+                ("local sweep (H on qubit 0)", f"LocalSweep/{n}"),
+                ("one exchange, through shared memory", f"Exchange/{n}/1"),
+                ("one exchange, by messages", f"Exchange/{n}/0"), ("Grover iteration", f"Grover/{n}/1"),
                 ("QFT, look-ahead", f"QFT/{n}/1"), ("QFT, no look-ahead", f"QFT/{n}/0"),
                 ("random 200 gates, look-ahead", f"Random/{n}/1"), ("random 200 gates, no look-ahead", f"Random/{n}/0"),
                 ("Grover, one process (Plan)", f"SingleGrover/{n}"), ("QFT, one process (Plan)", f"SingleQFT/{n}"),
@@ -58,17 +60,20 @@ def main(paths):
                 cells.append("-" if b is None else str(int(b["exchanges"])))
             print(f"| {title} | " + " | ".join(cells) + " |")
         for r, lab in zip(runs, label):
-            ex, sw, mc = (r["median"].get(f"{k}/{n}") for k in ("Exchange", "LocalSweep", "Memcpy"))
-            if ex is None or sw is None:
-                continue
-            b = r["b"][f"Exchange/{n}"]
-            sent = b["MiB_sent_per_rank"] * 2**20
-            slice_bytes = b["slice_MiB"] * 2**20
-            print(f"\n{lab}: one exchange moves {sent / 2**20:.0f} MiB per rank (half of the {slice_bytes / 2**20:.0f} MiB slice) "
-                  f"in {ms(ex)} ms = {sent / ex / 1e9:.2f} GB/s; memcpy of the slice {2 * slice_bytes / mc / 1e9:.2f} GB/s "
-                  f"(read + write); the exchange costs {ex / sw:.2f} local sweeps "
-                  f"({r['b'][f'Exchange/{n}']['cpu_s'] / r['b'][f'LocalSweep/{n}']['cpu_s']:.2f} in rank 0's CPU time: "
-                  f"{r['b'][f'Exchange/{n}']['cpu_s'] * 1e3:.1f} vs {r['b'][f'LocalSweep/{n}']['cpu_s'] * 1e3:.1f} ms).")
+            med = r["median"]
+            mc, sw = med.get(f"Memcpy/{n}"), med.get(f"LocalSweep/{n}")
+            for path, title in ((1, "through shared memory"), (0, "by messages")):
+                ex = med.get(f"Exchange/{n}/{path}")
+                if ex is None or sw is None:
+                    continue
+                b = r["b"][f"Exchange/{n}/{path}"]
+                sent = b["MiB_sent_per_rank"] * 2**20
+                slice_bytes = b["slice_MiB"] * 2**20
+                print(f"\n{lab}, exchange {title}: {sent / 2**20:.0f} MiB per rank (half of the "
+                      f"{slice_bytes / 2**20:.0f} MiB slice) in {ms(ex)} ms = {sent / ex / 1e9:.2f} GB/s; memcpy of the "
+                      f"slice {2 * slice_bytes / mc / 1e9:.2f} GB/s (read + write); the exchange costs {ex / sw:.2f} "
+                      f"local sweeps ({b['cpu_s'] / r['b'][f'LocalSweep/{n}']['cpu_s']:.2f} in rank 0's CPU time: "
+                      f"{b['cpu_s'] * 1e3:.1f} vs {r['b'][f'LocalSweep/{n}']['cpu_s'] * 1e3:.1f} ms).")
         # Strong scaling and the 1-rank overhead.
         one = next((r for r in runs if r["ranks"] == 1 and r["threads"] == 1), None)
         two = next((r for r in runs if r["ranks"] == 2), None)
@@ -84,10 +89,10 @@ def main(paths):
                 if a and b2:
                     print(f"- {c}, strong scaling 1 -> 2 ranks (1 thread each): speed-up {a / b2:.2f}")
         # The cost model, checked against the 2-rank run: T = k * t_sweep + X * t_exchange.
-        if one and two and two["median"].get(f"Exchange/{n}"):
+        if one and two and two["median"].get(f"Exchange/{n}/1"):
             sw1 = one["median"][f"LocalSweep/{n}"]
             sw2 = two["median"][f"LocalSweep/{n}"]
-            ex2 = two["median"][f"Exchange/{n}"]
+            ex2 = two["median"][f"Exchange/{n}/1"]
             print("\nCost model T(R) = k t_sweep(R) + X t_exchange(R), k from the 1-rank time, X counted:")
             print("\n| circuit | k (sweeps) | X at 2 ranks | predicted ms | measured ms |")
             print("|---|---|---|---|---|")
