@@ -76,7 +76,8 @@ void print_info(const distributed::Comm& comm, std::ostream& out) {
 void print_stats(const distributed::Comm& comm, int global_qubits, const distributed::ExchangeStats& stats) {
   if (!std::getenv("QLASIM_MPI_STATS") || comm.rank() != 0) return;
   std::cerr << "qlasim: mpi: " << comm.size() << " ranks, " << global_qubits << " global qubits, " << stats.exchanges
-            << " exchanges, " << (stats.bytes_sent >> 20) << " MiB sent by rank 0 in " << stats.seconds << " s\n";
+            << " exchanges (" << stats.through_shared_memory << " through shared memory), " << (stats.bytes_sent >> 20)
+            << " MiB sent by rank 0 in " << stats.seconds << " s\n";
 }
 
 // Every rank must hold the same generator: the ranks draw the same outcomes and so make the same

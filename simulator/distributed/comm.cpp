@@ -55,23 +55,32 @@ struct Comm::Shared {
     // same page offset in every process, so every rank rounds every base alike.
     constexpr std::size_t kPage = 4096;
     const std::size_t bytes = 2 * kSharedChunk * sizeof(std::complex<double>);
+    // Errors come back as codes; a rank that cannot take part (no shared window component, no
+    // unified memory model, too small a segment) makes every rank exchange by messages instead.
+    MPI_Comm_set_errhandler(s->node, MPI_ERRORS_RETURN);
     void* mine = nullptr;
-    // A failure from here on throws without freeing: freeing is collective, and the other ranks
-    // may have gone on (the exception ends the job by MPI_Abort).
-    check(MPI_Win_allocate_shared(static_cast<MPI_Aint>(bytes + kPage), 1, MPI_INFO_NULL, s->node, &mine, &s->win),
-          "MPI_Win_allocate_shared");
+    bool ok = MPI_Win_allocate_shared(static_cast<MPI_Aint>(bytes + kPage), 1, MPI_INFO_NULL, s->node, &mine,
+                                      &s->win) == MPI_SUCCESS;
+    if (ok) {
+      MPI_Win_set_errhandler(s->win, MPI_ERRORS_RETURN);
+      int* model = nullptr;
+      int has = 0;
+      ok = MPI_Win_get_attr(s->win, MPI_WIN_MODEL, &model, &has) == MPI_SUCCESS && has && *model == MPI_WIN_UNIFIED;
+    }
     s->bases.resize(static_cast<std::size_t>(size));
-    for (int r = 0; r < size; ++r) {  // node rank r is world rank r (split with key = world rank)
+    for (int r = 0; ok && r < size; ++r) {  // node rank r is world rank r (split with key = world rank)
       MPI_Aint got = 0;
       int unit = 0;
       void* base = nullptr;
-      check(MPI_Win_shared_query(s->win, r, &got, &unit, &base), "MPI_Win_shared_query");
+      ok = MPI_Win_shared_query(s->win, r, &got, &unit, &base) == MPI_SUCCESS;
       const std::uintptr_t at = reinterpret_cast<std::uintptr_t>(base), aligned = (at + kPage - 1) / kPage * kPage;
-      if (static_cast<std::size_t>(got) < bytes + (aligned - at))
-        throw ResourceLimit("MPI: MPI_Win_allocate_shared gave rank " + std::to_string(r) + " " +
-                            std::to_string(got) + " bytes, asked " + std::to_string(bytes + kPage));
+      ok = ok && static_cast<std::size_t>(got) >= bytes + (aligned - at);
       s->bases[static_cast<std::size_t>(r)] = reinterpret_cast<std::complex<double>*>(aligned);
     }
+    int all = ok ? 1 : 0;
+    check(MPI_Allreduce(MPI_IN_PLACE, &all, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD), "MPI_Allreduce");
+    // Freeing is collective over the window, which the failed ranks may not have: left as it is.
+    if (all == 0) return nullptr;
     check(MPI_Win_lock_all(MPI_MODE_NOCHECK, s->win), "MPI_Win_lock_all");
     return s;
   }
@@ -111,9 +120,10 @@ Comm::Comm(int* argc, char*** argv) {
 }
 
 Comm::~Comm() {
-  // Freeing the window is collective: not while an exception unwinds (the job is then ending by
-  // MPI_Abort, and a collective call could hang).
-  if (shared_ && std::uncaught_exceptions() == 0) shared_->release();
+  // An exception unwinding past the Comm on one rank: end every rank (the failure policy), since
+  // the collective calls below would wait for ranks that went on.
+  if (size_ > 1 && std::uncaught_exceptions() > 0) abort(1);
+  if (shared_) shared_->release();
   if (!owns_) return;
   int finalized = 0;
   MPI_Finalized(&finalized);
@@ -211,7 +221,12 @@ std::vector<double> Comm::allgather(double value) const {
 void Comm::exchange_chunks(std::uint64_t chunks, std::size_t chunk, int partner, std::span<std::complex<double>> recv,
                            std::span<std::complex<double>> scratch, const ChunkSource& source,
                            const ChunkSink& sink, bool shared) const {
-  if (shared && shared_ && chunk <= kSharedChunk) return exchange_shared(chunks, chunk, partner, source, sink);
+  if (shared && shared_) {
+    if (chunk > kSharedChunk)
+      throw InvalidArgument("Comm::exchange_chunks: chunks of " + std::to_string(chunk) +
+                            " amplitudes through shared memory, allowed at most " + std::to_string(kSharedChunk));
+    return exchange_shared(chunks, chunk, partner, source, sink);
+  }
   if (chunk > kMaxMessage || recv.size() < 2 * chunk || (!scratch.empty() && scratch.size() < 2 * chunk))
     throw InvalidArgument("Comm::exchange_chunks: chunks of " + std::to_string(chunk) + " amplitudes need two of " +
                           "them in the receive buffer (and the scratch buffer, if any), at most " +

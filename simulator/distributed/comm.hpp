@@ -59,9 +59,10 @@ class Comm {
   // the caller's data, or `scratch` (room for `chunk` amplitudes) filled with it; the data must stay
   // unchanged until sink(k) is called. sink(k, received) stores chunk k of the partner. Chunk k is
   // sent and received before sink(k), and sink(k) comes before source(k + 2).
-  // Through shared memory (when `shared`, shares_memory() and chunk <= kSharedChunk): chunk k is
-  // written to this rank's shared chunk k % 2 (or built there: it is the scratch), then, once both
-  // ranks have written theirs, stored from the partner's; `recv` and `scratch` are not used.
+  // Through shared memory when `shared` and shares_memory() (then chunk must be at most
+  // kSharedChunk, else InvalidArgument): chunk k is written to this rank's shared chunk k % 2 (or
+  // built there: it is the scratch), then, once both ranks have written theirs (a pairwise sync),
+  // stored from the partner's; a last sync before returning; `recv` and `scratch` are not used.
   // Otherwise by messages, double-buffered so that chunk k + 1 is in flight (MPI_Isend/MPI_Irecv)
   // while chunk k is stored and chunk k + 2 is prepared: `recv` holds two chunks, `scratch` two
   // chunks too, or none if source never uses it.
@@ -69,8 +70,9 @@ class Comm {
   using ChunkSink = std::function<void(std::uint64_t, const std::complex<double>*)>;
   void exchange_chunks(std::uint64_t chunks, std::size_t chunk, int partner, std::span<std::complex<double>> recv,
                        std::span<std::complex<double>> scratch, const ChunkSource& source, const ChunkSink& sink,
-                       bool shared = true) const;
-  // Whether every rank runs on this node, so that exchange_chunks can go through shared memory.
+                       bool shared) const;
+  // Whether every rank runs on this node and the shared window could be made there, so that
+  // exchange_chunks can go through shared memory.
   bool shares_memory() const noexcept { return shared_ != nullptr; }
   // Broadcasts bytes from `root` (the size is broadcast first).
   void bcast(std::string& bytes, int root) const;

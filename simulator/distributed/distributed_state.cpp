@@ -33,6 +33,36 @@ bool needs_local_targets(const Gate& g) {
   return true;
 }
 
+// The uncontrolled X gates of a unitary circuit carried forward, as Plan's fuse_one_qubit_runs does
+// on its ops, so that Grover's X conjugations cost nothing on the split state either: an X passes
+// every gate that has its qubit as a control (the control's value flips: C_v(U) X_c = X_c C_!v(U)),
+// cancels with the next X on its qubit, and is placed just before the first gate that has its
+// qubit as a target (or at the end). The oracle X_m MCZ X_m becomes one MCZ on other values, and
+// the diffusion's X layers fold into its MCZ, where run_reflection then finds the reflection.
+Circuit carry_x_gates(const Circuit& c) {
+  Circuit out(c.num_qubits(), c.num_clbits());
+  out.reserve(c.size());
+  std::vector<bool> flip(static_cast<std::size_t>(c.num_qubits()), false);
+  const auto place = [&](Qubit q) {
+    if (!flip[static_cast<std::size_t>(q)]) return;
+    out.append(gates::x(q));
+    flip[static_cast<std::size_t>(q)] = false;
+  };
+  for (const Gate& g : c.ops()) {
+    if (g.kind == GateKind::X && g.controls.empty() && !g.condition) {
+      flip[static_cast<std::size_t>(g.targets[0])] = !flip[static_cast<std::size_t>(g.targets[0])];
+      continue;
+    }
+    for (Qubit t : g.targets) place(t);
+    Gate moved = g;
+    for (Control& k : moved.controls) k.value = k.value != flip[static_cast<std::size_t>(k.qubit)];
+    out.append(std::move(moved));
+  }
+  for (Qubit q = 0; q < c.num_qubits(); ++q) place(q);
+  out.add_global_phase(c.global_phase());
+  return out;
+}
+
 std::uint64_t insert_zero(std::uint64_t i, int pos) {
   const std::uint64_t low = (std::uint64_t{1} << pos) - 1;
   return (i & low) | ((i & ~low) << 1);
@@ -207,6 +237,7 @@ void DistributedState::exchange(int p, int G) {
   inv_[static_cast<std::size_t>(p)] = qb;
   inv_[static_cast<std::size_t>(G)] = qa;
   ++stats_->exchanges;
+  if (shared) ++stats_->through_shared_memory;
   stats_->bytes_sent += half * sizeof(Amp);
   stats_->seconds += std::chrono::duration<double>(Clock::now() - t0).count();
 }
@@ -434,14 +465,23 @@ void DistributedState::place_initial(const Ahead& ops) {
   }
   std::vector<int> order(static_cast<std::size_t>(n_));
   std::iota(order.begin(), order.end(), 0);
-  // Needed first -> lowest positions; ties keep the identity order.
+  // The g qubits needed last go global (ties: the highest ones); every other qubit stays local in
+  // its logical order, and the global ones keep theirs too, so the slice's Plan sees the circuit's
+  // own structure (a layout sorted by need reversed the QFT's qubits, and Plan's tiles for the
+  // reversed ladders took 1.4 times as long).
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
     return first[static_cast<std::size_t>(a)] < first[static_cast<std::size_t>(b)];
   });
-  for (int pos = 0; pos < n_; ++pos) {
-    perm_[static_cast<std::size_t>(order[static_cast<std::size_t>(pos)])] = pos;
-    inv_[static_cast<std::size_t>(pos)] = order[static_cast<std::size_t>(pos)];
-  }
+  std::vector<bool> global(static_cast<std::size_t>(n_), false);
+  for (int k = l_; k < n_; ++k) global[static_cast<std::size_t>(order[static_cast<std::size_t>(k)])] = true;
+  int pos = 0;
+  for (bool pass_global : {false, true})
+    for (int q = 0; q < n_; ++q)
+      if (global[static_cast<std::size_t>(q)] == pass_global) {
+        perm_[static_cast<std::size_t>(q)] = pos;
+        inv_[static_cast<std::size_t>(pos)] = q;
+        ++pos;
+      }
   fresh_ = false;
 }
 
@@ -492,17 +532,24 @@ std::pair<std::size_t, std::size_t> DistributedState::run_reflection(std::span<c
   const auto is_identity = [](const Eigen::Matrix2cd& m) {
     return (m - Eigen::Matrix2cd::Identity()).cwiseAbs().maxCoeff() < 1e-13;
   };
+  // A leftover X costs what the X's before the phase would: they all go in one pass, or are
+  // relabels on global qubits. So the cut counts only other leftovers, and the window starts
+  // where the phase's X conjugation starts (Grover's oracle X's then cancel with it, for free).
+  const Eigen::Matrix2cd pauli_x = one_qubit_matrix(GateKind::X, {});
+  const auto costs_pass = [&](const Eigen::Matrix2cd& m) {
+    return !is_identity(m) && (m - pauli_x).cwiseAbs().maxCoeff() >= 1e-13;
+  };
   // B grows gate by gate; leftover(B A) is updated on the one qubit each gate changes.
   int leftover = 0;
   std::vector<bool> off(n);
-  for (std::size_t q = 0; q < n; ++q) leftover += (off[q] = !is_identity(A[q])) ? 1 : 0;
+  for (std::size_t q = 0; q < n; ++q) leftover += (off[q] = costs_pass(A[q])) ? 1 : 0;
   std::size_t end = 0;
   int best = n_ + 1;
   for (std::size_t k = p + 1; k < ops.size() && one_qubit(ops[k]); ++k) {
     const auto q = static_cast<std::size_t>(ops[k].targets[0]);
     B[q] = matrix(ops[k]) * B[q];
     hasB[q] = true;
-    const bool now = !is_identity(B[q] * A[q]);
+    const bool now = costs_pass(B[q] * A[q]);
     leftover += (now ? 1 : 0) - (off[q] ? 1 : 0);
     off[q] = now;
     if (2 * count(hasB) >= n_ && 2 * leftover <= n_ && leftover <= best) best = leftover, end = k + 1;
@@ -542,7 +589,9 @@ std::pair<std::size_t, std::size_t> DistributedState::run_reflection(std::span<c
   if (c != Amp(0.0, 0.0)) u.add_to(slice_.data(), c, opt_.parallel);
   for (int q = 0; q < n_; ++q) {
     const Eigen::Matrix2cd m = B[static_cast<std::size_t>(q)] * A[static_cast<std::size_t>(q)];
-    if (!is_identity(m)) apply_at(gates::unitary(m, {q}), Ahead(ops.subspan(end), later));
+    if (is_identity(m)) continue;
+    // An X as an X: a relabel where the qubit is global.
+    apply_at(costs_pass(m) ? gates::unitary(m, {q}) : gates::x(q), Ahead(ops.subspan(end), later));
   }
   return {end, end};
 }
@@ -590,7 +639,12 @@ void DistributedState::run(const Circuit& c, std::span<const Gate> later) {
     throw InvalidArgument("run: the circuit measures, resets or is conditioned; pass a generator and classical bits");
   Rng unused(0);
   std::vector<std::uint8_t> bits;
-  run_ops(c, later, unused, bits, {});
+  // With global qubits, X conjugations folded first (one rank: the slice's Plan folds them).
+  if (g_ > 0 && opt_.use_plan) {
+    run_ops(carry_x_gates(c), later, unused, bits, {});
+  } else {
+    run_ops(c, later, unused, bits, {});
+  }
 }
 
 // ---- reading -----------------------------------------------------------------------------------

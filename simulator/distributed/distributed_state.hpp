@@ -47,6 +47,7 @@ struct DistributedOptions {
 
 struct ExchangeStats {
   std::uint64_t exchanges = 0;      // pairwise half-slice exchanges (a global/local qubit swap)
+  std::uint64_t through_shared_memory = 0;  // of them, through the node's shared memory
   std::uint64_t bytes_sent = 0;     // by this rank
   double seconds = 0.0;             // in exchanges, this rank
 };

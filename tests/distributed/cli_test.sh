@@ -60,7 +60,7 @@ for args in "every_gate14.qasm --json --statevector" "every_gate14.qasm --json -
     same_json "$W/one.json" "$W/np$np.json" "np $np: run $args"
     # Every circuit, dynamic ones included, runs on the split state (with exchanges), not as a
     # whole state on every rank (np / 2 is log2 of 2 and 4).
-    grep -Eq "$np ranks, $((np / 2)) global qubits, [1-9][0-9]* exchanges" "$W/err" ||
+    grep -Eq "$np ranks, $((np / 2)) global qubits, [1-9][0-9]* exchanges \([1-9][0-9]* through shared memory\)" "$W/err" ||
       fail "np $np: run $args: not on the distributed state: $(cat "$W/err")"
   done
   echo "ok: run $args on 2 and 4 ranks"

@@ -9,10 +9,8 @@
 
 namespace qlasim::distributed {
 
-inline const Comm& comm() {
-  static const Comm c;
-  return c;
-}
+// The world communicator test_main.cpp made (one Comm per process: it owns the shared window).
+const Comm& comm();
 
 // The largest |a - b| over the whole state, the same on every rank.
 inline double max_error(DistributedState& st, const StateVector& ref) {

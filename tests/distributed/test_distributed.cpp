@@ -5,8 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <numbers>
+#include <thread>
 
 #include "circuit/error.hpp"
 #include "circuit/families.hpp"
@@ -138,6 +140,7 @@ TEST(DistributedCircuits, RandomCircuits8To16Qubits) {
       } else {
         EXPECT_GT(st.stats().exchanges, 0u);
       }
+      EXPECT_EQ(st.stats().through_shared_memory, shared ? st.stats().exchanges : 0u);
     }
   }
 }
@@ -253,6 +256,94 @@ TEST(DistributedCircuits, ReflectionsNeedNoExchange) {
     got.assign(std::span<const Amp>(v.data(), static_cast<std::size_t>(v.size())));
     got.run(r);
     EXPECT_LT(max_error(got, want), kTol) << m;
+  }
+}
+
+// Exchanges of the size real runs make: 18 qubits, so 4 chunks of Comm::kSharedChunk per
+// exchange through shared memory on 2 ranks, 2 on 4 (the tests above stay below one chunk).
+TEST(DistributedCircuits, ExchangesOfSeveralSharedChunks) {
+  ref::RefRng rng(92);
+  const int n = 18;
+  Circuit c(n);
+  for (int q = 0; q < n; ++q) c.append(gates::h(q));
+  for (int i = 0; i < 30; ++i) {
+    const int a = ref::random_int(rng, 0, n - 1), b = (a + 1 + ref::random_int(rng, 0, n - 2)) % n;
+    c.append(gates::cx(a, b)).append(gates::ry(ref::random_angle(rng), b));
+  }
+  StateVector ref(n);
+  Executor().run(c, ref);
+  DistributedState st(comm(), n);
+  st.run(c);
+  EXPECT_LT(max_error(st, ref), kTol);
+  if (ranks() > 1) {
+    ASSERT_GT(std::uint64_t{1} << (st.num_local() - 1), Comm::kSharedChunk);
+    EXPECT_GT(st.stats().exchanges, 0u);
+    EXPECT_EQ(st.stats().through_shared_memory, st.stats().exchanges);
+  }
+}
+
+// Comm::exchange_chunks both ways with a slow partner, so that a rank which stored or read a chunk
+// too early would see the wrong values: odd ranks sleep before storing each received chunk, then
+// (second round) before giving each chunk to send. Two calls in a row (1 chunk, then 3) with each
+// partner, and on 4 ranks a second partner; every value received is checked.
+TEST(DistributedComm, ExchangeChunksWithASlowPartner) {
+  if (ranks() < 2) GTEST_SKIP() << "needs a partner";
+  const Comm& c = comm();
+  const bool slow = c.rank() % 2 == 1;
+  const auto pause = [] { std::this_thread::sleep_for(std::chrono::milliseconds(3)); };
+  std::vector<int> partners = {c.rank() ^ 1};
+  if (ranks() >= 4) partners.push_back(c.rank() ^ 2);
+  const std::size_t chunk = 8;
+  for (bool shared : {true, false})
+    for (int slow_sink = 1; slow_sink >= 0; --slow_sink) {
+      int call = 0;
+      std::uint64_t wrong = 0;
+      for (int partner : partners)
+        for (std::uint64_t chunks : {std::uint64_t{1}, std::uint64_t{3}}) {
+          ++call;
+          const auto value = [&](int rank, std::uint64_t k, std::size_t i) {
+            return Amp(1000.0 * call + rank, 100.0 * static_cast<double>(k) + static_cast<double>(i));
+          };
+          std::vector<Amp> recv(2 * chunk), scratch(2 * chunk), got(chunks * chunk);
+          c.exchange_chunks(
+              chunks, chunk, partner, recv, scratch,
+              [&](std::uint64_t k, Amp* out) -> const Amp* {
+                if (slow && !slow_sink) pause();
+                for (std::size_t i = 0; i < chunk; ++i) out[i] = value(c.rank(), k, i);
+                return out;
+              },
+              [&](std::uint64_t k, const Amp* in) {
+                if (slow && slow_sink) pause();
+                std::copy(in, in + chunk, got.begin() + static_cast<std::ptrdiff_t>(k * chunk));
+              },
+              shared);
+          for (std::uint64_t k = 0; k < chunks; ++k)
+            for (std::size_t i = 0; i < chunk; ++i) wrong += got[k * chunk + i] != value(partner, k, i) ? 1 : 0;
+        }
+      // Summed over the ranks once the calls are done (a collective between calls would hide a
+      // missing sync), so that rank 0 reports what a slow rank received wrong.
+      EXPECT_EQ(c.allreduce_sum(wrong), 0u) << "shared=" << shared << " slow sink=" << slow_sink;
+    }
+}
+
+// Uncontrolled X gates are carried forward past controls (their values flipped) on the split
+// state: random circuits where every other gate is an X, the rest random gates with up to three
+// controls of either value (diagonal, dense, swaps, multi-target), against one process.
+TEST(DistributedCircuits, CarriedXGatesMatchOneProcess) {
+  ref::RefRng rng(91);
+  for (int n : {6, 9, 12}) {
+    Circuit c(n);
+    for (int i = 0; i < 160; ++i)
+      c.append(i % 2 == 0 ? gates::x(ref::random_int(rng, 0, n - 1)) : ref::random_gate(n, rng, 3, 2));
+    c.append(gates::x(n - 1));  // one left at the end
+    const ref::Vec v = ref::random_state(n, rng);
+    StateVector want(n);
+    want.assign(std::span<const Amp>(v.data(), static_cast<std::size_t>(v.size())));
+    Executor().run(c, want);
+    DistributedState got(comm(), n, {}, 2);
+    got.assign(std::span<const Amp>(v.data(), static_cast<std::size_t>(v.size())));
+    got.run(c);
+    EXPECT_LT(max_error(got, want), kTol) << n;
   }
 }
 

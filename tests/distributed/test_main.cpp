@@ -2,10 +2,18 @@
 // rank 0 prints; the exit status is non-zero if a test failed on any rank.
 #include <gtest/gtest.h>
 
+#include "distributed/helpers.hpp"
 #include "simulator/distributed/comm.hpp"
+
+namespace {
+const qlasim::distributed::Comm* g_comm = nullptr;
+}
+
+const qlasim::distributed::Comm& qlasim::distributed::comm() { return *g_comm; }
 
 int main(int argc, char** argv) {
   qlasim::distributed::Comm comm(&argc, &argv);
+  g_comm = &comm;
   ::testing::InitGoogleTest(&argc, argv);
   if (comm.rank() != 0) {
     auto& listeners = ::testing::UnitTest::GetInstance()->listeners();

@@ -266,11 +266,12 @@ void register_all() {
     fixed(benchmark::RegisterBenchmark("Memcpy", BM_Memcpy)->Arg(n), 3);
     fixed(benchmark::RegisterBenchmark("LocalSweep", BM_LocalSweep)->Arg(n), 3);
     fixed(benchmark::RegisterBenchmark("Exchange", BM_Exchange)->Args({n, 1})->Args({n, 0}), 3);
-    fixed(benchmark::RegisterBenchmark("Grover", BM_Grover)->Args({n, 1}), 1);
+    // Grover takes tens of ms: 5 iterations per repetition, for a steadier 1-rank ratio.
+    fixed(benchmark::RegisterBenchmark("Grover", BM_Grover)->Args({n, 1}), 5);
     fixed(benchmark::RegisterBenchmark("QFT", BM_QFT)->Args({n, 1})->Args({n, 0}), 1);
     fixed(benchmark::RegisterBenchmark("Random", BM_Random)->Args({n, 1})->Args({n, 0}), 1);
     fixed(benchmark::RegisterBenchmark("Dynamic", BM_Dynamic)->Args({n, 1})->Args({n, 0}), 1);
-    fixed(benchmark::RegisterBenchmark("SingleGrover", BM_SingleGrover)->Arg(n), 1);
+    fixed(benchmark::RegisterBenchmark("SingleGrover", BM_SingleGrover)->Arg(n), 5);
     fixed(benchmark::RegisterBenchmark("SingleQFT", BM_SingleQFT)->Arg(n), 1);
     fixed(benchmark::RegisterBenchmark("SingleRandom", BM_SingleRandom)->Arg(n), 1);
   }
