@@ -1,6 +1,8 @@
 #pragma once
 // Standard circuit families, built in one place for the tests, the benchmarks and users of the
 // library (the CLI benchmark, tools/bench/cli, writes the same circuits as OpenQASM).
+#include <cstdint>
+
 #include "circuit/circuit.hpp"
 
 namespace qlasim::families {
@@ -14,5 +16,11 @@ Circuit qft(int n);
 // followed by cz on alternate neighbour pairs (even pairs on even layers, odd pairs on odd ones).
 // Throws InvalidArgument if n < 1 or layers < 0.
 Circuit brickwork(int n, int layers);
+
+// Grover's search for the basis state `marked` on n qubits, as the QLA compiler emits its
+// iterations: with `prepare`, H on every qubit first; then `iterations` times the oracle (X on the
+// 0 bits of `marked`, MCZ on all n qubits, the same X) and the diffusion (H^n X^n MCZ X^n H^n).
+// Throws InvalidArgument if n < 2, if `marked` has a bit at or above n, or if iterations < 0.
+Circuit grover(int n, std::uint64_t marked, int iterations, bool prepare = true);
 
 }  // namespace qlasim::families

@@ -168,30 +168,9 @@ TEST(DistributedCircuits, QftExchanges) {
   EXPECT_LT(max_error(st, ref), kTol);
 }
 
-Circuit grover(int n, std::uint64_t marked, int iterations) {
-  Circuit c(n);
-  std::vector<Qubit> all(static_cast<std::size_t>(n));
-  for (int q = 0; q < n; ++q) all[static_cast<std::size_t>(q)] = q;
-  std::vector<Qubit> rest(all.begin(), all.end() - 1);
-  for (int q = 0; q < n; ++q) c.append(gates::h(q));
-  for (int it = 0; it < iterations; ++it) {
-    for (int q = 0; q < n; ++q)
-      if (!((marked >> q) & 1U)) c.append(gates::x(q));
-    c.append(gates::mcz(rest, n - 1));
-    for (int q = 0; q < n; ++q)
-      if (!((marked >> q) & 1U)) c.append(gates::x(q));
-    for (int q = 0; q < n; ++q) c.append(gates::h(q));
-    for (int q = 0; q < n; ++q) c.append(gates::x(q));
-    c.append(gates::mcz(rest, n - 1));
-    for (int q = 0; q < n; ++q) c.append(gates::x(q));
-    for (int q = 0; q < n; ++q) c.append(gates::h(q));
-  }
-  return c;
-}
-
 TEST(DistributedCircuits, Grover) {
   const int n = 10;
-  const Circuit c = grover(n, 613, 25);
+  const Circuit c = families::grover(n, 613, 25);
   StateVector ref(n);
   Executor().run(c, ref);
   DistributedState st(comm(), n);
@@ -199,7 +178,7 @@ TEST(DistributedCircuits, Grover) {
   // X on a global qubit is a relabel, so an iteration exchanges only for its two Hadamard layers,
   // once per global qubit each (it was four layers: the X layers exchanged too).
   DistributedState three(comm(), n);
-  three.run(grover(n, 613, 3));
+  three.run(families::grover(n, 613, 3));
   EXPECT_LE(three.stats().exchanges, static_cast<std::uint64_t>((1 + 2 * 3) * st.num_global()));
   EXPECT_LT(max_error(st, ref), kTol);
   EXPECT_NEAR(st.probability_one(0), probability_one(ref, 0), 1e-12);
@@ -219,7 +198,7 @@ TEST(DistributedCircuits, Grover) {
 // B = A^-1 on most qubits and random on the others, a random phase on a random basis state).
 TEST(DistributedCircuits, ReflectionsNeedNoExchange) {
   const int n = 12;
-  const Circuit c = grover(n, 1234, 3);
+  const Circuit c = families::grover(n, 1234, 3);
   StateVector ref(n);
   Executor().run(c, ref);
   DistributedState st(comm(), n);

@@ -9,6 +9,7 @@
 #include <random>
 
 #include "circuit/error.hpp"
+#include "circuit/families.hpp"
 #include "circuit/stats.hpp"
 #include "circuit/unitary.hpp"
 #include "qla/compiler.hpp"
@@ -115,6 +116,16 @@ TEST(Compiler, OneIterationEqualsGroverOperatorExactly) {
         const Eigen::MatrixXcd got = to_unitary(iterations({.num_qubits = n, .action = a, .form = form}, 1));
         ASSERT_LT(max_diff(got, want), kTol) << "n=" << n << " a=" << a;
       }
+}
+
+// The benchmarks take big registers' iterations from families::grover (qla::iterations stops at 16
+// qubits): on the registers both build, the two are the same gates.
+TEST(Compiler, IterationsAreTheGroverFamily) {
+  for (int n = 2; n <= kMaxRegisterQubits; n += 7)
+    for (std::uint64_t a : {std::uint64_t{0}, std::uint64_t{1}, (std::uint64_t{1} << n) - 3})
+      for (int k : {1, 2})
+        EXPECT_EQ(iterations({.num_qubits = n, .action = a}, k).ops(), families::grover(n, a, k, false).ops())
+            << "n=" << n << " a=" << a << " k=" << k;
 }
 
 TEST(Compiler, PhaseIterationEqualsItsFormulaExactly) {

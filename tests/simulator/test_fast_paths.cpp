@@ -9,6 +9,7 @@
 #include <sstream>
 #include <vector>
 
+#include "circuit/families.hpp"
 #include "circuit/circuit.hpp"
 #include "circuit/error.hpp"
 #include "reference/dense_reference.hpp"
@@ -176,24 +177,6 @@ TEST(FastKernels, OneQubitSequenceInOnePassMatchesGateByGate) {
 
 namespace {
 
-// Grover iteration as the QLA compiler describes it: oracle X's, MCZ, X's, then H X MCZ X H.
-Circuit grover(int n, std::uint64_t marked) {
-  Circuit c(n);
-  std::vector<Qubit> controls;
-  for (int q = 0; q < n - 1; ++q) controls.push_back(q);
-  for (int q = 0; q < n; ++q) c.append(gates::h(q));
-  for (int q = 0; q < n; ++q)
-    if (!((marked >> q) & 1U)) c.append(gates::x(q));
-  c.append(gates::mcz(controls, n - 1));
-  for (int q = 0; q < n; ++q)
-    if (!((marked >> q) & 1U)) c.append(gates::x(q));
-  for (int q = 0; q < n; ++q) c.append(gates::h(q));
-  for (int q = 0; q < n; ++q) c.append(gates::x(q));
-  c.append(gates::mcz(controls, n - 1));
-  for (int q = 0; q < n; ++q) c.append(gates::x(q));
-  for (int q = 0; q < n; ++q) c.append(gates::h(q));
-  return c;
-}
 
 void expect_plan_matches(const Circuit& c, int n, PlanOptions opts, ref::RefRng& rng, const std::string& what) {
   const ref::Vec v = ref::random_state(n, rng);
@@ -292,7 +275,7 @@ TEST(Plan, HadamardLayersMatchGateByGate) {
 TEST(Plan, GroverIterationMatchesAndIsBlocked) {
   ref::RefRng rng(13);
   for (int n : {8, 12}) {
-    const Circuit c = grover(n, 0b10110101 & ((1U << n) - 1));
+    const Circuit c = families::grover(n, 0b10110101 & ((1U << n) - 1), 1);
     expect_plan_matches(c, n, {true, true, 6, 5}, rng, "grover n=" + std::to_string(n));
     expect_plan_matches(c, n, {false, true, 6, 0}, rng, "grover n=" + std::to_string(n));
     // 5n + 2 gates; blocking must need far fewer passes over the state than gates.
@@ -355,7 +338,7 @@ TEST(CompiledCircuit, RandomCircuitsMatchGateByGate) {
 TEST(CompiledCircuit, GroverOnTinyRegistersAndProbabilities) {
   for (int n = 2; n <= 5; ++n) {
     const std::uint64_t marked = (std::uint64_t{1} << n) - 2;
-    const Circuit c = grover(n, marked);  // preparation included
+    const Circuit c = families::grover(n, marked, 1);  // preparation included
     const CompiledCircuit cc(c);
     std::vector<Amp> a(std::size_t{1} << n);
     set_zero_state(a.data(), n);

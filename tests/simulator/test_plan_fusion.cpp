@@ -377,29 +377,6 @@ Circuit conjugated_phase(int n, std::uint64_t b, double angle, int before, int i
   return c;
 }
 
-// Grover iterations as the CLI benchmark writes them: H layer, then oracle (X on the marked
-// state's zero bits, MCZ, X) and diffusion (H^n X^n MCZ X^n H^n).
-Circuit grover_iterations(int n, std::uint64_t marked, int iterations) {
-  Circuit c(n);
-  std::vector<Qubit> controls;
-  for (int q = 0; q + 1 < n; ++q) controls.push_back(q);
-  auto layer = [&](bool h, std::uint64_t skip) {
-    for (int q = 0; q < n; ++q)
-      if (!((skip >> q) & 1U)) c.append(h ? gates::h(q) : gates::x(q));
-  };
-  layer(true, 0);
-  for (int it = 0; it < iterations; ++it) {
-    layer(false, marked);
-    c.append(gates::mcz(controls, n - 1));
-    layer(false, marked);
-    layer(true, 0);
-    layer(false, 0);
-    c.append(gates::mcz(controls, n - 1));
-    layer(false, 0);
-    layer(true, 0);
-  }
-  return c;
-}
 
 TEST(PlanFusion, ConjugatedBasisPhasesRunAsReflections) {
   // Grover's iterations and random conjugations (A and B independent, so C = B A remains; the
@@ -408,7 +385,7 @@ TEST(PlanFusion, ConjugatedBasisPhasesRunAsReflections) {
   ref::RefRng rng(1107);
   for (int n : {kMinReflectQubits, 11, 12, 13, 16}) {
     const std::uint64_t marked = static_cast<std::uint64_t>(ref::random_int(rng, 0, (1 << n) - 1));
-    const Circuit g = grover_iterations(n, marked, 3);
+    const Circuit g = families::grover(n, marked, 3);
     for (const PlanOptions& o : {options(false, 15, 0), options(true, 8, 0)}) {
       EXPECT_EQ(count_of(Plan(g, n, o).describe(), "reflect"), 3) << n << "\n" << Plan(g, n, o).describe();
       expect_plan_matches(g, n, o, rng, "grover n=" + std::to_string(n));
@@ -438,11 +415,11 @@ TEST(PlanFusion, ReflectionsOnlyWhereBothSidesHaveLayers) {
   const Circuit uncancelled = conjugated_phase(n, 5, 0.7, n, n / 2 - 1, n / 2 + 1, rng);
   EXPECT_EQ(count_of(Plan(uncancelled, n, options(true, 8, 0)).describe(), "reflect"), 0);
   expect_plan_matches(uncancelled, n, options(true, 8, 0), rng, "uncancelled");
-  const Circuit small = grover_iterations(kMinReflectQubits - 1, 3, 2);
+  const Circuit small = families::grover(kMinReflectQubits - 1, 3, 2);
   EXPECT_EQ(count_of(Plan(small, kMinReflectQubits - 1, options(false, 15, 0)).describe(), "reflect"), 0);
   PlanOptions off = options(true, 8, 0);
   off.reflections = false;
-  const Circuit g = grover_iterations(n, 9, 2);
+  const Circuit g = families::grover(n, 9, 2);
   EXPECT_EQ(count_of(Plan(g, n, off).describe(), "reflect"), 0);
   expect_plan_matches(g, n, off, rng, "reflections off");
 }

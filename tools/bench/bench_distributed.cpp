@@ -41,22 +41,6 @@ using Clock = std::chrono::steady_clock;
 
 const Comm* g_comm = nullptr;
 
-Circuit grover_iteration(int n, std::uint64_t marked) {
-  Circuit c(n);
-  std::vector<Qubit> rest;
-  for (int q = 0; q + 1 < n; ++q) rest.push_back(q);
-  for (int q = 0; q < n; ++q)
-    if (!((marked >> q) & 1U)) c.append(gates::x(q));
-  c.append(gates::mcz(rest, n - 1));
-  for (int q = 0; q < n; ++q)
-    if (!((marked >> q) & 1U)) c.append(gates::x(q));
-  for (int q = 0; q < n; ++q) c.append(gates::h(q));
-  for (int q = 0; q < n; ++q) c.append(gates::x(q));
-  c.append(gates::mcz(rest, n - 1));
-  for (int q = 0; q < n; ++q) c.append(gates::x(q));
-  for (int q = 0; q < n; ++q) c.append(gates::h(q));
-  return c;
-}
 
 Circuit random_circuit(int n) {
   std::mt19937_64 rng(2024);
@@ -202,7 +186,7 @@ void run_circuit_bench(benchmark::State& state, const Circuit& c) {
   state.counters["gates"] = static_cast<double>(c.size());
 }
 
-void BM_Grover(benchmark::State& state) { run_circuit_bench(state, grover_iteration(static_cast<int>(state.range(0)), 12345)); }
+void BM_Grover(benchmark::State& state) { run_circuit_bench(state, families::grover(static_cast<int>(state.range(0)), 12345, 1, false)); }
 void BM_QFT(benchmark::State& state) { run_circuit_bench(state, qft(static_cast<int>(state.range(0)))); }
 void BM_Random(benchmark::State& state) { run_circuit_bench(state, random_circuit(static_cast<int>(state.range(0)))); }
 
@@ -245,7 +229,7 @@ void single_bench(benchmark::State& state, const Circuit& c) {
   set_common(state, c.num_qubits());
 }
 
-void BM_SingleGrover(benchmark::State& state) { single_bench(state, grover_iteration(static_cast<int>(state.range(0)), 12345)); }
+void BM_SingleGrover(benchmark::State& state) { single_bench(state, families::grover(static_cast<int>(state.range(0)), 12345, 1, false)); }
 void BM_SingleQFT(benchmark::State& state) { single_bench(state, qft(static_cast<int>(state.range(0)))); }
 void BM_SingleRandom(benchmark::State& state) { single_bench(state, random_circuit(static_cast<int>(state.range(0)))); }
 

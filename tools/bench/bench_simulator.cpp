@@ -118,7 +118,8 @@ void gate_alone(benchmark::State& st, int n, int threads, Gate g) {
 
 // One Grover iteration on n qubits as the QLA compiler emits it: oracle (X on the marked action's
 // 0 bits, MCZ, the same X) then diffusion H^n X^n MCZ X^n H^n. qla::iterations builds registers
-// of at most 16 qubits, so big registers get the same gate list from the factories.
+// of at most 16 qubits, so big registers get the same gate list from families::grover
+// (tests/qla/test_compiler.cpp checks that the two agree).
 Circuit grover(int n) {
   const std::uint64_t action = (std::uint64_t{0x5A5A5A5A5A5A5A5A} >> 3) & ((std::uint64_t{1} << n) - 1);
   if (n <= qla::kMaxRegisterQubits) {
@@ -127,23 +128,7 @@ Circuit grover(int n) {
     spec.action = action;
     return qla::iterations(spec, 1);
   }
-  Circuit c(n);
-  std::vector<Qubit> controls;
-  for (int q = 0; q < n - 1; ++q) controls.push_back(q);
-  auto layer = [&](bool h) {
-    for (int q = 0; q < n; ++q) c.append(h ? gates::h(q) : gates::x(q));
-  };
-  for (int q = 0; q < n; ++q)
-    if (!((action >> q) & 1U)) c.append(gates::x(q));
-  c.append(gates::mcz(controls, n - 1));
-  for (int q = 0; q < n; ++q)
-    if (!((action >> q) & 1U)) c.append(gates::x(q));
-  layer(true);
-  layer(false);
-  c.append(gates::mcz(controls, n - 1));
-  layer(false);
-  layer(true);
-  return c;
+  return qlasim::families::grover(n, action, 1, false);
 }
 
 // Random circuit: 4n gates (or `count`), each a one-qubit gate (h, rx, rz, t) or a two-qubit gate (cx, cz,
