@@ -9,7 +9,7 @@
 #include <sstream>
 #include <string>
 
-#include "cli_helpers.hpp"
+#include "reference/program.hpp"
 
 namespace fs = std::filesystem;
 
@@ -42,7 +42,7 @@ Outcome sh(const std::string& args, const std::string& redirect = "", const std:
   fs::create_directories(kTmp);
   const fs::path err = kTmp / "stderr.txt";
   const std::string cmd = prefix + " '" + QLASIM_EXE + "' " + args + " " + redirect + " 2>'" + err.string() + "'";
-  const cli_test::Shell s = cli_test::shell(cmd);
+  const qlasim::test_support::Result s = qlasim::test_support::run_shell(cmd);
   return {s.status, s.out, slurp(err)};
 }
 

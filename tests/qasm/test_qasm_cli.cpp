@@ -9,15 +9,15 @@
 #include <string>
 #include <sys/wait.h>
 
-#include "cli_helpers.hpp"
+#include "reference/program.hpp"
 
 namespace {
 
-using Result = cli_test::Shell;
+using qlasim::test_support::Result;
 
 // Runs the qlasim binary with `args` (stderr discarded unless `with_stderr`).
-Result qlasim(const std::string& args, bool with_stderr = false) {
-  return cli_test::shell(std::string("'") + QLASIM_EXE + "' " + args + (with_stderr ? " 2>&1" : " 2>/dev/null"));
+Result run_qlasim(const std::string& args, bool with_stderr = false) {
+  return qlasim::test_support::run_program(QLASIM_EXE, args, with_stderr);
 }
 
 std::string write(const std::string& name, const std::string& text) {
@@ -32,7 +32,7 @@ const std::string kBell =
 }  // namespace
 
 TEST(QasmCli, RunJsonHasProbabilitiesByBasisIndex) {
-  const Result r = qlasim("run '" + write("bell.qasm", kBell) + "' --json");
+  const Result r = run_qlasim("run '" + write("bell.qasm", kBell) + "' --json");
   ASSERT_EQ(r.status, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j.at("num_qubits"), 2);
@@ -49,16 +49,16 @@ TEST(QasmCli, RunJsonHasProbabilitiesByBasisIndex) {
 TEST(QasmCli, RunJsonBitOrderPutsQubitZeroLeastSignificant) {
   // x on q[0] only: basis index 1, bitstring "001" (q[2] q[1] q[0]).
   const std::string f = write("x0.qasm", "OPENQASM 2.0;\ninclude \"qelib1.inc\";\nqreg q[3];\nx q[0];\n");
-  const auto j = nlohmann::json::parse(qlasim("run '" + f + "' --json --shots 10 --seed 3").out);
+  const auto j = nlohmann::json::parse(run_qlasim("run '" + f + "' --json --shots 10 --seed 3").out);
   EXPECT_NEAR(j.at("probabilities")[1].get<double>(), 1.0, 1e-12);
   EXPECT_EQ(j.at("counts").at("001"), 10);
-  const Result text = qlasim("run '" + f + "'");
+  const Result text = run_qlasim("run '" + f + "'");
   EXPECT_NE(text.out.find("\n001"), std::string::npos) << text.out;
 }
 
 TEST(QasmCli, RunJsonCountsAndAmplitudes) {
   const std::string f = write("bell2.qasm", kBell);
-  const auto j = nlohmann::json::parse(qlasim("run '" + f + "' --json --shots 4000 --seed 9 --statevector").out);
+  const auto j = nlohmann::json::parse(run_qlasim("run '" + f + "' --json --shots 4000 --seed 9 --statevector").out);
   const auto& counts = j.at("counts");
   ASSERT_EQ(counts.size(), 2u);
   const int c00 = counts.at("00"), c11 = counts.at("11");
@@ -71,7 +71,7 @@ TEST(QasmCli, RunJsonCountsAndAmplitudes) {
   EXPECT_NEAR(amps[0][1].get<double>(), 0.0, 1e-12);
   EXPECT_NEAR(amps[3][0].get<double>(), 1 / std::sqrt(2.0), 1e-12);
   // The same seed gives the same counts.
-  const auto again = nlohmann::json::parse(qlasim("run '" + f + "' --json --shots 4000 --seed 9").out);
+  const auto again = nlohmann::json::parse(run_qlasim("run '" + f + "' --json --shots 4000 --seed 9").out);
   EXPECT_EQ(again.at("counts"), counts);
 }
 
@@ -80,7 +80,7 @@ TEST(QasmCli, MidCircuitMeasurementIsSampledPerShot) {
   const std::string f = write("mid.qasm",
                               "OPENQASM 2.0;\ninclude \"qelib1.inc\";\nqreg q[2];\ncreg a[1];\ncreg b[1];\n"
                               "h q[0];\nmeasure q[0] -> a[0];\nif(a==1) x q[1];\nmeasure q[1] -> b[0];\n");
-  const auto j = nlohmann::json::parse(qlasim("run '" + f + "' --json --shots 2000 --seed 4").out);
+  const auto j = nlohmann::json::parse(run_qlasim("run '" + f + "' --json --shots 2000 --seed 4").out);
   const auto& counts = j.at("counts");
   EXPECT_FALSE(counts.contains("01"));
   EXPECT_FALSE(counts.contains("10"));
@@ -92,50 +92,50 @@ TEST(QasmCli, MidCircuitMeasurementIsSampledPerShot) {
 TEST(QasmCli, LargeRegistersListOnlyTheTopStates) {
   std::string text = "OPENQASM 3.0;\ninclude \"stdgates.inc\";\nqubit[21] q;\nh q[0];\nh q[1];\nh q[2];\n";
   const std::string f = write("wide.qasm", text);
-  const auto j = nlohmann::json::parse(qlasim("run '" + f + "' --json --top 5").out);
+  const auto j = nlohmann::json::parse(run_qlasim("run '" + f + "' --json --top 5").out);
   EXPECT_EQ(j.at("num_qubits"), 21);
   EXPECT_FALSE(j.contains("probabilities"));
   ASSERT_EQ(j.at("top").size(), 5u);
   EXPECT_EQ(j.at("omitted"), 3);
   EXPECT_NEAR(j.at("top")[0].at("probability").get<double>(), 0.125, 1e-12);
   EXPECT_EQ(j.at("top")[0].at("bitstring").get<std::string>().size(), 21u);
-  const Result table = qlasim("run '" + f + "' --top 2");
+  const Result table = run_qlasim("run '" + f + "' --top 2");
   EXPECT_NE(table.out.find("# 6 more states"), std::string::npos) << table.out;
 }
 
 TEST(QasmCli, RunReadsStdinAndReportsErrors) {
   const std::string f = write("stdin.qasm", kBell);
-  const Result r = qlasim("run - --json < '" + f + "'");
+  const Result r = run_qlasim("run - --json < '" + f + "'");
   ASSERT_EQ(r.status, 0);
   EXPECT_EQ(nlohmann::json::parse(r.out).at("num_qubits"), 2);
   const std::string bad = write("bad.qasm", "OPENQASM 2.0;\nqreg q[1];\nh q[0];\n");
-  const Result e = qlasim("run '" + bad + "'", true);
+  const Result e = run_qlasim("run '" + bad + "'", true);
   EXPECT_EQ(e.status, 1);
   EXPECT_NE(e.out.find("bad.qasm:3:1: undefined gate 'h'"), std::string::npos) << e.out;
-  EXPECT_EQ(qlasim("run '" + f + "' --shots 0").status, 2);
+  EXPECT_EQ(run_qlasim("run '" + f + "' --shots 0").status, 2);
 }
 
 TEST(QasmCli, ConvertWritesBothLanguages) {
   const std::string in = write("conv.qasm", kBell);
   const std::string out = std::string(QLASIM_TEST_TMP) + "/conv3.qasm";
-  ASSERT_EQ(qlasim("convert '" + in + "' --to qasm3 -o '" + out + "'").status, 0);
+  ASSERT_EQ(run_qlasim("convert '" + in + "' --to qasm3 -o '" + out + "'").status, 0);
   std::ifstream f(out);
   const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
   EXPECT_EQ(text.rfind("OPENQASM 3.0;\ninclude \"stdgates.inc\";\nqubit[2] q;\nbit[2] c;\n", 0), 0u) << text;
   EXPECT_NE(text.find("c = measure q;"), std::string::npos);
-  const Result two = qlasim("convert '" + out + "' --to qasm2");
+  const Result two = run_qlasim("convert '" + out + "' --to qasm2");
   EXPECT_EQ(two.out.rfind("OPENQASM 2.0;\ninclude \"qelib1.inc\";\nqreg q[2];\ncreg c[2];\n", 0), 0u) << two.out;
-  EXPECT_EQ(qlasim("convert '" + in + "' --to qasm4").status, 2);
+  EXPECT_EQ(run_qlasim("convert '" + in + "' --to qasm4").status, 2);
 }
 
 TEST(QasmCli, ExamplesRunAsDocumented) {
   const std::string dir = QLASIM_EXAMPLES;
   // Grover over 3 qubits for |101>: success probability sin^2(5 asin(1/sqrt 8)) = 0.9453125.
-  const auto g = nlohmann::json::parse(qlasim("run '" + dir + "/grover3.qasm' --json").out);
+  const auto g = nlohmann::json::parse(run_qlasim("run '" + dir + "/grover3.qasm' --json").out);
   EXPECT_NEAR(g.at("probabilities")[5].get<double>(), 0.9453125, 1e-12);
   // Teleportation, then the inverse preparation on q[2]: the out bit (c[2], leftmost) is always 0,
   // and the two correction bits are uniform.
-  const auto t = nlohmann::json::parse(qlasim("run '" + dir + "/teleport.qasm' --json --shots 2000 --seed 8").out);
+  const auto t = nlohmann::json::parse(run_qlasim("run '" + dir + "/teleport.qasm' --json --shots 2000 --seed 8").out);
   int total = 0;
   for (const auto& [key, count] : t.at("counts").items()) {
     EXPECT_EQ(key[0], '0') << key;
@@ -150,17 +150,17 @@ TEST(QasmCli, RunTimeControlIsSimulatedShotByShot) {
   // A while on a measured bit: flip until the qubit reads 1 (then the bit is 1 in every shot).
   const std::string rus = "include \"stdgates.inc\";\nqubit q;\nbit c;\nh q;\nc = measure q;\n"
                           "while (!c) { h q; c = measure q; }\n";
-  const Result r = qlasim("run '" + write("rus.qasm", rus) + "' --shots 50 --seed 1 --json");
+  const Result r = run_qlasim("run '" + write("rus.qasm", rus) + "' --shots 50 --seed 1 --json");
   ASSERT_EQ(r.status, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j.at("shots"), 50);
   EXPECT_EQ(j.at("num_clbits"), 1);
   EXPECT_EQ(j.at("counts"), nlohmann::json({{"1", 50}}));
   // 3.0 output keeps the loop; 2.0 cannot say it.
-  const Result c3 = qlasim("convert '" + write("rus.qasm", rus) + "' --to qasm3", true);
+  const Result c3 = run_qlasim("convert '" + write("rus.qasm", rus) + "' --to qasm3", true);
   EXPECT_EQ(c3.status, 0) << c3.out;
   EXPECT_NE(c3.out.find("while (!c) {\n  h q;\n  c = measure q;\n}\n"), std::string::npos) << c3.out;
-  const Result c2 = qlasim("convert '" + write("rus.qasm", rus) + "' --to qasm2", true);
+  const Result c2 = run_qlasim("convert '" + write("rus.qasm", rus) + "' --to qasm2", true);
   EXPECT_EQ(c2.status, 1);
   EXPECT_NE(c2.out.find("rus.qasm:6:8: a 'while' condition depends on a value measured at run time"), std::string::npos) << c2.out;
 }
@@ -168,10 +168,10 @@ TEST(QasmCli, RunTimeControlIsSimulatedShotByShot) {
 TEST(QasmCli, ParamsBindInputs) {
   const std::string text = "include \"stdgates.inc\";\ninput float theta;\nqubit q;\nrx(theta) q;\n";
   const std::string f = write("input.qasm", text);
-  const Result r = qlasim("run '" + f + "' --param theta=3.141592653589793 --json");
+  const Result r = run_qlasim("run '" + f + "' --param theta=3.141592653589793 --json");
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_NEAR(nlohmann::json::parse(r.out).at("probabilities")[1].get<double>(), 1.0, 1e-12);
-  const Result missing = qlasim("run '" + f + "'", true);
+  const Result missing = run_qlasim("run '" + f + "'", true);
   EXPECT_EQ(missing.status, 1);
   EXPECT_NE(missing.out.find("input.qasm:2:1: input 'theta' has no value; give it with --param theta=VALUE"), std::string::npos)
       << missing.out;
@@ -181,10 +181,10 @@ TEST(QasmCli, WideCircuitsConvertAndOnlySimulationIsBounded) {
   std::string text = "OPENQASM 2.0;\ninclude \"qelib1.inc\";\nqreg q[100];\n";
   for (int i = 0; i < 100; ++i) text += "h q[" + std::to_string(i) + "];\n";
   const std::string f = write("wide100.qasm", text);
-  const Result c = qlasim("convert '" + f + "' --to qasm3");
+  const Result c = run_qlasim("convert '" + f + "' --to qasm3");
   ASSERT_EQ(c.status, 0) << c.out;
   EXPECT_NE(c.out.find("qubit[100] q;"), std::string::npos);
-  const Result r = qlasim("run '" + f + "'", true);
+  const Result r = run_qlasim("run '" + f + "'", true);
   EXPECT_EQ(r.status, 3);
   EXPECT_NE(r.out.find("100 qubits need 2^104 bytes"), std::string::npos) << r.out;
 }
@@ -193,13 +193,13 @@ TEST(QasmCli, LoopLimitIsAnOption) {
   // 30 iterations of a for loop: refused under --max-loop-iterations 20, run under 30 and by default.
   const std::string loop = "include \"stdgates.inc\";\nqubit q;\nbit c;\nfor int i in [1:30] { x q; }\nc = measure q;\n";
   const std::string path = write("loop30.qasm", loop);
-  const Result low = qlasim("run '" + path + "' --shots 4 --max-loop-iterations 20", true);
+  const Result low = run_qlasim("run '" + path + "' --shots 4 --max-loop-iterations 20", true);
   EXPECT_EQ(low.status, 3) << low.out;
   EXPECT_NE(low.out.find("loops ran more than 20 iterations"), std::string::npos) << low.out;
   for (const std::string& limit : {std::string(" --max-loop-iterations 30"), std::string()}) {
-    const Result ok = qlasim("run '" + path + "' --shots 4 --seed 1 --json" + limit);
+    const Result ok = run_qlasim("run '" + path + "' --shots 4 --seed 1 --json" + limit);
     ASSERT_EQ(ok.status, 0) << limit << ok.out;
     EXPECT_EQ(nlohmann::json::parse(ok.out).at("counts"), nlohmann::json({{"0", 4}})) << limit;
   }
-  EXPECT_EQ(qlasim("run '" + path + "' --max-loop-iterations 0", true).status, 2);
+  EXPECT_EQ(run_qlasim("run '" + path + "' --max-loop-iterations 0", true).status, 2);
 }

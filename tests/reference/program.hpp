@@ -14,11 +14,10 @@ struct Result {
   std::string out;
 };
 
-// Runs `exe args` through the shell; stderr is discarded unless `with_stderr` (then merged).
-inline Result run_program(const std::string& exe, const std::string& args, bool with_stderr = false) {
-  const std::string cmd = "'" + exe + "' " + args + (with_stderr ? " 2>&1" : " 2>/dev/null");
+// Runs a shell command line: its standard output and exit code (-1 if it did not exit normally).
+inline Result run_shell(const std::string& command) {
   Result r;
-  FILE* p = popen(cmd.c_str(), "r");
+  FILE* p = popen(command.c_str(), "r");
   if (!p) return r;
   std::array<char, 4096> buf{};
   std::size_t n = 0;
@@ -26,6 +25,11 @@ inline Result run_program(const std::string& exe, const std::string& args, bool 
   const int st = pclose(p);
   r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
   return r;
+}
+
+// Runs `exe args` through the shell; stderr is discarded unless `with_stderr` (then merged).
+inline Result run_program(const std::string& exe, const std::string& args, bool with_stderr = false) {
+  return run_shell("'" + exe + "' " + args + (with_stderr ? " 2>&1" : " 2>/dev/null"));
 }
 
 // Writes `text` to dir/name and returns the path.
