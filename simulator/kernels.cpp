@@ -212,6 +212,18 @@ void avx_1q(Amp* a, int n, int t, const Amp m[4], ControlSet cs, const Parallel&
     avx_1q_impl<0>(a, n, t, m, cs, par);
 }
 
+// Every vector of four amplitudes on the runs whose bits in hmask read hvals times the lane
+// factors c, on the lanes k selects.
+void avx_scale_runs(Amp* a, int n, std::uint64_t hmask, std::uint64_t hvals, __mmask8 k, CV c, const Parallel& par) {
+  for_runs(n, hmask, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
+    Amp* p = a + s;
+    for (std::uint64_t j = 0; j < len; j += 4) {
+      const V x = load(p + j);
+      store(p + j, cmul_masked(k, c, x));
+    }
+  });
+}
+
 void avx_diagonal(Amp* a, int n, int t, Amp d0, Amp d1, ControlSet cs, const Parallel& par) {
   const std::uint64_t hmask = cs.mask & ~std::uint64_t{3}, hvals = cs.values & ~std::uint64_t{3};
   const __mmask8 k = lane_mask(cs.mask & 3, cs.values & 3);
@@ -229,26 +241,12 @@ void avx_diagonal(Amp* a, int n, int t, Amp d0, Amp d1, ControlSet cs, const Par
   }
   Amp d[4];
   for (unsigned l = 0; l < 4; ++l) d[l] = ((l >> t) & 1U) ? d1 : d0;
-  const CV c = lanes(d);
-  for_runs(n, hmask, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
-    Amp* p = a + s;
-    for (std::uint64_t j = 0; j < len; j += 4) {
-      const V x = load(p + j);
-      store(p + j, cmul_masked(k, c, x));
-    }
-  });
+  avx_scale_runs(a, n, hmask, hvals, k, lanes(d), par);
 }
 
 void avx_phase(Amp* a, int n, std::uint64_t mask, std::uint64_t values, Amp phase, const Parallel& par) {
-  const __mmask8 k = lane_mask(mask & 3, values & 3);
-  const CV c = splat(phase);
-  for_runs(n, mask & ~std::uint64_t{3}, values & ~std::uint64_t{3}, par, [=](std::uint64_t s, std::uint64_t len) {
-    Amp* p = a + s;
-    for (std::uint64_t j = 0; j < len; j += 4) {
-      const V x = load(p + j);
-      store(p + j, cmul_masked(k, c, x));
-    }
-  });
+  avx_scale_runs(a, n, mask & ~std::uint64_t{3}, values & ~std::uint64_t{3}, lane_mask(mask & 3, values & 3), splat(phase),
+                 par);
 }
 
 void avx_x(Amp* a, int n, int t, ControlSet cs, const Parallel& par) {
