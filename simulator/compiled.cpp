@@ -24,6 +24,15 @@ constexpr std::uint32_t insert_zero(std::uint32_t j, std::uint32_t tb) noexcept 
   return ((j & ~(tb - 1)) << 1) | (j & (tb - 1));
 }
 
+// Swaps amplitudes i and j of the interleaved (re, im) array a.
+inline void swap_amplitudes(double* a, std::uint32_t i, std::uint32_t j) noexcept {
+  const double xr = a[2 * i], xi = a[2 * i + 1];
+  a[2 * i] = a[2 * j];
+  a[2 * i + 1] = a[2 * j + 1];
+  a[2 * j] = xr;
+  a[2 * j + 1] = xi;
+}
+
 // One-qubit kernels with the qubit count and the target fixed at compile time: every index is a
 // constant, the loops unroll, and only the control test remains at run time.
 template <int N, int T>
@@ -146,11 +155,7 @@ inline void apply_one(const Op& op, const std::complex<double>* dense, std::comp
         for (std::uint32_t j = 0; j < D / 2; ++j) {
           const std::uint32_t i0 = insert_zero(j, tb), i1 = i0 | tb;
           if ((i0 & cm) != cv) continue;
-          const double xr = a[2 * i0], xi = a[2 * i0 + 1];
-          a[2 * i0] = a[2 * i1];
-          a[2 * i0 + 1] = a[2 * i1 + 1];
-          a[2 * i1] = xr;
-          a[2 * i1 + 1] = xi;
+          swap_amplitudes(a, i0, i1);
         }
         break;
       }
@@ -158,12 +163,7 @@ inline void apply_one(const Op& op, const std::complex<double>* dense, std::comp
         const std::uint32_t b0 = 1U << op.t0, b1 = 1U << op.t1;
         for (std::uint32_t i = 0; i < D; ++i) {
           if ((i & (cm | b0 | b1)) != (cv | b0)) continue;
-          const std::uint32_t p = i ^ b0 ^ b1;
-          const double xr = a[2 * i], xi = a[2 * i + 1];
-          a[2 * i] = a[2 * p];
-          a[2 * i + 1] = a[2 * p + 1];
-          a[2 * p] = xr;
-          a[2 * p + 1] = xi;
+          swap_amplitudes(a, i, i ^ b0 ^ b1);
         }
         break;
       }
