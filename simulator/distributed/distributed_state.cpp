@@ -85,12 +85,16 @@ int global_qubits_for(int n, int ranks, int max_targets) {
   if (g == 0) return 0;  // one rank: the whole state is local, as in one process
   const int need = std::max(1, max_targets);
   if (n - g < need) {
-    const int most = n - need >= 0 ? (1 << (n - need)) : 0;
-    throw InvalidArgument("distributed: " + std::to_string(ranks) + " ranks for " + std::to_string(n) +
-                          " qubits leave " + std::to_string(std::max(0, n - g)) + " local qubits per rank; " +
+    // One rank always works (it holds the whole state).
+    const int most = n - need >= 0 ? (1 << (n - need)) : 1;
+    const auto counted = [](int k, const char* noun) {
+      return std::to_string(k) + " " + noun + (k == 1 ? "" : "s");
+    };
+    throw InvalidArgument("distributed: " + std::to_string(ranks) + " ranks for " + counted(n, "qubit") + " leave " +
+                          counted(std::max(0, n - g), "local qubit") + " per rank; " +
                           (need > 1 ? "a gate of the circuit needs " : "each rank needs at least ") +
-                          std::to_string(need) + " local, so at most " + std::to_string(most) +
-                          " ranks are allowed");
+                          std::to_string(need) + " local, so at most " + counted(most, "rank") +
+                          (most == 1 ? " is allowed" : " are allowed"));
   }
   return g;
 }

@@ -74,6 +74,21 @@ TEST(DistributedLayout, GlobalQubitsForRankCounts) {
     EXPECT_NE(std::string(e.what()).find("3 ranks"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("power of two"), std::string::npos) << e.what();
   }
+  // Too many ranks: the message names the count, the local qubits left and the most allowed.
+  const auto message = [](int n, int r, int targets) {
+    try {
+      global_qubits_for(n, r, targets);
+    } catch (const InvalidArgument& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no exception)");
+  };
+  EXPECT_EQ(message(3, 8, 1), "distributed: 8 ranks for 3 qubits leave 0 local qubits per rank; each rank needs at "
+                              "least 1 local, so at most 4 ranks are allowed");
+  EXPECT_EQ(message(1, 2, 1), "distributed: 2 ranks for 1 qubit leave 0 local qubits per rank; each rank needs at "
+                              "least 1 local, so at most 1 rank is allowed");
+  EXPECT_EQ(message(4, 4, 3), "distributed: 4 ranks for 4 qubits leave 2 local qubits per rank; a gate of the "
+                              "circuit needs 3 local, so at most 2 ranks are allowed");
 }
 
 // Every kind on every placement of its targets and of up to two controls (global and local, both
