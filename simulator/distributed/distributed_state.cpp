@@ -462,8 +462,10 @@ void DistributedState::place_initial(const Ahead& ops) {
   std::vector<std::size_t> first(static_cast<std::size_t>(n_), never);
   const std::size_t horizon = std::min(ops.size(), opt_.lookahead_ops);
   for (std::size_t j = 0; j < horizon; ++j) {
+    // The layout is free now whatever comes later: the gates past a measure, a reset or inside a
+    // condition count too (the look-ahead of an exchange reads them alike), measures and resets
+    // themselves need nothing local.
     const Gate& g = ops[j];
-    if (g.kind == GateKind::Measure || g.kind == GateKind::Reset || g.condition) break;  // the state is no longer known
     if (!needs_local_targets(g)) continue;
     for (Qubit q : g.targets) first[static_cast<std::size_t>(q)] = std::min(first[static_cast<std::size_t>(q)], j);
   }

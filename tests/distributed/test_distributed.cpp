@@ -832,6 +832,25 @@ TEST(DistributedLookahead, SegmentSeesTheGatesAfterIt) {
   }
 }
 
+// A fresh state's layout reads past a measure in the gates after its segment: H on qubit 3 comes
+// only after it, so qubit 2 (never needed) goes global, not qubit 3 (the highest, as before).
+TEST(DistributedLookahead, InitialLayoutSeesPastAMeasure) {
+  if (ranks() != 2) GTEST_SKIP() << "the hand-checked counts are for 2 ranks";
+  Circuit first(4, 1), next(4);
+  first.append(gates::h(0)).append(gates::h(1));
+  next.append(gates::h(3));
+  Circuit later(4, 1);
+  later.append(gates::measure(0, 0)).append(gates::h(3));
+  StateVector ref(4);
+  Executor().run(first, ref);
+  Executor().run(next, ref);
+  DistributedState st(comm(), 4);
+  st.run(first, later.ops());
+  st.run(next);
+  EXPECT_EQ(st.stats().exchanges, 0u);
+  EXPECT_LT(max_error(st, ref), kTol);
+}
+
 // The exchanges of the old look-ahead, one segment at a time, as the slow obvious reference: the
 // body cut as run_circuit cuts it, each segment run with the look-ahead reading only its own
 // gates and a conditioned gate that holds none, then the return to logical order that sampling
