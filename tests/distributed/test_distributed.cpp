@@ -190,8 +190,9 @@ TEST(DistributedCircuits, Grover) {
   Executor().run(c, ref);
   DistributedState st(comm(), n);
   st.run(c);
-  // X on a global qubit is a relabel, so an iteration exchanges only for its two Hadamard layers,
-  // once per global qubit each (it was four layers: the X layers exchanged too).
+  // An X is carried into its MCZ (or is a relabel on a global qubit), so an iteration exchanges
+  // at most for its two Hadamard layers, once per global qubit each (it was four layers once: the
+  // X layers exchanged too; the reflections now leave only the last H layer's, as below).
   DistributedState three(comm(), n);
   three.run(families::grover(n, 613, 3));
   EXPECT_LE(three.stats().exchanges, static_cast<std::uint64_t>((1 + 2 * 3) * st.num_global()));
