@@ -230,19 +230,9 @@ TEST(DistributedCircuits, ReflectionsNeedNoExchange) {
 
   ref::RefRng rng(77);
   for (int m : {11, 12}) {
-    Circuit r(m);
-    std::vector<ref::Mat> u;
-    for (int q = 0; q < m; ++q) {
-      u.push_back(ref::random_unitary(1, rng));
-      r.append(gates::unitary(u.back(), {q}));
-    }
-    std::vector<Control> with_values;
-    for (int q = 0; q + 1 < m; ++q) with_values.push_back({q, ref::random_int(rng, 0, 1) == 1});
-    Gate phase = gates::p(ref::random_angle(rng), m - 1);
-    phase.controls = with_values;
-    r.append(phase);
-    for (int q = 0; q < m; ++q)
-      r.append(gates::unitary(q < m - 2 ? ref::Mat(u[static_cast<std::size_t>(q)].adjoint()) : ref::random_unitary(1, rng), {q}));
+    // All qubits conjugated, the last two by fresh unitaries (C = B A left there).
+    const std::uint64_t b = static_cast<std::uint64_t>(ref::random_int(rng, 0, (1 << m) - 1));
+    const Circuit r = ref::conjugated_phase(m, b, ref::random_angle(rng), m, m - 2, 2, rng);
     const ref::Vec v = ref::random_state(m, rng);
     StateVector want(m);
     want.assign(std::span<const Amp>(v.data(), static_cast<std::size_t>(v.size())));

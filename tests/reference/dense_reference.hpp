@@ -301,6 +301,29 @@ inline Circuit random_circuit(int n, std::size_t count, RefRng& rng, int max_con
   return c;
 }
 
+// Random one-qubit unitaries U_q on qubits 0..before-1, a phase e^{i angle} on the basis state `b`
+// of all n qubits (mcp with X on b's zero bits), then U_q^-1 on qubits 0..inverse-1 and fresh
+// random unitaries on the next `fresh` qubits (the pattern a Plan runs as a rank-one reflection
+// when the inverses are most of it).
+inline Circuit conjugated_phase(int n, std::uint64_t b, double angle, int before, int inverse, int fresh, RefRng& rng) {
+  Circuit c(n);
+  std::vector<Mat> u;
+  for (int q = 0; q < before; ++q) {
+    u.push_back(random_unitary(1, rng));
+    c.append(gates::unitary(u.back(), {q}));
+  }
+  std::vector<Qubit> controls;
+  for (int q = 0; q + 1 < n; ++q) controls.push_back(q);
+  for (int q = 0; q < n; ++q)
+    if (!((b >> q) & 1U)) c.append(gates::x(q));
+  c.append(gates::mcp(angle, controls, n - 1));
+  for (int q = 0; q < n; ++q)
+    if (!((b >> q) & 1U)) c.append(gates::x(q));
+  for (int q = 0; q < inverse; ++q) c.append(gates::unitary(u[static_cast<std::size_t>(q)].adjoint(), {q}));
+  for (int q = inverse; q < inverse + fresh; ++q) c.append(gates::unitary(random_unitary(1, rng), {q}));
+  return c;
+}
+
 // Every ordered choice of k distinct qubits out of n.
 inline std::vector<std::vector<Qubit>> ordered_choices(int n, int k) {
   std::vector<std::vector<Qubit>> out;

@@ -354,30 +354,6 @@ TEST(PlanFusion, GatesOnHighQubitsRunInTiles) {
   expect_plan_matches(c, n, options(true, 8, 0), rng, "high");
 }
 
-// Random one-qubit unitaries U_q on qubits 0..before-1, a phase e^{i angle} on the basis state `b`
-// of all n qubits (mcp with X on b's zero bits), then U_q^-1 on qubits 0..inverse-1 and fresh
-// random unitaries on the next `fresh` qubits (the pattern a Plan runs as a rank-one reflection
-// when the inverses are most of it).
-Circuit conjugated_phase(int n, std::uint64_t b, double angle, int before, int inverse, int fresh, ref::RefRng& rng) {
-  Circuit c(n);
-  std::vector<ref::Mat> u;
-  for (int q = 0; q < before; ++q) {
-    u.push_back(ref::random_unitary(1, rng));
-    c.append(gates::unitary(u.back(), {q}));
-  }
-  std::vector<Qubit> controls;
-  for (int q = 0; q + 1 < n; ++q) controls.push_back(q);
-  for (int q = 0; q < n; ++q)
-    if (!((b >> q) & 1U)) c.append(gates::x(q));
-  c.append(gates::mcp(angle, controls, n - 1));
-  for (int q = 0; q < n; ++q)
-    if (!((b >> q) & 1U)) c.append(gates::x(q));
-  for (int q = 0; q < inverse; ++q) c.append(gates::unitary(u[static_cast<std::size_t>(q)].adjoint(), {q}));
-  for (int q = inverse; q < inverse + fresh; ++q) c.append(gates::unitary(ref::random_unitary(1, rng), {q}));
-  return c;
-}
-
-
 TEST(PlanFusion, ConjugatedBasisPhasesRunAsReflections) {
   // Grover's iterations and random conjugations (A and B independent, so C = B A remains; the
   // phase on a random basis state with a random angle) against gate by gate, whole-state and
@@ -394,7 +370,7 @@ TEST(PlanFusion, ConjugatedBasisPhasesRunAsReflections) {
       // A on all or all but `rep` qubits; B: A^-1 on n - 1 - rep of them, then 1 + rep fresh ones
       // (C = B A not the identity there), and a global phase (folded into qubit 0's A).
       const std::uint64_t b = static_cast<std::uint64_t>(ref::random_int(rng, 0, (1 << n) - 1));
-      Circuit c = conjugated_phase(n, b, ref::random_angle(rng), n - rep, n - 1 - rep, 1 + rep, rng);
+      Circuit c = ref::conjugated_phase(n, b, ref::random_angle(rng), n - rep, n - 1 - rep, 1 + rep, rng);
       c.add_global_phase(0.3 * (rep + 1));
       for (const PlanOptions& o : {options(false, 15, 0), options(true, 8, 0)}) {
         EXPECT_EQ(count_of(Plan(c, n, o).describe(), "reflect"), 1) << n << " rep " << rep;
@@ -409,10 +385,10 @@ TEST(PlanFusion, ReflectionsOnlyWhereBothSidesHaveLayers) {
   // too few qubits, or the option off: no reflection (and the same result).
   ref::RefRng rng(1108);
   const int n = 12;
-  const Circuit thin = conjugated_phase(n, 5, 0.7, n, n / 2 - 1, 0, rng);
+  const Circuit thin = ref::conjugated_phase(n, 5, 0.7, n, n / 2 - 1, 0, rng);
   EXPECT_EQ(count_of(Plan(thin, n, options(true, 8, 0)).describe(), "reflect"), 0);
   expect_plan_matches(thin, n, options(true, 8, 0), rng, "thin");
-  const Circuit uncancelled = conjugated_phase(n, 5, 0.7, n, n / 2 - 1, n / 2 + 1, rng);
+  const Circuit uncancelled = ref::conjugated_phase(n, 5, 0.7, n, n / 2 - 1, n / 2 + 1, rng);
   EXPECT_EQ(count_of(Plan(uncancelled, n, options(true, 8, 0)).describe(), "reflect"), 0);
   expect_plan_matches(uncancelled, n, options(true, 8, 0), rng, "uncancelled");
   const Circuit small = families::grover(kMinReflectQubits - 1, 3, 2);
