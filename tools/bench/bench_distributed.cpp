@@ -117,12 +117,6 @@ void BM_Memcpy(benchmark::State& state) {
   state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(2 * a.size() * sizeof(Amp)));
 }
 
-DistributedOptions memory_option(const benchmark::State& state) {
-  DistributedOptions opt;
-  opt.shared_memory = state.range(1) != 0;
-  return opt;
-}
-
 void BM_LocalSweep(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   DistributedState st(*g_comm, n);
@@ -144,7 +138,9 @@ void BM_Exchange(benchmark::State& state) {
     }
     return;
   }
-  DistributedState st(*g_comm, n, memory_option(state));
+  DistributedOptions opt;
+  opt.shared_memory = state.range(1) != 0;  // through shared memory (1) or by messages (0)
+  DistributedState st(*g_comm, n, opt);
   std::uint64_t bytes = 0;
   for (auto _ : state) {
     // The logical qubit on the lowest global position: H on it needs one exchange.
