@@ -2,6 +2,7 @@ add_library(qlasim_simulator
   parallel.cpp
   state_vector.cpp
   kernels.cpp
+  permutation.cpp
   measure.cpp
   executor.cpp
   plan.cpp

@@ -421,6 +421,7 @@ CompiledCircuit::CompiledCircuit(const Circuit& circuit, bool fuse) : num_qubits
       case PKind::Sequence:  // only plans merge sequences and runs and find reflections; decode_circuit
       case PKind::DiagRun:   // never returns one
       case PKind::Reflect:
+      case PKind::Permute:
         break;
     }
     ops_.push_back(op);

@@ -61,6 +61,12 @@ void apply_basis_phase(Amp* a, int n, std::uint64_t mask, std::uint64_t values, 
 void apply_x(Amp* a, int n, int target, ControlSet controls, const Parallel& par);
 // SWAP of q0 and q1: exchanges |..0..1..> and |..1..0..>, no arithmetic.
 void apply_swap(Amp* a, int n, int q0, int q1, ControlSet controls, const Parallel& par);
+// A permutation of the qubits that is its own inverse (disjoint swaps: a swap layer, the QFT's
+// final reversal), in one pass over the state (simulator/permutation.cpp): the amplitude at index x
+// moves to the index whose bit image[q] is bit q of x. Throws InvalidArgument unless image has n
+// entries in 0..n-1 with image[image[q]] == q.
+void permute_qubits(Amp* a, int n, std::span<const int> image, const Parallel& par);
+void check_involution(int n, std::span<const int> image);
 // Dense 2^k x 2^k matrix (row-major) on targets (targets[0] = least significant bit of the matrix
 // index), k = targets.size() <= 10.
 void apply_dense(Amp* a, int n, std::span<const int> targets, const Amp* matrix, ControlSet controls,

@@ -112,6 +112,12 @@ std::uint64_t qubit_mask(const Op& op) noexcept {
       return m;
     }
     case Kind::Swap: return op.cmask | bit(op.t0) | bit(op.t1);
+    case Kind::Permute: {
+      std::uint64_t m = 0;
+      for (std::size_t q = 0; q < op.targets.size(); ++q)
+        if (op.targets[q] != static_cast<int>(q)) m |= bit(static_cast<int>(q));
+      return m;
+    }
     case Kind::Dense:
     case Kind::Sequence:
     case Kind::Reflect: {
@@ -323,6 +329,47 @@ void apply_reflection(Amp* a, int n, const Op& op, const Parallel& par) {
   const ProductState u(n, op.matrix);
   const Amp c = op.m[0] * u.overlap(a, par);
   if (c != Amp(0.0, 0.0)) u.add_to(a, c, par);
+}
+
+// ---- swap layers as one permutation pass ----
+
+bool plain_swap(const Op& op) noexcept { return op.kind == Kind::Swap && op.cmask == 0 && op.gmask == 0; }
+
+// Each run of two or more consecutive uncontrolled swaps whose product is its own inverse and moves
+// more than b qubits (more than a stage can hold, so staging it would cost two or more tiled passes
+// plus a pass over the tile per swap inside a run) becomes one Permute op.
+std::vector<Op> gather_permutations(const std::vector<Op>& ops, int n, int b) {
+  std::vector<Op> out;
+  out.reserve(ops.size());
+  std::size_t i = 0;
+  while (i < ops.size()) {
+    if (!plain_swap(ops[i])) {
+      out.push_back(ops[i++]);
+      continue;
+    }
+    std::size_t j = i;
+    std::vector<int> image(static_cast<std::size_t>(n));  // where the content of each qubit ends up
+    for (int q = 0; q < n; ++q) image[static_cast<std::size_t>(q)] = q;
+    for (; j < ops.size() && plain_swap(ops[j]); ++j)
+      for (int& p : image) p = p == ops[j].t0 ? ops[j].t1 : p == ops[j].t1 ? ops[j].t0 : p;
+    bool involution = true;
+    int moved = 0;
+    for (int q = 0; q < n; ++q) {
+      const int p = image[static_cast<std::size_t>(q)];
+      involution = involution && image[static_cast<std::size_t>(p)] == q;
+      moved += p != q;
+    }
+    if (j - i >= 2 && involution && moved > b) {
+      Op p;
+      p.kind = Kind::Permute;
+      p.targets = std::move(image);
+      out.push_back(std::move(p));
+    } else {
+      out.insert(out.end(), ops.begin() + static_cast<std::ptrdiff_t>(i), ops.begin() + static_cast<std::ptrdiff_t>(j));
+    }
+    i = j;
+  }
+  return out;
 }
 
 // ---- grouping into cache-blocked stages ----
@@ -581,6 +628,7 @@ double op_cost(const Op& op) {
     case Kind::Sequence: return kPass;
     case Kind::DiagRun: return kDiagRunCost;
     case Kind::Reflect: return 3 * kPass;
+    case Kind::Permute: return 2 * kPass;
   }
   return kPass;
 }
@@ -948,6 +996,7 @@ void apply_op(const Op& op, Amp* a, int n, std::uint64_t gbase, const Parallel& 
     case Kind::Dense: kernels::apply_dense(a, n, op.targets, op.matrix.data(), cs, par); return;
     case Kind::Sequence: kernels::apply_sequence(a, n, op.targets, op.matrix.data(), par); return;
     case Kind::Reflect: apply_reflection(a, n, op, par); return;
+    case Kind::Permute: kernels::permute_qubits(a, n, op.targets, par); return;
     case Kind::DiagRun: {
       thread_local std::vector<kernels::PhaseTerm> active;
       active.clear();
@@ -1079,7 +1128,8 @@ void exec_steps(const std::vector<Step>& steps, Amp* a, int n, std::uint64_t gba
 }
 
 void describe_steps(const std::vector<Step>& steps, int depth, std::string& out) {
-  static const char* names[] = {"matrix1", "diagonal1", "x", "phase", "swap", "dense", "sequence", "diagrun", "reflect"};
+  static const char* names[] = {"matrix1", "diagonal1", "x", "phase", "swap", "dense", "sequence", "diagrun", "reflect", "permute"};
+  static_assert(std::size(names) == static_cast<std::size_t>(Kind::Permute) + 1, "a name for every kind");
   for (const Step& s : steps) {
     out.append(static_cast<std::size_t>(2 * depth), ' ');
     if (s.qubits.empty()) {
@@ -1088,7 +1138,8 @@ void describe_steps(const std::vector<Step>& steps, int depth, std::string& out)
       // The op's positions (a diagonal run: the folded matrix's, then its factor count), and its
       // control and condition counts.
       std::vector<int> at;
-      if (op.kind == Kind::Dense || op.kind == Kind::Sequence || op.kind == Kind::DiagRun || op.kind == Kind::Reflect)
+      if (op.kind == Kind::Dense || op.kind == Kind::Sequence || op.kind == Kind::DiagRun || op.kind == Kind::Reflect ||
+          op.kind == Kind::Permute)
         at = op.targets;
       else if (op.kind == Kind::Swap) at = {op.t0, op.t1};
       else if (op.kind != Kind::Phase) at = {op.t0};
@@ -1143,6 +1194,8 @@ Plan::Plan(const Circuit& circuit, int num_qubits, PlanOptions options) : num_qu
                           std::to_string(kMinLowQubits + 1) + "..30");
   std::vector<Op> ops = plan_detail::decode_circuit(circuit, num_qubits, options.fuse);
   if (options.fuse && options.reflections) ops = find_reflections(ops, num_qubits);
+  if (options.fuse && options.block && num_qubits > options.block_qubits)
+    ops = gather_permutations(ops, num_qubits, options.block_qubits);
   std::vector<int> levels;
   if (options.block) {
     levels.push_back(options.block_qubits);

@@ -19,6 +19,9 @@
 //     qubits may lie anywhere (outside S they become a per-tile condition). Operations may move
 //     past others they commute with (disjoint qubits, or both diagonal), never otherwise. Inside a
 //     tile the same grouping repeats with smaller tiles (PlanOptions::inner_block_qubits, L1).
+//  4a. (fuse, block) a run of uncontrolled swaps whose product is its own inverse and moves more
+//     qubits than a stage holds (the QFT's final reversal) becomes one permutation pass
+//     (kernels::permute_qubits) instead of several stages;
 //  5. inside each stage (or on the whole state when it is not tiled) fuses neighbouring gates into
 //     dense k-qubit blocks and runs of diagonal gates into one-pass phase runs, each when a cost
 //     model (per amplitude: arithmetic plus a pass over the tile) says it pays
@@ -71,7 +74,7 @@ namespace plan_detail {
 // One kernel call. Qubits are positions in the array the op runs on; gmask/gvals is a condition on
 // the global basis index bits that lie outside that array (the op is skipped where it fails).
 struct Op {
-  enum class Kind : std::uint8_t { Matrix1, Diagonal1, X, Phase, Swap, Dense, Sequence, DiagRun, Reflect };
+  enum class Kind : std::uint8_t { Matrix1, Diagonal1, X, Phase, Swap, Dense, Sequence, DiagRun, Reflect, Permute };
   Kind kind = Kind::Matrix1;
   int t0 = 0, t1 = 0;
   std::uint64_t cmask = 0, cvals = 0;  // controls (Phase: the basis-state mask and values)
@@ -79,7 +82,7 @@ struct Op {
   Amp m[4] = {};                       // Matrix1: row-major 2x2; Diagonal1: m[0], m[1]; Phase: m[0]
   std::vector<int> targets;            // Dense: targets; Sequence: the qubit of each one-qubit gate;
                                        // DiagRun: empty, or the qubit of the 2x2 m applied first;
-                                       // Reflect: every qubit 0..n-1
+                                       // Reflect: every qubit 0..n-1; Permute: the image of each qubit 0..n-1
   std::vector<Amp> matrix;             // Dense: row-major; Sequence: four entries per gate; DiagRun: factors;
                                        // Reflect: u_q[0], u_q[1] of each qubit q (m[0] = e^{i phi} - 1)
   std::vector<std::uint64_t> terms;    // DiagRun: mask, values, gmask, gvals of each factor

@@ -5,10 +5,12 @@
 // Tolerance: 1e-12 per amplitude (kTol).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
 #include <functional>
 #include <sstream>
 
+#include "circuit/error.hpp"
 #include "reference/dense_reference.hpp"
 #include "sim_helpers.hpp"
 #include "simulator/kernels.hpp"
@@ -221,6 +223,74 @@ TEST(Kernels, SwapEveryOrderedPair) {
               rng, t, "apply_swap " + ref::describe(g));
       }
   EXPECT_EQ(t.failed, 0u) << t.log.str();
+}
+
+namespace {
+// A random permutation of n qubits that is its own inverse: a random number of disjoint pairs.
+std::vector<int> random_involution(int n, ref::RefRng& rng) {
+  std::vector<int> order(static_cast<std::size_t>(n)), image(static_cast<std::size_t>(n));
+  for (int q = 0; q < n; ++q) order[static_cast<std::size_t>(q)] = image[static_cast<std::size_t>(q)] = q;
+  std::shuffle(order.begin(), order.end(), rng);
+  const int pairs = ref::random_int(rng, 0, n / 2);
+  for (int p = 0; p < pairs; ++p) {
+    const int a = order[static_cast<std::size_t>(2 * p)], b = order[static_cast<std::size_t>(2 * p + 1)];
+    image[static_cast<std::size_t>(a)] = b;
+    image[static_cast<std::size_t>(b)] = a;
+  }
+  return image;
+}
+}  // namespace
+
+TEST(Kernels, QubitInvolutionsMatchTheirDefinition) {
+  // permute_qubits against the definition (the amplitude at x moves to the index whose bit
+  // image[q] is bit q of x) on random states: random disjoint pairs on 1..13 qubits (tiles of
+  // the low 6 qubits and their images: one tile, self-mapped tiles, pairs of tiles), the
+  // reversal, and pairs among the low qubits only or among the high ones only; serial and a
+  // forced 2-thread team. The values must be the input's entries exactly.
+  ref::RefRng rng(1201);
+  std::vector<std::pair<int, std::vector<int>>> cases;
+  for (int n = 1; n <= 13; ++n)
+    for (int rep = 0; rep < 4; ++rep) cases.emplace_back(n, random_involution(n, rng));
+  for (int n : {7, 12, 13}) {
+    std::vector<int> rev(static_cast<std::size_t>(n)), low(rev), high(rev);
+    for (int q = 0; q < n; ++q) {
+      rev[static_cast<std::size_t>(q)] = n - 1 - q;
+      low[static_cast<std::size_t>(q)] = q < 4 ? 3 - q : q;
+      high[static_cast<std::size_t>(q)] = q;
+    }
+    for (int q = 6; q + 1 < n; q += 2) {
+      high[static_cast<std::size_t>(q)] = q + 1;
+      high[static_cast<std::size_t>(q + 1)] = q;
+    }
+    for (auto* v : {&rev, &low, &high}) cases.emplace_back(n, *v);
+  }
+  for (const auto& [n, image] : cases) {
+    kernels::check_involution(n, image);  // the generator's own check
+    const ref::Vec v = ref::random_state(n, rng);
+    for (const Parallel& par : {Parallel::serial(), Parallel::forced(2)}) {
+      StateVector s(n);
+      load(s, v);
+      kernels::permute_qubits(s.data(), n, image, par);
+      for (std::uint64_t x = 0; x < s.size(); ++x) {
+        std::uint64_t y = 0;
+        for (int q = 0; q < n; ++q)
+          if ((x >> q) & 1U) y |= std::uint64_t{1} << image[static_cast<std::size_t>(q)];
+        ASSERT_EQ(s[y], v(static_cast<Eigen::Index>(x))) << "n=" << n << " x=" << x;
+      }
+    }
+  }
+}
+
+TEST(Kernels, QubitPermutationsThatAreNotInvolutionsAreRefused) {
+  StateVector s(3);
+  const std::vector<int> cycle = {1, 2, 0}, out_of_range = {0, 3, 2}, short_image = {0, 1};
+  for (const auto* image : {&cycle, &out_of_range, &short_image})
+    EXPECT_THROW(kernels::permute_qubits(s.data(), 3, *image, Parallel::serial()), InvalidArgument);
+  try {
+    kernels::permute_qubits(s.data(), 3, cycle, Parallel::serial());
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("qubit 0 maps to 1, which maps to 2"), std::string::npos) << e.what();
+  }
 }
 
 // Permutation kernels move amplitudes without arithmetic: the result is bit-identical to the input

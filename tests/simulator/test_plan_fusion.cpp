@@ -312,6 +312,55 @@ TEST(PlanFusion, QftDiagonalsRunInFewPasses) {
   expect_plan_matches(c, n, options(false, 15, 0), rng, "qft untiled");
 }
 
+TEST(PlanFusion, SwapLayersWiderThanATileRunAsOnePermutation) {
+  // A run of uncontrolled swaps whose product is its own inverse and moves more qubits than a tile
+  // holds (the QFT's reversal; a layer of disjoint swaps) is one permute pass; a run whose product
+  // is a cycle, a narrower one, and one broken by a controlled swap keep their swaps. Every plan
+  // matches gate by gate.
+  ref::RefRng rng(1110);
+  const int n = 14;  // the permutation's tiles (the low 6 qubits and their images) leave qubits out
+  auto with_swaps = [&](const std::vector<std::pair<int, int>>& swaps, bool controlled_middle) {
+    Circuit c = biased_circuit(n, 30, rng);
+    c.append(gates::h(0));  // so that no random swap joins the run
+    for (std::size_t i = 0; i < swaps.size(); ++i) {
+      Gate g = gates::swap(swaps[i].first, swaps[i].second);
+      if (controlled_middle && i == swaps.size() / 2) {
+        Qubit free_q = 0;
+        while (free_q == swaps[i].first || free_q == swaps[i].second) ++free_q;
+        g.controls = {{free_q, true}};
+      }
+      c.append(g);
+    }
+    c.append(gates::h(0));
+    for (int i = 0; i < 30; ++i) c.append(biased_gate(n, rng));
+    return c;
+  };
+  std::vector<std::pair<int, int>> reversal, layer, cycle, narrow;
+  for (int q = 0; q < n / 2; ++q) reversal.emplace_back(q, n - 1 - q);
+  for (int q = 0; q < 7; ++q) layer.emplace_back(q, q + 7);  // disjoint: 0-7, 1-8, ..., 6-13
+  for (int q = 0; q + 1 < n; ++q) cycle.emplace_back(q, q + 1);  // a cycle through every qubit
+  narrow = {{0, 5}, {1, 4}};
+  struct Case {
+    const char* what;
+    Circuit c;
+    int permutes;
+  };
+  const Case cases[] = {{"reversal", with_swaps(reversal, false), 1},
+                        {"layer", with_swaps(layer, false), 1},
+                        {"cycle", with_swaps(cycle, false), 0},
+                        {"narrow", with_swaps(narrow, false), 0},
+                        {"controlled in the middle", with_swaps(reversal, true), 0}};
+  for (const Case& k : cases) {
+    const Plan plan(k.c, n, options(true, 8, 0));
+    EXPECT_EQ(count_of(plan.describe(), "permute"), k.permutes) << k.what << "\n" << plan.describe();
+    expect_plan_matches(k.c, n, options(true, 8, 0), rng, k.what);
+    expect_plan_matches(k.c, n, options(true, 6, 0), rng, k.what);
+  }
+  // The QFT's reversal at a real size: 20 qubits, 15-qubit tiles.
+  const Plan plan(qft(20), 20, options(true, 15, 0));
+  EXPECT_EQ(count_of(plan.describe(), "permute"), 1) << plan.describe();
+}
+
 TEST(PlanFusion, DiagonalsWaitForTheNextGateOnTheirQubits) {
   // An H layer before a QFT (the CLI's circuit): the first ladder's cp on qubit j follows the
   // layer's H on j, so each H would be folded into a run of its one cp (a pass per H). The cps
