@@ -1,6 +1,7 @@
 #include "simulator/kernels.hpp"
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cstring>
 #include <type_traits>
@@ -797,6 +798,7 @@ struct PhaseRun {
   };
   std::vector<HighTerm> scalars, patterns;
   std::uint64_t chigh = 0, chigh_vals = 0;
+  std::uint64_t ccommon = 0, ccommon_vals = 0;  // bits every term conditions on with the same value
 
   PhaseRun(int n, std::span<const PhaseTerm> terms) {
     L = std::min(n, 8);
@@ -822,7 +824,12 @@ struct PhaseRun {
     const std::uint64_t common_vals = terms.empty() ? 0 : terms[0].values & common;
     chigh = common & ~lomask;
     chigh_vals = common_vals & ~lomask;
+    ccommon = common;
+    ccommon_vals = common_vals;
   }
+
+  // Whether every term needs bit q set: then no factor applies where it is 0.
+  bool needs_one(int q) const noexcept { return ((ccommon & ccommon_vals) >> q) & 1U; }
 
   // Whether any term may apply to the block at `base`; s is the product of its scalar terms, key
   // has bit i set when patterns[i] applies (all bits when there are more than 64 patterns: then
@@ -1005,6 +1012,37 @@ inline V lin2(CV c0, V x, CV c1, V y) noexcept {
     return cmul2(c0, x, c1, y);
 }
 
+template <class F>
+inline void with_flag(bool b, F&& f) {
+  if (b)
+    f(std::true_type{});
+  else
+    f(std::false_type{});
+}
+
+struct RealRows {
+  V m00, m01, m10, m11;
+};
+
+// Rows x0 (block q0) and x1 (block q1) of a real 2x2 matrix c, then each row times its block's
+// table (A0, A1) and scalar (S0, S1) where it has one: 2 + 3 + 3 operations per vector at most, where
+// a complex 2x2 with the scalars folded in took 7 + 3.
+template <bool A0, bool A1, bool S0, bool S1>
+inline void real_pair_rows(Amp* __restrict q0, Amp* __restrict q1, std::size_t nv, const RealRows& c,
+                           const V* F0, const V* F1, CV s0, CV s1) noexcept {
+  const V c00 = c.m00, c01 = c.m01, c10 = c.m10, c11 = c.m11;
+  for (std::size_t v = 0; v < nv; ++v) {
+    const V x0 = load(q0 + 4 * v), x1 = load(q1 + 4 * v);
+    V y0 = rmul2(c00, x0, c01, x1), y1 = rmul2(c10, x0, c11, x1);
+    if constexpr (A0) y0 = cmul_split(F0[2 * v], F0[2 * v + 1], y0);
+    if constexpr (S0) y0 = cmul_c(s0, y0);
+    if constexpr (A1) y1 = cmul_split(F1[2 * v], F1[2 * v + 1], y1);
+    if constexpr (S1) y1 = cmul_c(s1, y1);
+    store(q0 + 4 * v, y0);
+    store(q1 + 4 * v, y1);
+  }
+}
+
 void avx_phase_terms(Amp* a, int n, const PhaseRun& pr, const Parallel& bp, int pre_target, const Amp* pre) {
   const int L = pr.L;
   const std::size_t nv = pr.lo_n / 4;  // vectors per block
@@ -1035,6 +1073,7 @@ void avx_phase_terms(Amp* a, int n, const PhaseRun& pr, const Parallel& bp, int 
   const bool real = is_real(pre);
   if (pre_target < L) {
     const int t = pre_target;
+    const bool zero_half = run->needs_one(t);  // the table is 1 wherever bit t is 0 (a QFT's run)
     for_each_chunk(blocks, bp, [=](std::uint64_t begin, std::uint64_t end) {
       PhaseTables tabs(*run);
       for (std::uint64_t b = begin; b < end; ++b) {
@@ -1055,7 +1094,7 @@ void avx_phase_terms(Amp* a, int n, const PhaseRun& pr, const Parallel& bp, int 
               const V x0 = load(p + 4 * v), x1 = load(p + 4 * (v | h));
               V y0 = lin2<R>(c00, x0, c01, x1), y1 = lin2<R>(c10, x0, c11, x1);
               if (F) {
-                y0 = cmul_split(F[2 * v], F[2 * v + 1], y0);
+                if (!zero_half) y0 = cmul_split(F[2 * v], F[2 * v + 1], y0);
                 y1 = cmul_split(F[2 * (v | h)], F[2 * (v | h) + 1], y1);
               }
               store(p + 4 * v, y0);
@@ -1087,6 +1126,8 @@ void avx_phase_terms(Amp* a, int n, const PhaseRun& pr, const Parallel& bp, int 
   }
   // Target above the block: blocks b and b | 2^(t - L) pair up; each block's scalar scales its row.
   const std::uint64_t tb = std::uint64_t{1} << (pre_target - L);
+  const RealRows rows = {_mm512_set1_pd(pre[0].real()), _mm512_set1_pd(pre[1].real()),
+                               _mm512_set1_pd(pre[2].real()), _mm512_set1_pd(pre[3].real())};
   for_each_chunk(blocks / 2, bp, [=](std::uint64_t begin, std::uint64_t end) {
     PhaseTables tabs0(*run), tabs1(*run);
     for (std::uint64_t pb = begin; pb < end; ++pb) {
@@ -1101,8 +1142,23 @@ void avx_phase_terms(Amp* a, int n, const PhaseRun& pr, const Parallel& bp, int 
       const V* F1 = any1 ? tabs1.get(base1, k1) : nullptr;
       Amp* q0 = a + base0;
       Amp* q1 = a + base1;
-      auto body = [&](auto rc) {
-        constexpr bool R = decltype(rc)::value;
+      if (real) {
+        // A real matrix stays real (two multiplies per row, not a complex 2x2): the blocks'
+        // scalars are applied after the tables, only where they are not 1.
+        with_flag(F0 != nullptr, [&](auto a0) {
+          with_flag(F1 != nullptr, [&](auto a1) {
+            with_flag(s0 != one, [&](auto z0) {
+              with_flag(s1 != one, [&](auto z1) {
+                real_pair_rows<decltype(a0)::value, decltype(a1)::value, decltype(z0)::value, decltype(z1)::value>(
+                    q0, q1, nv, rows, F0, F1, splat(s0), splat(s1));
+              });
+            });
+          });
+        });
+        continue;
+      }
+      auto body = [&](auto rk) {
+        constexpr bool R = decltype(rk)::value;
         const CV c00 = scaled(s0, pre[0]), c01 = scaled(s0, pre[1]), c10 = scaled(s1, pre[2]), c11 = scaled(s1, pre[3]);
         for (std::size_t v = 0; v < nv; ++v) {
           const V x0 = load(q0 + 4 * v), x1 = load(q1 + 4 * v);
@@ -1113,10 +1169,7 @@ void avx_phase_terms(Amp* a, int n, const PhaseRun& pr, const Parallel& bp, int 
           store(q1 + 4 * v, y1);
         }
       };
-      if (real && s0 == one && s1 == one)
-        body(std::true_type{});
-      else
-        body(std::false_type{});
+      body(std::false_type{});
     }
   });
 }

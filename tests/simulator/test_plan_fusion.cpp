@@ -226,27 +226,42 @@ TEST(PlanKernels, PhaseTermsMatchOneByOne) {
         kernels::apply_phase_terms(s.data(), n, terms, path.parallel);
         ASSERT_LE(max_diff(s, want), kTol) << "n=" << n << " rep " << rep << " " << path.name;
       }
-      // With a one-qubit matrix first, in the same pass (targets inside and above the 256-amplitude blocks).
+      // With a one-qubit matrix first, in the same pass (targets inside and above the 256-amplitude
+      // blocks): a complex matrix and a real one (kept real by the kernel, with the blocks' scalars
+      // applied after the tables), with the random terms and with terms that all need the target
+      // set (a QFT's run: no factor where it is 0) or all need it clear.
       const int t = ref::random_int(rng, 0, n - 1);
       const ref::Mat u = ref::random_unitary(1, rng);
-      const Amp m[4] = {u(0, 0), u(0, 1), u(1, 0), u(1, 1)};
-      ref::Vec want_pre = v;
-      for (Eigen::Index i = 0; i < want_pre.size(); ++i) {
-        const auto j = static_cast<std::uint64_t>(i);
-        if ((j >> t) & 1U) continue;
-        const Eigen::Index k = static_cast<Eigen::Index>(j | (std::uint64_t{1} << t));
-        const Amp x0 = v(i), x1 = v(k);
-        want_pre(i) = m[0] * x0 + m[1] * x1;
-        want_pre(k) = m[2] * x0 + m[3] * x1;
-      }
-      for (Eigen::Index i = 0; i < want_pre.size(); ++i)
-        for (const auto& term : terms)
-          if ((static_cast<std::uint64_t>(i) & term.mask) == term.values) want_pre(i) *= term.factor;
-      for (const auto& path : all_paths()) {
-        StateVector s = from_vec(v, n);
-        kernels::apply_phase_terms(s.data(), n, terms, path.parallel, t, m);
-        ASSERT_LE(max_diff(s, want_pre), kTol) << "n=" << n << " rep " << rep << " pre on " << t << " " << path.name;
-      }
+      const double th = ref::random_angle(rng);
+      const Amp complex_m[4] = {u(0, 0), u(0, 1), u(1, 0), u(1, 1)};
+      const Amp real_m[4] = {std::cos(th), -std::sin(th), std::sin(th), std::cos(th)};
+      const std::uint64_t tbit = std::uint64_t{1} << t;
+      std::vector<kernels::PhaseTerm> need_set = terms, need_clear = terms;
+      for (auto& term : need_set) term.mask |= tbit, term.values |= tbit;
+      for (auto& term : need_clear) term.mask |= tbit, term.values &= ~tbit;
+      for (const Amp* m : {complex_m, real_m})
+        for (const auto* ts : {&terms, &need_set, &need_clear}) {
+          ref::Vec want_pre = v;
+          for (Eigen::Index i = 0; i < want_pre.size(); ++i) {
+            const auto j = static_cast<std::uint64_t>(i);
+            if ((j >> t) & 1U) continue;
+            const Eigen::Index k = static_cast<Eigen::Index>(j | tbit);
+            const Amp x0 = v(i), x1 = v(k);
+            want_pre(i) = m[0] * x0 + m[1] * x1;
+            want_pre(k) = m[2] * x0 + m[3] * x1;
+          }
+          for (Eigen::Index i = 0; i < want_pre.size(); ++i)
+            for (const auto& term : *ts)
+              if ((static_cast<std::uint64_t>(i) & term.mask) == term.values) want_pre(i) *= term.factor;
+          for (const auto& path : all_paths()) {
+            StateVector s = from_vec(v, n);
+            kernels::apply_phase_terms(s.data(), n, *ts, path.parallel, t, m);
+            ASSERT_LE(max_diff(s, want_pre), kTol) << "n=" << n << " rep " << rep << " pre on " << t << " "
+                                                   << (m == real_m ? "real" : "complex") << " terms "
+                                                   << (ts == &terms ? "random" : ts == &need_set ? "need set" : "need clear")
+                                                   << " " << path.name;
+          }
+        }
     }
   }
 }
