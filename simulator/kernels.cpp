@@ -1,7 +1,6 @@
 #include "simulator/kernels.hpp"
 
 #include <algorithm>
-#include <array>
 #include <bit>
 #include <cstring>
 #include <type_traits>
