@@ -13,6 +13,7 @@
 // run H^n and one Grover iteration gate by gate, read the 2^n probabilities.
 #include <benchmark/benchmark.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <complex>
@@ -114,6 +115,33 @@ void gate_alone(benchmark::State& st, int n, int threads, Gate g) {
     ex.apply(s, g);
     benchmark::ClobberMemory();
   }
+}
+
+// Arithmetic floors: `kernel` on a 2^15-amplitude array (512 KiB, in L2) per thread, repeated until
+// 2^n amplitudes are done, timed against the same run's sweep of the 2^n state. No amplitude
+// leaves the cache, so this is what the kernel's arithmetic costs over 2^n amplitudes: no plan
+// that runs those gates through that kernel can be faster. `gates` is the gate count of one call.
+constexpr int kInCacheQubits = 15;
+
+template <class Kernel>
+void in_cache(benchmark::State& st, int n, int threads, int gates, Kernel kernel) {
+  StateVector& s = state(n, threads);
+  const std::uint64_t reps = std::uint64_t{1} << (n - kInCacheQubits);
+  std::vector<std::vector<Amp>> bufs(static_cast<std::size_t>(threads),
+                                     std::vector<Amp>(std::size_t{1} << kInCacheQubits, Amp(1.0 / 181.0, 0.0)));
+  against_probe(st, s, threads, [&] {
+#pragma omp parallel num_threads(threads)
+    {
+#ifdef _OPENMP
+      const auto t = static_cast<std::uint64_t>(omp_get_thread_num()), nt = static_cast<std::uint64_t>(omp_get_num_threads());
+#else
+      const std::uint64_t t = 0, nt = 1;
+#endif
+      Amp* a = bufs[static_cast<std::size_t>(t)].data();
+      for (std::uint64_t r = t; r < reps; r += nt) kernel(a, kInCacheQubits);
+    }
+  });
+  st.counters["in_cache_gates"] = gates;
 }
 
 // One Grover iteration on n qubits as the QLA compiler emits it: oracle (X on the marked action's
@@ -274,6 +302,37 @@ void register_big(int n, int threads, bool all_targets) {
   const Circuit bw = brickwork(n, kBrickworkLayers), f = qft(n);
   reg("brickwork plan", [=](benchmark::State& st) { circuit_plan(st, n, threads, bw, kBrickworkLayers); });
   reg("qft plan", [=](benchmark::State& st) { circuit_plan(st, n, threads, f); });
+  // The floors of the kernels the brickwork and QFT plans spend their time in (docs/performance.md,
+  // "Where the missed targets stand"): five rx gates in one register sequence (qubits 0-4, as a
+  // brickwork stage runs them), an H followed by the QFT's controlled phases on the top qubit of
+  // the array in one phase-run pass, and a general complex 2x2 on qubit 6 alone.
+  {
+    const double c = std::cos(0.15), sn = std::sin(0.15);
+    const std::vector<Amp> rx5 = [&] {
+      std::vector<Amp> m;
+      for (int i = 0; i < 5; ++i) m.insert(m.end(), {Amp(c, 0), Amp(0, -sn), Amp(0, -sn), Amp(c, 0)});
+      return m;
+    }();
+    const std::vector<int> rows = {0, 1, 2, 3, 4};
+    reg("in-cache rx sequence", [=](benchmark::State& st) {
+      in_cache(st, n, threads, 5, [&](Amp* a, int m) { kernels::apply_sequence(a, m, rows, rx5.data(), Parallel::serial()); });
+    });
+    const int top = kInCacheQubits - 1;
+    std::vector<kernels::PhaseTerm> cps;
+    for (int j = 0; j < top; ++j)
+      cps.push_back({(std::uint64_t{1} << top) | (std::uint64_t{1} << j), (std::uint64_t{1} << top) | (std::uint64_t{1} << j),
+                     std::polar(1.0, std::numbers::pi / std::ldexp(1.0, top - j))});
+    const double s2 = std::sqrt(0.5);
+    const std::array<Amp, 4> h = {s2, s2, s2, -s2};
+    reg("in-cache h+phase run", [=](benchmark::State& st) {
+      in_cache(st, n, threads, 1 + top, [&](Amp* a, int m) { kernels::apply_phase_terms(a, m, cps, Parallel::serial(), top, h.data()); });
+    });
+    const Amp u[4] = {Amp(0.6, 0.1), Amp(0.3, -0.7), Amp(0.2, 0.5), Amp(0.8, 0.05)};
+    const std::array<Amp, 4> m2 = {u[0], u[1], u[2], u[3]};
+    reg("in-cache 2x2 complex", [=](benchmark::State& st) {
+      in_cache(st, n, threads, 1, [&](Amp* a, int m) { kernels::apply_1q(a, m, 6, m2.data(), {}, Parallel::serial()); });
+    });
+  }
   if (threads == 1) {
     const Circuit big = random_circuit(n, 100000);
     benchmark::RegisterBenchmark(name("plan build 1e5 gates", n, threads).c_str(),

@@ -84,6 +84,10 @@ def main(argv):
                 extra.append("%d passes" % b["passes"])
             if "gates" in b:
                 extra.append("%d gates" % b["gates"])
+            if "in_cache_gates" in b:
+                g = b["in_cache_gates"]
+                extra.append("arithmetic only, one call = %d gate%s%s" % (g, "s" if g > 1 else "",
+                             ": %.2f sweeps per gate" % (sweeps / g) if g > 1 else ""))
             if "layers" in b:
                 extra.append("%d layers, %.2f sweeps per layer" % (b["layers"], sweeps / b["layers"]))
             if sweeps < 0.01:  # constant-time gates: a fraction of a sweep, bandwidth meaningless
