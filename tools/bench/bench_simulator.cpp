@@ -127,8 +127,10 @@ template <class Kernel>
 void in_cache(benchmark::State& st, int n, int threads, int gates, Kernel kernel) {
   StateVector& s = state(n, threads);
   const std::uint64_t reps = std::uint64_t{1} << (n - kInCacheQubits);
-  std::vector<std::vector<Amp>> bufs(static_cast<std::size_t>(threads),
-                                     std::vector<Amp>(std::size_t{1} << kInCacheQubits, Amp(1.0 / 181.0, 0.0)));
+  // One 64-byte-aligned array per thread, as the plans' tile buffers (a std::vector is only
+  // 16-byte aligned: every vector load would then straddle two cache lines).
+  std::vector<StateVector> bufs;
+  for (int t = 0; t < threads; ++t) bufs.emplace_back(kInCacheQubits, Parallel::serial());
   against_probe(st, s, threads, [&] {
 #pragma omp parallel num_threads(threads)
     {
@@ -327,8 +329,9 @@ void register_big(int n, int threads, bool all_targets) {
     reg("in-cache h+phase run", [=](benchmark::State& st) {
       in_cache(st, n, threads, 1 + top, [&](Amp* a, int m) { kernels::apply_phase_terms(a, m, cps, Parallel::serial(), top, h.data()); });
     });
-    const Amp u[4] = {Amp(0.6, 0.1), Amp(0.3, -0.7), Amp(0.2, 0.5), Amp(0.8, 0.05)};
-    const std::array<Amp, 4> m2 = {u[0], u[1], u[2], u[3]};
+    // u3(0.7, 0.3, 0.5): unitary, so repeated calls keep the array's norm.
+    const double ct = std::cos(0.35), sn35 = std::sin(0.35);
+    const std::array<Amp, 4> m2 = {Amp(ct, 0), -std::polar(sn35, 0.5), std::polar(sn35, 0.3), std::polar(ct, 0.8)};
     reg("in-cache 2x2 complex", [=](benchmark::State& st) {
       in_cache(st, n, threads, 1, [&](Amp* a, int m) { kernels::apply_1q(a, m, 6, m2.data(), {}, Parallel::serial()); });
     });
