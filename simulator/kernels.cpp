@@ -1088,17 +1088,24 @@ void avx_phase_terms(Amp* a, int n, const PhaseRun& pr, const Parallel& bp, int 
           if (t >= 2) {
             const CV c00 = scaled(s, pre[0]), c01 = scaled(s, pre[1]), c10 = scaled(s, pre[2]), c11 = scaled(s, pre[3]);
             const std::size_t h = std::size_t{1} << (t - 2);
-            for (std::size_t v = 0; v < nv; ++v) {
-              if (v & h) continue;
-              const V x0 = load(p + 4 * v), x1 = load(p + 4 * (v | h));
-              V y0 = lin2<R>(c00, x0, c01, x1), y1 = lin2<R>(c10, x0, c11, x1);
-              if (F) {
-                if (!zero_half) y0 = cmul_split(F[2 * v], F[2 * v + 1], y0);
-                y1 = cmul_split(F[2 * (v | h)], F[2 * (v | h) + 1], y1);
-              }
-              store(p + 4 * v, y0);
-              store(p + 4 * (v | h), y1);
-            }
+            // Pairs (v, v + h) for v with bit h clear, as runs of h: no test per vector.
+            auto pairs = [&](auto table0, auto table1) {
+              for (std::size_t v0 = 0; v0 < nv; v0 += 2 * h)
+                for (std::size_t v = v0; v < v0 + h; ++v) {
+                  const V x0 = load(p + 4 * v), x1 = load(p + 4 * (v + h));
+                  V y0 = lin2<R>(c00, x0, c01, x1), y1 = lin2<R>(c10, x0, c11, x1);
+                  if constexpr (decltype(table0)::value) y0 = cmul_split(F[2 * v], F[2 * v + 1], y0);
+                  if constexpr (decltype(table1)::value) y1 = cmul_split(F[2 * (v + h)], F[2 * (v + h) + 1], y1);
+                  store(p + 4 * v, y0);
+                  store(p + 4 * (v + h), y1);
+                }
+            };
+            if (!F)
+              pairs(std::false_type{}, std::false_type{});
+            else if (zero_half)
+              pairs(std::false_type{}, std::true_type{});
+            else
+              pairs(std::true_type{}, std::true_type{});
             return;
           }
           Amp self[4], other[4];
