@@ -578,7 +578,7 @@ void merge_sequences(std::vector<Step>& steps, int max_rows) {
 // controls touches 2^-c of the array. The figures are instruction counts of the kernels.
 constexpr double kPass = 1.0;
 constexpr double kSequencePass = kPass / 3.0;
-constexpr double kDiagRunCost = kPass + 1.5;
+constexpr double kDiagRunCost = 1.6;
 constexpr std::size_t kDiagWindow = 256;
 
 // Matrix structure the vector kernels exploit (bit 0: real; bit 1: entry (r, c) real for even
@@ -609,12 +609,23 @@ int op_structure(const Op& op) {
   }
 }
 
+// Measured (tools/bench/bench_simulator's kernels on a 2^15-amplitude array in L2, one thread,
+// scaled so that an rx inside a sequence costs its model's 0.83): [structured][k], targets from 2 up;
+// with a target on qubit 0 or 1 the register kernel also shuffles lanes, 1.4 to 2 times that.
+constexpr double kDenseCost[2][6] = {{0.0, 1.56, 3.26, 5.5, 12.2, 31.5}, {0.0, 1.18, 2.25, 3.25, 6.0, 15.0}};
+constexpr double kLaneDenseFactor = 1.5;
+double dense_cost(int k, int structure = 0, bool lanes = false) {
+  const double c = k <= 5 ? kDenseCost[structure ? 1 : 0][k] : std::ldexp(kDenseCost[structure ? 1 : 0][5], k - 5);
+  return lanes ? c * kLaneDenseFactor : c;
+}
+
 double op_cost(const Op& op) {
   // Conditions on qubits 0 and 1 are lane masks: the op still visits every vector.
   const double frac = std::ldexp(1.0, -std::popcount(op.cmask & ~std::uint64_t{3}));
   const bool plain = op.cmask == 0 && op.gmask == 0;
   switch (op.kind) {
-    case Kind::Matrix1: return frac * ((plain ? kSequencePass : kPass) + (structure_of(op.m, 2) ? 0.5 : 1.25));
+    case Kind::Matrix1:
+      return frac * (plain ? kSequencePass + (structure_of(op.m, 2) ? 0.5 : 1.25) : dense_cost(1, structure_of(op.m, 2)));
     case Kind::Diagonal1: return frac * ((plain ? kSequencePass : kPass) + 0.5);
     case Kind::X: return frac * (plain ? kSequencePass + 0.5 : kPass);
     case Kind::Phase: {
@@ -624,16 +635,27 @@ double op_cost(const Op& op) {
       return frac * (kPass + 0.5) * runs;
     }
     case Kind::Swap: return frac * 0.5 * kPass;
-    case Kind::Dense: return frac * (kPass + std::ldexp(1.0, static_cast<int>(op.targets.size()) - 1));
+    case Kind::Dense: {
+      std::uint64_t q = 0;
+      for (int t : op.targets) q |= bit(t);
+      return frac * dense_cost(static_cast<int>(op.targets.size()), op_structure(op), (q & 3) != 0);
+    }
     case Kind::Sequence: return kPass;
-    case Kind::DiagRun: return kDiagRunCost;
+    case Kind::DiagRun: {
+      // Measured as kDenseCost: with a one-qubit matrix first 1.45-1.65; alone, 1.2 when its
+      // terms lie on bits >= 8 (one product per block of 256 amplitudes), 2.2 with low terms (a
+      // table product per vector).
+      if (!op.targets.empty()) return kDiagRunCost;
+      bool low = false;
+      for (std::size_t t = 0; t < op.terms.size(); t += 4) low = low || (op.terms[t] & 255) != 0;
+      return low ? 2.2 : 1.2;
+    }
     case Kind::Reflect: return 3 * kPass;
     case Kind::Permute: return 2 * kPass;
   }
   return kPass;
 }
 
-double dense_cost(int k, int structure = 0) { return kPass + std::ldexp(structure ? 0.5 : 1.0, k - 1); }
 
 struct Block {
   std::uint64_t qubits = 0;
@@ -717,13 +739,13 @@ std::vector<Block> grow_blocks(const std::vector<Op>& ops, int n, int kmax) {
 
 // Whether a block runs as one dense matrix.
 bool densify(const Block& b) {
-  return !b.dead && b.ops.size() > 1 && !b.diagonal && dense_cost(std::popcount(b.qubits), b.structure) < b.cost;
+  return !b.dead && b.ops.size() > 1 && !b.diagonal && dense_cost(std::popcount(b.qubits), b.structure, (b.qubits & 3) != 0) < b.cost;
 }
 
 double blocks_cost(const std::vector<Block>& blocks) {
   double c = 0.0;
   for (const Block& b : blocks)
-    if (!b.dead) c += densify(b) ? dense_cost(std::popcount(b.qubits), b.structure) : b.cost;
+    if (!b.dead) c += densify(b) ? dense_cost(std::popcount(b.qubits), b.structure, (b.qubits & 3) != 0) : b.cost;
   return c;
 }
 
@@ -845,7 +867,7 @@ std::vector<Op> gather_diagonal_runs(const std::vector<Op>& ops, int n) {
     // An uncontrolled one-qubit matrix right before the run is applied in the run's pass: its own
     // pass is saved too.
     const bool fold = !out.empty() && out.back().kind == Kind::Matrix1 && out.back().cmask == 0 && out.back().gmask == 0;
-    const double saved = fold ? kPass + (structure_of(out.back().m, 2) ? 0.5 : 1.25) : 0.0;
+    const double saved = fold ? dense_cost(1, structure_of(out.back().m, 2)) : 0.0;
     if (members.size() + (fold ? 1 : 0) < 2 || cost + saved <= run_cost) {
       out.push_back(ops[i]);
       continue;
@@ -903,6 +925,12 @@ std::vector<Op> sink_diagonals(std::vector<Op> ops) {
   return out;
 }
 
+double total_cost(const std::vector<Op>& ops) {
+  double c = 0.0;
+  for (const Op& op : ops) c += op_cost(op);
+  return c;
+}
+
 // Fusion (dense blocks, then diagonal runs) of every run of plain ops in `steps`, recursively.
 void fuse_steps(std::vector<Step>& steps, int n, const PlanOptions& o) {
   std::vector<Step> out;
@@ -916,9 +944,18 @@ void fuse_steps(std::vector<Step>& steps, int n, const PlanOptions& o) {
     }
     std::vector<Op> ops;
     while (i < steps.size() && steps[i].qubits.empty()) ops.push_back(std::move(steps[i++].op));
-    ops = fuse_dense(ops, n, o.max_fused_qubits);
-    if (o.diagonal_runs) ops = gather_diagonal_runs(sink_diagonals(std::move(ops)), n);
-    for (Op& op : ops) out.push_back(Step{std::move(op), {}, {}, 0, {}, {}, {}, {}});
+    std::vector<Op> fused = fuse_dense(ops, n, o.max_fused_qubits);
+    if (o.diagonal_runs) {
+      // The dense blocks were chosen one by one against their gates' own costs, but a diagonal gate
+      // left out of a block may join a phase run and cost far less: the whole run of ops is also
+      // planned without dense blocks (cost-model k only), and the cheaper of the two is kept.
+      fused = gather_diagonal_runs(sink_diagonals(std::move(fused)), n);
+      if (o.max_fused_qubits == 0) {
+        std::vector<Op> plain = gather_diagonal_runs(sink_diagonals(std::move(ops)), n);
+        if (total_cost(plain) < total_cost(fused)) fused = std::move(plain);
+      }
+    }
+    for (Op& op : fused) out.push_back(Step{std::move(op), {}, {}, 0, {}, {}, {}, {}});
   }
   steps = std::move(out);
 }

@@ -293,17 +293,22 @@ TEST(PlanFusion, LargeRegistersMatchGateByGate) {
   expect_plan_matches(qft(20), 20, options(true, 15, 0), rng, "qft n=20", paths);
 }
 
-TEST(PlanFusion, BrickworkFusesPairsAndFoldsEveryCz) {
-  // rx on every qubit then cz on alternate pairs: the cost model takes 2-qubit blocks (rx rx cz
-  // as one 4x4), and no cz is a pass of its own; two tiles per layer at most.
+TEST(PlanFusion, BrickworkFoldsEveryCz) {
+  // rx on every qubit then cz on alternate pairs: every cz is folded into a fused op (a dense
+  // block, or a phase run sharing the pass of the one-qubit gate before it, whichever the cost
+  // model finds cheaper), so no cz is an op of its own, in a tile or at the top; two tiles per
+  // layer at most. With k = 2 fixed, the blocks are rx rx cz as one 4x4.
   ref::RefRng rng(1105);
   const int n = 14;
   const int layers = 4;
   const Circuit c = brickwork(n, layers);
   const Plan plan(c, n, options(true, 10, 0));
   const std::string d = plan.describe();
-  EXPECT_GE(count_of(d, "dense"), 2 * layers) << d;
+  EXPECT_EQ(count_of(d, "phase"), 0) << d;
+  EXPECT_EQ(count_of(d, "diagonal1"), 0) << d;
   EXPECT_EQ(diagonal_passes(d), 0) << d;
+  const Plan pairs(c, n, options(true, 10, 2));
+  EXPECT_GE(count_of(pairs.describe(), "dense"), 2 * layers) << pairs.describe();
   EXPECT_LE(plan.num_passes(), static_cast<std::size_t>(2 * layers)) << d;
   expect_plan_matches(c, n, options(true, 10, 0), rng, "brickwork");
   expect_plan_matches(c, n, options(true, 6, 0), rng, "brickwork");
