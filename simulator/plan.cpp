@@ -609,9 +609,11 @@ int op_structure(const Op& op) {
   }
 }
 
-// Measured (tools/bench/bench_simulator's kernels on a 2^15-amplitude array in L2, one thread,
-// scaled so that an rx inside a sequence costs its model's 0.83): [structured][k], targets from 2 up;
-// with a target on qubit 0 or 1 the register kernel also shuffles lanes, 1.4 to 2 times that.
+// Measured (bench_simulator's "in-cache" rows, each kernel on a 2^15-amplitude array in L2, one
+// thread: `QLASIM_BENCH_THREADS=1 QLASIM_BENCH_QUBITS=24 tools/bench/run --benchmark_filter=in-cache`,
+// scaled so that an rx inside a sequence costs the model's 0.83): [rx-like or real][k], targets from
+// qubit 2 up; with a target on qubit 0 or 1 the register kernel also shuffles lanes, 1.4 to 2 times
+// that.
 constexpr double kDenseCost[2][6] = {{0.0, 1.56, 3.26, 5.5, 12.2, 31.5}, {0.0, 1.18, 2.25, 3.25, 6.0, 15.0}};
 constexpr double kLaneDenseFactor = 1.5;
 double dense_cost(int k, int structure = 0, bool lanes = false) {
@@ -642,13 +644,13 @@ double op_cost(const Op& op) {
     }
     case Kind::Sequence: return kPass;
     case Kind::DiagRun: {
-      // Measured as kDenseCost: with a one-qubit matrix first 1.45-1.65; alone, 1.2 when its
-      // terms lie on bits >= 8 (one product per block of 256 amplitudes), 2.2 with low terms (a
-      // table product per vector).
+      // Measured as kDenseCost: with a one-qubit matrix first 1.45-1.65; alone 2.2 (a product
+      // per vector), on the blocks of 256 amplitudes that meet the conditions all its terms share.
       if (!op.targets.empty()) return kDiagRunCost;
-      bool low = false;
-      for (std::size_t t = 0; t < op.terms.size(); t += 4) low = low || (op.terms[t] & 255) != 0;
-      return low ? 2.2 : 1.2;
+      std::uint64_t common = ~std::uint64_t{0};
+      for (std::size_t t = 0; t < op.terms.size(); t += 4)
+        common &= op.terms[t] & ~(op.terms[t + 1] ^ op.terms[1]);
+      return 2.2 * std::ldexp(1.0, -std::popcount(common & ~std::uint64_t{255}));
     }
     case Kind::Reflect: return 3 * kPass;
     case Kind::Permute: return 2 * kPass;

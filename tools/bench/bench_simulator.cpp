@@ -14,6 +14,7 @@
 #include <benchmark/benchmark.h>
 
 #include <array>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <complex>
@@ -335,6 +336,48 @@ void register_big(int n, int threads, bool all_targets) {
     reg("in-cache 2x2 complex", [=](benchmark::State& st) {
       in_cache(st, n, threads, 1, [&](Amp* a, int m) { kernels::apply_1q(a, m, 6, m2.data(), {}, Parallel::serial()); });
     });
+    // The kernels behind Plan's cost model (simulator/plan.cpp, kDenseCost and the phase runs'
+    // costs), one thread only: a real 2x2, dense k-qubit unitaries (complex, and rx-like with a
+    // real even and imaginary odd part) on qubits 0..k-1 and 6..6+k-1, and phase runs without a
+    // matrix whose terms lie on the low 8 bits or above them.
+    if (threads == 1) {
+      const std::array<Amp, 4> ry = {Amp(ct, 0), Amp(-sn35, 0), Amp(sn35, 0), Amp(ct, 0)};
+      reg("in-cache 2x2 real", [=](benchmark::State& st) {
+        in_cache(st, n, threads, 1, [&](Amp* a, int m) { kernels::apply_1q(a, m, 6, ry.data(), {}, Parallel::serial()); });
+      });
+      for (int k = 2; k <= kernels::kMaxRegisterDense; ++k) {
+        const auto dim = std::size_t{1} << k;
+        std::vector<Amp> complex_u(dim * dim), parity_u(dim * dim);
+        for (std::size_t row = 0; row < dim; ++row)  // a DFT (unitary); rx-like: the kron of k rx
+          for (std::size_t col = 0; col < dim; ++col) {
+            complex_u[row * dim + col] =
+                std::polar(std::pow(2.0, -k / 2.0), 2.0 * std::numbers::pi * double(row * col) / double(dim));
+            const int odd = std::popcount(row ^ col);
+            Amp e = std::pow(ct, k - odd) * std::pow(sn35, odd);
+            for (int j = 0; j < odd; ++j) e *= Amp(0, -1);
+            parity_u[row * dim + col] = e;
+          }
+        for (int base : {0, 6}) {
+          std::vector<int> qs;
+          for (int j = 0; j < k; ++j) qs.push_back(base + j);
+          const std::string where = base == 0 ? " low" : " high";
+          reg("in-cache dense k=" + std::to_string(k) + where, [=](benchmark::State& st) {
+            in_cache(st, n, threads, 1, [&](Amp* a, int m) { kernels::apply_dense(a, m, qs, complex_u.data(), {}, Parallel::serial()); });
+          });
+          reg("in-cache dense rx-like k=" + std::to_string(k) + where, [=](benchmark::State& st) {
+            in_cache(st, n, threads, 1, [&](Amp* a, int m) { kernels::apply_dense(a, m, qs, parity_u.data(), {}, Parallel::serial()); });
+          });
+        }
+      }
+      for (int base : {0, 8}) {
+        std::vector<kernels::PhaseTerm> czs;  // cz on neighbour pairs of 5 qubits from `base`
+        for (int j = base; j < base + 4; ++j)
+          czs.push_back({std::uint64_t{3} << j, std::uint64_t{3} << j, Amp(-1.0, 0.0)});
+        reg(std::string("in-cache phase run") + (base == 0 ? " low" : " high"), [=](benchmark::State& st) {
+          in_cache(st, n, threads, 4, [&](Amp* a, int m) { kernels::apply_phase_terms(a, m, czs, Parallel::serial()); });
+        });
+      }
+    }
   }
   if (threads == 1) {
     const Circuit big = random_circuit(n, 100000);
