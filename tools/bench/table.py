@@ -77,7 +77,7 @@ def main(argv):
         if fig == "probe":
             gbs = 2 * 16 * (2 ** n) / t / 1e9
             rows.append((fig, n, threads, fmt_time(t), "1.00", "100%", "%.1f GB/s" % gbs))
-        elif ratio is not None or (probe and not fig.startswith(("tiny", "qla", "learn"))):
+        elif ratio is not None or (probe and not fig.startswith(("tiny", "qla", "learn", "plan build"))):
             sweeps = ratio if ratio is not None else t / probe[0]
             extra = []
             if "passes" in b:
