@@ -13,6 +13,7 @@
 // run H^n and one Grover iteration gate by gate, read the 2^n probabilities.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <array>
 #include <bit>
 #include <chrono>
@@ -242,7 +243,7 @@ int env_int(const char* var, int fallback) {
 // repetition with the median sweeps.
 int big_reps() { return env_int("QLASIM_BENCH_REPS", 3); }
 
-void register_big(int n, int threads, bool all_targets) {
+void register_big(int n, int threads, bool all_targets, bool floors) {
   auto reg = [&](const std::string& fig, auto fn) {
     benchmark::RegisterBenchmark(name(fig, n, threads).c_str(), fn)
         ->UseManualTime()
@@ -309,7 +310,7 @@ void register_big(int n, int threads, bool all_targets) {
   // "Where the missed targets stand"): five rx gates in one register sequence (qubits 0-4, as a
   // brickwork stage runs them), an H followed by the QFT's controlled phases on the top qubit of
   // the array in one phase-run pass, and a general complex 2x2 on qubit 6 alone.
-  {
+  if (floors && n > kInCacheQubits) {
     const double c = std::cos(0.15), sn = std::sin(0.15);
     const std::vector<Amp> rx5 = [&] {
       std::vector<Amp> m;
@@ -586,8 +587,11 @@ int main(int argc, char** argv) {
   const auto threads = env_list("QLASIM_BENCH_THREADS", {1, 2});
   register_tiny();
   register_learning();
+  // The in-cache floors do not depend on n (only their yardstick does): once, at n = 24, or at the
+  // largest size asked for when 24 is not among them (from 16 qubits, more than the arrays' 15).
+  const int floors_n = std::find(sizes.begin(), sizes.end(), 24) != sizes.end() ? 24 : *std::max_element(sizes.begin(), sizes.end());
   for (int n : sizes)
-    for (int t : threads) register_big(n, t, n == 24);
+    for (int t : threads) register_big(n, t, n == 24, n == floors_n);
   benchmark::AddCustomContext("simd", kernels::simd_name());
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
