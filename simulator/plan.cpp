@@ -573,12 +573,13 @@ void merge_sequences(std::vector<Step>& steps, int max_rows) {
 //
 // Cost model, per amplitude of the array an op runs on, in units of one AVX-512 FMA per vector of
 // four amplitudes: a pass over the array (load and store, from L2 inside a tile) costs kPass; a
-// one-qubit matrix 1.25 (complex) or 0.5 (real) more, and shares its pass with the other one-qubit
-// gates of a sequence; a dense k-qubit matrix 2^(k-1); a diagonal factor 0.5; an op with c
-// controls touches 2^-c of the array. The figures are instruction counts of the kernels.
+// one-qubit matrix in a sequence 1.25 (complex) or 0.5 (real) more, sharing its pass with the
+// sequence's other gates; a diagonal factor 0.5; an op with c controls touches 2^-c of the array.
+// Those figures are instruction counts of the kernels; dense blocks, lone one-qubit matrices and
+// phase runs cost what their kernels were measured to take (kDenseCost, kDiagRunCost, op_cost).
 constexpr double kPass = 1.0;
 constexpr double kSequencePass = kPass / 3.0;
-constexpr double kDiagRunCost = 1.6;
+constexpr double kDiagRunCost = 1.6;  // a phase run after a one-qubit matrix, measured as kDenseCost
 constexpr std::size_t kDiagWindow = 256;
 
 // Matrix structure the vector kernels exploit (bit 0: real; bit 1: entry (r, c) real for even
@@ -646,7 +647,7 @@ double op_cost(const Op& op) {
     case Kind::DiagRun: {
       // Measured as kDenseCost: with a one-qubit matrix first 1.45-1.65; alone 2.2 (a product
       // per vector), on the blocks of 256 amplitudes that meet the conditions all its terms share.
-      if (!op.targets.empty()) return kDiagRunCost;
+      if (!op.targets.empty() || op.terms.empty()) return kDiagRunCost;
       std::uint64_t common = ~std::uint64_t{0};
       for (std::size_t t = 0; t < op.terms.size(); t += 4)
         common &= op.terms[t] & ~(op.terms[t + 1] ^ op.terms[1]);
@@ -657,7 +658,6 @@ double op_cost(const Op& op) {
   }
   return kPass;
 }
-
 
 struct Block {
   std::uint64_t qubits = 0;
@@ -739,15 +739,15 @@ std::vector<Block> grow_blocks(const std::vector<Op>& ops, int n, int kmax) {
   return blocks;
 }
 
+double block_dense_cost(const Block& b) { return dense_cost(std::popcount(b.qubits), b.structure, (b.qubits & 3) != 0); }
+
 // Whether a block runs as one dense matrix.
-bool densify(const Block& b) {
-  return !b.dead && b.ops.size() > 1 && !b.diagonal && dense_cost(std::popcount(b.qubits), b.structure, (b.qubits & 3) != 0) < b.cost;
-}
+bool densify(const Block& b) { return !b.dead && b.ops.size() > 1 && !b.diagonal && block_dense_cost(b) < b.cost; }
 
 double blocks_cost(const std::vector<Block>& blocks) {
   double c = 0.0;
   for (const Block& b : blocks)
-    if (!b.dead) c += densify(b) ? dense_cost(std::popcount(b.qubits), b.structure, (b.qubits & 3) != 0) : b.cost;
+    if (!b.dead) c += densify(b) ? block_dense_cost(b) : b.cost;
   return c;
 }
 
