@@ -1132,8 +1132,8 @@ void avx_phase_terms(Amp* a, int n, const PhaseRun& pr, const Parallel& bp, int 
   }
   // Target above the block: blocks b and b | 2^(t - L) pair up; each block's scalar scales its row.
   const std::uint64_t tb = std::uint64_t{1} << (pre_target - L);
-  const RealRows rows = {_mm512_set1_pd(pre[0].real()), _mm512_set1_pd(pre[1].real()),
-                               _mm512_set1_pd(pre[2].real()), _mm512_set1_pd(pre[3].real())};
+  const RealRows rows = {_mm512_set1_pd(pre[0].real()), _mm512_set1_pd(pre[1].real()), _mm512_set1_pd(pre[2].real()),
+                         _mm512_set1_pd(pre[3].real())};
   for_each_chunk(blocks / 2, bp, [=](std::uint64_t begin, std::uint64_t end) {
     PhaseTables tabs0(*run), tabs1(*run);
     for (std::uint64_t pb = begin; pb < end; ++pb) {
@@ -1163,19 +1163,16 @@ void avx_phase_terms(Amp* a, int n, const PhaseRun& pr, const Parallel& bp, int 
         });
         continue;
       }
-      auto body = [&](auto rk) {
-        constexpr bool R = decltype(rk)::value;
-        const CV c00 = scaled(s0, pre[0]), c01 = scaled(s0, pre[1]), c10 = scaled(s1, pre[2]), c11 = scaled(s1, pre[3]);
-        for (std::size_t v = 0; v < nv; ++v) {
-          const V x0 = load(q0 + 4 * v), x1 = load(q1 + 4 * v);
-          V y0 = lin2<R>(c00, x0, c01, x1), y1 = lin2<R>(c10, x0, c11, x1);
-          if (F0) y0 = cmul_split(F0[2 * v], F0[2 * v + 1], y0);
-          if (F1) y1 = cmul_split(F1[2 * v], F1[2 * v + 1], y1);
-          store(q0 + 4 * v, y0);
-          store(q1 + 4 * v, y1);
-        }
-      };
-      body(std::false_type{});
+      // A complex matrix: each block's scalar is folded into its row.
+      const CV c00 = scaled(s0, pre[0]), c01 = scaled(s0, pre[1]), c10 = scaled(s1, pre[2]), c11 = scaled(s1, pre[3]);
+      for (std::size_t v = 0; v < nv; ++v) {
+        const V x0 = load(q0 + 4 * v), x1 = load(q1 + 4 * v);
+        V y0 = cmul2(c00, x0, c01, x1), y1 = cmul2(c10, x0, c11, x1);
+        if (F0) y0 = cmul_split(F0[2 * v], F0[2 * v + 1], y0);
+        if (F1) y1 = cmul_split(F1[2 * v], F1[2 * v + 1], y1);
+        store(q0 + 4 * v, y0);
+        store(q1 + 4 * v, y1);
+      }
     }
   });
 }
