@@ -49,10 +49,14 @@ std::uint64_t extract(std::uint64_t x, const std::vector<int>& positions) noexce
   return i;
 }
 
-// One run of 2^kLowBits amplitudes, in 64-byte moves the compiler keeps inline (a memcpy call per
-// 1 KiB run read memory at about half the speed here).
-inline void copy_run(Amp* __restrict dst, const Amp* __restrict src) noexcept {
-  constexpr std::size_t bytes = sizeof(Amp) << kLowBits;
+// `count` amplitudes; a whole run of kRun in 64-byte moves the compiler keeps inline (a memcpy
+// call per 1 KiB run read memory at about half the speed here).
+inline void copy_run(Amp* __restrict dst, const Amp* __restrict src, std::size_t count) noexcept {
+  if (count != kRun) {
+    std::memcpy(static_cast<void*>(dst), src, count * sizeof(Amp));
+    return;
+  }
+  constexpr std::size_t bytes = sizeof(Amp) * kRun;
   auto* d = reinterpret_cast<char*>(dst);
   const auto* s = reinterpret_cast<const char*>(src);
 #pragma GCC unroll 16
@@ -122,29 +126,21 @@ void permute_qubits(Amp* a, int n, std::span<const int> image, const Parallel& p
     Amp* b0 = buf.get();
     Amp* b1 = b0 + tile;
     auto gather = [&](Amp* dst, std::uint64_t off) {
-      for (std::size_t r = 0; r < runs; ++r) {
-        if (run == kRun) copy_run(dst + r * run, a + (off | run_off[r]));
-        else std::memcpy(static_cast<void*>(dst + r * run), a + (off | run_off[r]), run * sizeof(Amp));
-      }
+      for (std::size_t r = 0; r < runs; ++r) copy_run(dst + r * run, a + (off | run_off[r]), run);
     };
     auto scatter = [&](const Amp* src, std::uint64_t off) {
       for (std::size_t r = 0; r < runs; ++r) {
         Amp* d = a + (off | run_off[r]);
         const std::uint32_t* f = from.data() + r * run;
-        if (run_plain[r] && run == kRun) {
-          copy_run(d, src + f[0]);
-          continue;
-        }
         if (run_plain[r]) {
-          std::memcpy(static_cast<void*>(d), src + f[0], run * sizeof(Amp));
+          copy_run(d, src + f[0], run);
           continue;
         }
         // Permuted into a run in L1 first, then copied out whole: stores straight to the state
-        // (16 B at a time into lines not in cache) were twice as slow.
-        alignas(64) Amp staged[std::size_t{1} << kLowBits];
+        // (16 B at a time into lines not in cache) took 1.1-1.25 times as long.
+        alignas(64) Amp staged[kRun];
         for (std::size_t j = 0; j < run; ++j) std::memcpy(static_cast<void*>(staged + j), src + f[j], sizeof(Amp));
-        if (run == kRun) copy_run(d, staged);
-        else std::memcpy(static_cast<void*>(d), staged, run * sizeof(Amp));
+        copy_run(d, staged, run);
       }
     };
     for (std::uint64_t i = begin; i < end; ++i) {
