@@ -219,7 +219,7 @@ Val Interpreter::call(const Expr& e) {
       const std::int64_t x = as_int(a[0]), y = as_int(a[1]);
       if (!a[1].known) unknown_divisor(e.args[1]->pos);
       if (y == 0) fail(e.pos, "mod by zero");
-      std::int64_t r = x % y;
+      std::int64_t r = y == -1 ? 0 : x % y;  // INT64_MIN % -1 overflows
       if (r != 0 && ((r < 0) != (y < 0))) r += y;
       return make(a[0].t.b == B::Int || a[1].t.b == B::Int ? Ty{B::Int, 0, false} : a[0].t, static_cast<std::uint64_t>(r), known);
     }
@@ -454,7 +454,10 @@ Val Interpreter::convert(Val v, const Ty& to, const ast::Pos& pos, bool cast) {
         return make(to, w >= from ? v.u << (w - from) : v.u >> (from - w), known);
       }
       if (v.t.b == B::Bit) return make(to, v.u, known);
-      if (v.t.b == B::Float) return make(to, angle_bits(v.f, bits_of(to)), known);
+      if (v.t.b == B::Float) {
+        if (!std::isfinite(v.f)) fail(pos, "cannot convert the non-finite value to " + type_name(to));
+        return make(to, angle_bits(v.f, bits_of(to)), known);
+      }
       if (v.t.b == B::Int || v.t.b == B::Uint) return make(to, angle_bits(as_float(v), bits_of(to)), known);
       fail(pos, "cannot convert " + type_name(v.t) + " to an angle");
     case B::Bit:

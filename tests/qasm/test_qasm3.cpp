@@ -131,6 +131,13 @@ TEST(Qasm3, ClassicalValuesWrapAsTheSpecSays) {
   for (std::size_t i = 0; i < want.size(); ++i) EXPECT_NEAR(p[i], want[i], 1e-12) << i;
 }
 
+TEST(Qasm3, IntegerModOfTheSmallestIntByMinusOneIsZero) {
+  // INT64_MIN % -1 overflows in C++ (and aborted under UBSan); mathematically it is 0.
+  const std::vector<double> p = params_of(S + "qubit q;\nint i = mod(-9223372036854775807 - 1, -1);\nrz(i + 1) q;\n");
+  ASSERT_EQ(p.size(), 1U);
+  EXPECT_EQ(p[0], 1.0);
+}
+
 TEST(Qasm3, InputsComeFromTheCaller) {
   const std::string text = "input float theta;\ninput int[4] k;\nqubit q;\nU(theta * k, 0, 0) q;\n";
   EXPECT_EQ(params_of(text, {{"theta", "0.25"}, {"k", "3"}}).front(), 0.75);
@@ -269,6 +276,10 @@ TEST(Qasm3, RefusalsHaveExactMessagesAndPositions) {
       {"OPENQASM 4.0;\n", "t.qasm:1:10: unsupported OpenQASM version 4.0, supported: 2.0, 3.0"},
       {S + "qubit q;\nrz(1/0) q;\n", "t.qasm:3:5: division by zero"},  // integers: 3.0 integer division
       {S + "qubit q;\nrz(1.0/0) q;\n", "t.qasm:3:7: parameter evaluates to inf, a gate parameter must be finite"},
+      // found by tools/fuzz (tests/fuzz/regressions/qasm/angle-from-infinity.qasm): the float -> angle
+      // conversion of inf or nan was a cast of nan to an integer
+      {S + "angle[4] a = 3 * pi / 0;\n", "t.qasm:2:21: cannot convert the non-finite value to angle[4]"},
+      {S + "angle[8] a = angle[8](sqrt(-1.0));\n", "t.qasm:2:14: cannot convert the non-finite value to angle[8]"},
       {S + "def f() { return; }\nreturn;\n", "t.qasm:3:1: 'return' outside a subroutine"},
       {S + "qubit q;\nbit c;\nc = measure q;\nwhile (c) { x q; c = measure q; }\n",
        "dynamic: t.qasm:5:8: a 'while' condition depends on a value measured at run time; the program needs run-time "
