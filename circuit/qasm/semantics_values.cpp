@@ -18,7 +18,14 @@ std::uint64_t wrap(const Ty& t, std::uint64_t u) {
 }
 
 std::int64_t as_int(const Val& v) {
-  if (v.t.b == B::Float || v.t.b == B::Duration) return static_cast<std::int64_t>(v.f);
+  if (v.t.b == B::Float || v.t.b == B::Duration) {
+    // Callers refuse non-integers with a message; a float still reaching here saturates instead of
+    // being cast out of range (undefined behaviour).
+    if (std::isnan(v.f)) return 0;
+    if (v.f >= 9.2e18) return INT64_MAX;
+    if (v.f <= -9.2e18) return INT64_MIN;
+    return static_cast<std::int64_t>(v.f);
+  }
   return static_cast<std::int64_t>(v.u);
 }
 
