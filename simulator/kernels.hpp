@@ -66,6 +66,7 @@ void apply_swap(Amp* a, int n, int q0, int q1, ControlSet controls, const Parall
 // moves to the index whose bit image[q] is bit q of x. Throws InvalidArgument unless image has n
 // entries in 0..n-1 with image[image[q]] == q.
 void permute_qubits(Amp* a, int n, std::span<const int> image, const Parallel& par);
+// permute_qubits' check of its image alone: throws InvalidArgument naming the first qubit at fault.
 void check_involution(int n, std::span<const int> image);
 // Dense 2^k x 2^k matrix (row-major) on targets (targets[0] = least significant bit of the matrix
 // index), k = targets.size() <= 10.

@@ -34,14 +34,8 @@ std::uint64_t permute_bits(std::uint64_t x, std::span<const int> image) noexcept
   return y;
 }
 
-// The i-th value of the bits `positions` (i's bit j goes to positions[j]).
-std::uint64_t deposit(std::uint64_t i, const std::vector<int>& positions) noexcept {
-  std::uint64_t x = 0;
-  for (std::size_t j = 0; i; ++j, i >>= 1)
-    if (i & 1U) x |= bit(positions[j]);
-  return x;
-}
-
+// The bits of x at `positions`, packed (bit positions[j] of x becomes bit j): the inverse of
+// BitPositions::insert_zeros over the other positions.
 std::uint64_t extract(std::uint64_t x, const std::vector<int>& positions) noexcept {
   std::uint64_t i = 0;
   for (std::size_t j = 0; j < positions.size(); ++j)
@@ -96,17 +90,21 @@ void permute_qubits(Amp* a, int n, std::span<const int> image, const Parallel& p
   for (int q = 0; q < low; ++q) tmask |= bit(image[static_cast<std::size_t>(q)]);
   std::vector<int> tq, oq;  // the tile's qubits and the others, ascending
   for (int q = 0; q < n; ++q) (((tmask >> q) & 1U) ? tq : oq).push_back(q);
+  // A tile-local index spread onto the tile's qubits, and a tile number onto the others.
+  const BitPositions outside_tile = BitPositions::from_mask((bit(n) - 1) & ~tmask), in_tile = BitPositions::from_mask(tmask);
+  auto tile_index = [&](std::uint64_t k) { return outside_tile.insert_zeros(k); };
+  auto tile_offset = [&](std::uint64_t o) { return in_tile.insert_zeros(o); };
   const int tb = static_cast<int>(tq.size());
   const std::size_t tile = std::size_t{1} << tb, run = std::size_t{1} << low;
   const std::size_t runs = tile / run;
   // Tile-local index k of a written amplitude -> tile-local index of the amplitude it receives
   // (pi is its own inverse, so the source of address d is pi(d)); and where each run lies.
   std::vector<std::uint32_t> from(tile);
-  for (std::size_t k = 0; k < tile; ++k) from[k] = static_cast<std::uint32_t>(extract(permute_bits(deposit(k, tq), image), tq));
+  for (std::size_t k = 0; k < tile; ++k) from[k] = static_cast<std::uint32_t>(extract(permute_bits(tile_index(k), image), tq));
   std::vector<std::uint64_t> run_off(runs);
   std::vector<char> run_plain(runs);  // the run receives one contiguous source run in order
   for (std::size_t r = 0; r < runs; ++r) {
-    run_off[r] = deposit(r << low, tq);
+    run_off[r] = tile_index(r << low);
     bool plain = from[r * run] % run == 0;
     for (std::size_t j = 1; j < run && plain; ++j) plain = from[r * run + j] == from[r * run] + j;
     run_plain[r] = plain;
@@ -117,7 +115,7 @@ void permute_qubits(Amp* a, int n, std::span<const int> image, const Parallel& p
   std::vector<std::uint64_t> leads;
   leads.reserve(static_cast<std::size_t>(tiles / 2 + 1));
   for (std::uint64_t o = 0; o < tiles; ++o)
-    if (extract(permute_bits(deposit(o, oq), image), oq) >= o) leads.push_back(o);
+    if (extract(permute_bits(tile_offset(o), image), oq) >= o) leads.push_back(o);
   Parallel par = parallel.for_work(Work::Swap, n);
   if (par.threshold != 0 && par.threshold != UINT64_MAX) par.threshold = std::max<std::uint64_t>(1, par.threshold >> tb);
   for_each_chunk(leads.size(), par, [&](std::uint64_t begin, std::uint64_t end) {
@@ -145,7 +143,7 @@ void permute_qubits(Amp* a, int n, std::span<const int> image, const Parallel& p
     };
     for (std::uint64_t i = begin; i < end; ++i) {
       const std::uint64_t o = leads[static_cast<std::size_t>(i)];
-      const std::uint64_t off = deposit(o, oq), partner_off = permute_bits(off, image);
+      const std::uint64_t off = tile_offset(o), partner_off = permute_bits(off, image);
       const std::uint64_t partner = extract(partner_off, oq);
       gather(b0, off);
       if (partner == o) {
