@@ -21,6 +21,10 @@ inline V swap_ri(V v) noexcept { return _mm512_permute_pd(v, 0x55); }
 inline V partner(V v, int t) noexcept {
   return t == 0 ? _mm512_permutex_pd(v, 0x4E) : _mm512_shuffle_f64x2(v, v, 0x4E);
 }
+// partner(v, t) with real and imaginary parts swapped, in one permute.
+inline V partner_swapped(V v, int t) noexcept {
+  return t == 0 ? _mm512_permutex_pd(v, 0x1B) : _mm512_permutexvar_pd(_mm512_set_epi64(2, 3, 0, 1, 6, 7, 4, 5), v);
+}
 // Lanes 1 and 2 trade places (SWAP of qubits 0 and 1).
 inline V swap_lanes12(V v) noexcept { return _mm512_permutexvar_pd(_mm512_set_epi64(7, 6, 3, 2, 5, 4, 1, 0), v); }
 

@@ -212,16 +212,48 @@ void avx_1q(Amp* a, int n, int t, const Amp m[4], ControlSet cs, const Parallel&
     avx_1q_impl<0>(a, n, t, m, cs, par);
 }
 
+// The loops below, like pairs_1q, take their mask and coefficients as by-value arguments: read
+// through a lambda's closure they were reloaded (and the mask moved to a mask register) after
+// every store, which made a scale pass 2.4 times slower in cache.
+inline void scale_run(Amp* p, std::uint64_t len, __mmask8 k, CV c) noexcept {
+  for (std::uint64_t j = 0; j < len; j += 4) store(p + j, cmul_masked(k, c, load(p + j)));
+}
+inline void diagonal_pairs(Amp* p0, Amp* p1, std::uint64_t len, std::uintptr_t next, __mmask8 k, CV c0, CV c1) noexcept {
+  for (std::uint64_t j = 0; j < len; j += 4) {
+    if (next) prefetch_lines(next, j);
+    const V x0 = load(p0 + j), x1 = load(p1 + j);
+    store(p0 + j, cmul_masked(k, c0, x0));
+    store(p1 + j, cmul_masked(k, c1, x1));
+  }
+}
+// Exchanges p0[j] and p1[j] on the lanes of k0 (p0's side) and k1 (p1's side); with Lane >= 0 the
+// partner lanes of the other vector come in (a SWAP of qubit Lane with a qubit >= 2).
+template <int Lane>
+inline void exchange_pairs(Amp* p0, Amp* p1, std::uint64_t len, std::uintptr_t next, __mmask8 k0, __mmask8 k1) noexcept {
+  for (std::uint64_t j = 0; j < len; j += 4) {
+    if (next) prefetch_lines(next, j);
+    const V x0 = load(p0 + j), x1 = load(p1 + j);
+    if constexpr (Lane < 0) {
+      store(p0 + j, _mm512_mask_blend_pd(k0, x0, x1));
+      store(p1 + j, _mm512_mask_blend_pd(k1, x1, x0));
+    } else {
+      store(p0 + j, _mm512_mask_blend_pd(k0, x0, partner(x1, Lane)));
+      store(p1 + j, _mm512_mask_blend_pd(k1, x1, partner(x0, Lane)));
+    }
+  }
+}
+template <int T>
+inline void x_lanes(Amp* p, std::uint64_t len, __mmask8 k) noexcept {
+  for (std::uint64_t j = 0; j < len; j += 4) {
+    const V x = load(p + j);
+    store(p + j, _mm512_mask_blend_pd(k, x, partner(x, T)));
+  }
+}
+
 // Every vector of four amplitudes on the runs whose bits in hmask read hvals times the lane
 // factors c, on the lanes k selects.
 void avx_scale_runs(Amp* a, int n, std::uint64_t hmask, std::uint64_t hvals, __mmask8 k, CV c, const Parallel& par) {
-  for_runs(n, hmask, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
-    Amp* p = a + s;
-    for (std::uint64_t j = 0; j < len; j += 4) {
-      const V x = load(p + j);
-      store(p + j, cmul_masked(k, c, x));
-    }
-  });
+  for_runs(n, hmask, hvals, par, [=](std::uint64_t s, std::uint64_t len) { scale_run(a + s, len, k, c); });
 }
 
 void avx_diagonal(Amp* a, int n, int t, Amp d0, Amp d1, ControlSet cs, const Parallel& par) {
@@ -230,12 +262,7 @@ void avx_diagonal(Amp* a, int n, int t, Amp d0, Amp d1, ControlSet cs, const Par
   if (t >= 2) {
     const CV c0 = splat(d0), c1 = splat(d1);
     for_pairs(a, n, t, hmask, hvals, par, [=](Amp* p0, Amp* p1, std::uint64_t len, std::uintptr_t next) {
-      for (std::uint64_t j = 0; j < len; j += 4) {
-        if (next) prefetch_lines(next, j);
-        const V x0 = load(p0 + j), x1 = load(p1 + j);
-        store(p0 + j, cmul_masked(k, c0, x0));
-        store(p1 + j, cmul_masked(k, c1, x1));
-      }
+      diagonal_pairs(p0, p1, len, next, k, c0, c1);
     });
     return;
   }
@@ -254,22 +281,14 @@ void avx_x(Amp* a, int n, int t, ControlSet cs, const Parallel& par) {
   const __mmask8 k = lane_mask(cs.mask & 3, cs.values & 3);
   if (t >= 2) {
     for_pairs(a, n, t, hmask, hvals, par, [=](Amp* p0, Amp* p1, std::uint64_t len, std::uintptr_t next) {
-      for (std::uint64_t j = 0; j < len; j += 4) {
-        if (next) prefetch_lines(next, j);
-        const V x0 = load(p0 + j), x1 = load(p1 + j);
-        store(p0 + j, _mm512_mask_blend_pd(k, x0, x1));
-        store(p1 + j, _mm512_mask_blend_pd(k, x1, x0));
-      }
+      exchange_pairs<-1>(p0, p1, len, next, k, k);
     });
     return;
   }
-  for_runs(n, hmask, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
-    Amp* p = a + s;
-    for (std::uint64_t j = 0; j < len; j += 4) {
-      const V x = load(p + j);
-      store(p + j, _mm512_mask_blend_pd(k, x, partner(x, t)));
-    }
-  });
+  if (t == 0)
+    for_runs(n, hmask, hvals, par, [=](std::uint64_t s, std::uint64_t len) { x_lanes<0>(a + s, len, k); });
+  else
+    for_runs(n, hmask, hvals, par, [=](std::uint64_t s, std::uint64_t len) { x_lanes<1>(a + s, len, k); });
 }
 
 // SWAP with q0 < q1 (q1 >= 2 or both low).
@@ -279,6 +298,8 @@ void avx_swap(Amp* a, int n, int q0, int q1, ControlSet cs, const Parallel& par)
   const std::uint64_t b0 = bit(q0), b1 = bit(q1);
   if (q0 >= 2) {
     const __mmask8 k = lane_mask(lmask, lvals);
+    // Runs as short as 2^q0 amplitudes; the loop stays here (through exchange_pairs a swap of
+    // qubits 3 and 9 took 1.5 instead of 1.3 ms per 2^24 amplitudes in cache).
     for_runs(n, hmask | b0 | b1, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
       Amp* p0 = a + (s | b0);
       Amp* p1 = a + (s | b1);
@@ -291,15 +312,14 @@ void avx_swap(Amp* a, int n, int q0, int q1, ControlSet cs, const Parallel& par)
   } else if (q1 >= 2) {
     // Lanes with bit q0 set in the q1 = 0 vector trade with lanes with bit q0 clear in the q1 = 1 vector.
     const __mmask8 k0 = lane_mask(lmask | b0, lvals | b0), k1 = lane_mask(lmask | b0, lvals);
-    for_runs(n, hmask | b1, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
-      Amp* p0 = a + s;
-      Amp* p1 = a + (s | b1);
-      for (std::uint64_t j = 0; j < len; j += 4) {
-        const V x0 = load(p0 + j), x1 = load(p1 + j);
-        store(p0 + j, _mm512_mask_blend_pd(k0, x0, partner(x1, q0)));
-        store(p1 + j, _mm512_mask_blend_pd(k1, x1, partner(x0, q0)));
-      }
-    });
+    if (q0 == 0)
+      for_runs(n, hmask | b1, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
+        exchange_pairs<0>(a + s, a + (s | b1), len, 0, k0, k1);
+      });
+    else
+      for_runs(n, hmask | b1, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
+        exchange_pairs<1>(a + s, a + (s | b1), len, 0, k0, k1);
+      });
   } else {
     // Qubits 0 and 1: lanes 1 and 2 trade places.
     for_runs(n, hmask, hvals, par, [=](std::uint64_t s, std::uint64_t len) {
@@ -501,11 +521,21 @@ void avx_dense_lanes(Amp* a, int n, std::span<const int> targets, const Amp* m, 
 // pass: the 2^K vectors of a group (K = number of qubits >= 2) are loaded once, every gate is
 // applied in registers, and they are stored once. An exact Hadamard is applied as the butterfly
 // (a + b, a - b) and the 2^(-1/2) factors are applied once at the end.
+//
+// An x rotation, a [[c, -is], [-is, c]] (rx, and products of rx), is applied with its larger
+// entry factored out into the same end-of-pass scale: as x + i t y (t = -s / c, type 4) when
+// |c| >= |s|, else as u x + i y (u = c / -s, type 5). Each member then costs one FMA and one
+// permute instead of a multiply, an FMA and a permute, and no factor exceeds 1 in magnitude.
 struct SeqGate {
   int where;  // 0, 1: lane gate on qubit 0 / 1; 2 + h: gate on the h-th qubit >= 2
-  int type;   // 0 complex, 1 real, 2 butterfly, 3 real diagonal and imaginary off-diagonal (c[1], c[2].im as isplat)
+  int type;   // 0 complex, 1 real, 2 butterfly, 3 real diagonal and imaginary off-diagonal (c[1], c[2].im
+              // as isplat), 4 x rotation as x + i t y (c[1].im = isplat(t)), 5 as u x + i y (c[0].re = u)
   CV c[4];    // lane gates: self, other; row gates: m00, m01, m10, m11
 };
+// x + i t y with it as isplat(t) (or per lane, times imag_sign()); u x + i y. Both take ys, the
+// partner y with real and imaginary parts swapped.
+inline V x_rot_t(V x, V it, V ys) noexcept { return _mm512_fmadd_pd(it, ys, x); }
+inline V x_rot_u(V u, V x, V ys) noexcept { return _mm512_fmaddsub_pd(u, x, ys); }
 
 // One gate of a sequence on the register group; R and H are compile-time so every v[] index is a
 // constant and the group stays in registers.
@@ -518,6 +548,12 @@ inline void seq_row(V* v, const SeqGate& q) noexcept {
     if (q.type == 2) {
       v[r] = _mm512_add_pd(x, y);
       v[r | H] = _mm512_sub_pd(x, y);
+    } else if (q.type == 4) {
+      v[r] = x_rot_t(x, q.c[1].im, swap_ri(y));
+      v[r | H] = x_rot_t(y, q.c[1].im, swap_ri(x));
+    } else if (q.type == 5) {
+      v[r] = x_rot_u(q.c[0].re, x, swap_ri(y));
+      v[r | H] = x_rot_u(q.c[0].re, y, swap_ri(x));
     } else if (q.type == 1) {
       v[r] = rmul2(q.c[0].re, x, q.c[1].re, y);
       v[r | H] = rmul2(q.c[2].re, x, q.c[3].re, y);
@@ -535,7 +571,13 @@ template <int R, int T>
 inline void seq_lane(V* v, const SeqGate& q) noexcept {
 #pragma GCC unroll 16
   for (int r = 0; r < R; ++r) {
-    const V x = v[r], y = partner(x, T);
+    const V x = v[r];
+    if (q.type == 4 || q.type == 5) {
+      const V ys = partner_swapped(x, T);
+      v[r] = q.type == 4 ? x_rot_t(x, q.c[1].im, ys) : x_rot_u(q.c[0].re, x, ys);
+      continue;
+    }
+    const V y = partner(x, T);
     v[r] = q.type == 0   ? cmul2(q.c[0], x, q.c[1], y)
            : q.type == 3 ? ri2(q.c[0].re, x, q.c[1].im, y)
                          : rmul2(q.c[0].re, x, q.c[1].re, y);
@@ -579,6 +621,14 @@ void avx_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* m, cons
     const bool real = is_real(mm);
     const bool ri = !real && is_real_imag(mm);
     sg.type = real ? 1 : (ri ? 3 : 0);
+    // An x rotation: the factor out (c or -s) joins the scale, the gate keeps t = -s / c or u = c / -s.
+    const bool x_rotation = ri && mm[0] == mm[3] && mm[1] == mm[2];
+    const double cr = mm[0].real(), si = mm[1].imag();
+    const bool by_c = std::abs(cr) >= std::abs(si);
+    if (x_rotation) {
+      sg.type = by_c ? 4 : 5;
+      scale *= by_c ? cr : si;
+    }
     if (q < 2) {
       sg.where = q;
       Amp self[4], other[4];
@@ -590,6 +640,8 @@ void avx_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* m, cons
       sg.c[0] = lanes(self);
       sg.c[1] = lanes(other);
       if (ri) sg.c[1].im = _mm512_mul_pd(sg.c[1].im, imag_sign());
+      if (sg.type == 4) sg.c[1].im = isplat(si / cr);
+      if (sg.type == 5) sg.c[0].re = _mm512_set1_pd(cr / si);
       continue;
     }
     auto it = std::find(rows.begin(), rows.end(), q);
@@ -602,13 +654,15 @@ void avx_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* m, cons
     }
     for (int e = 0; e < 4; ++e) sg.c[e] = splat(mm[e]);
     if (ri) sg.c[1].im = isplat(mm[1].imag()), sg.c[2].im = isplat(mm[2].imag());
+    if (sg.type == 4) sg.c[1].im = isplat(si / cr);
+    if (sg.type == 5) sg.c[0].re = _mm512_set1_pd(cr / si);
   }
   // The butterflies' 1/sqrt(2) factors: folded into the coefficients of a gate that multiplies
   // anyway (the sequence is linear, a scalar commutes with every gate), else one multiply per
   // vector at the store.
   for (auto& sg : g) {
     if (scale == 1.0) break;
-    if (sg.type == 2) continue;
+    if (sg.type == 2 || sg.type == 4 || sg.type == 5) continue;
     for (auto& c : sg.c) c = {_mm512_mul_pd(c.re, _mm512_set1_pd(scale)), _mm512_mul_pd(c.im, _mm512_set1_pd(scale))};
     scale = 1.0;
   }

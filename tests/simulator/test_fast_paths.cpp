@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <complex>
+#include <numbers>
 #include <sstream>
 #include <vector>
 
@@ -143,21 +144,28 @@ TEST(FastKernels, MultiControlledPhaseOnAllQubitsTouchesOneAmplitude) {
 TEST(FastKernels, OneQubitSequenceInOnePassMatchesGateByGate) {
   // Gates on qubits 0 and 1 (lane gates), up to three and then more qubits >= 2, exact Hadamards
   // (the butterfly path), real and complex matrices, and matrices with a real diagonal and an
-  // imaginary off-diagonal (rx, and z times rx: unequal diagonal entries).
+  // imaginary off-diagonal (rx, and z times rx: unequal diagonal entries). The rx angles cross
+  // |cos| = |sin| and come close to pi and 0 (cos or sin near zero), where the kernel changes which
+  // entry it factors out.
+  const double rx_angles[] = {0.1, 0.9, std::numbers::pi / 2 - 1e-9, std::numbers::pi / 2 + 1e-9, 2.0,
+                              std::numbers::pi - 1e-9, std::numbers::pi, 1.5 * std::numbers::pi, 1e-12, -2.5};
   ref::RefRng rng(17);
   const int n = 8;
   const double r = 1.0 / std::sqrt(2.0);
-  for (int rep = 0; rep < 60; ++rep) {
+  for (int rep = 0; rep < 120; ++rep) {
     const int count = ref::random_int(rng, 1, 9);
     const int spread = rep % 3 == 2 ? n - 1 : 4;  // qubits 0..spread: sometimes more than three >= 2
     std::vector<int> qubits;
     std::vector<Amp> mats;
     for (int i = 0; i < count; ++i) {
       qubits.push_back(ref::random_int(rng, 0, spread));
-      const int kind = ref::random_int(rng, 0, 3);
+      const int kind = ref::random_int(rng, 0, 4);
       const ref::Mat u = ref::random_unitary(1, rng);
       const double c = std::cos(0.4 * i + 0.1), sn = std::sin(0.4 * i + 0.1);
-      if (kind == 3) mats.insert(mats.end(), {c, Amp(0.0, -sn), Amp(0.0, (i % 2) ? sn : -sn), (i % 2) ? -c : c});
+      const double half = rx_angles[ref::random_int(rng, 0, 9)] / 2;
+      if (kind == 4)
+        mats.insert(mats.end(), {std::cos(half), Amp(0.0, -std::sin(half)), Amp(0.0, -std::sin(half)), std::cos(half)});
+      else if (kind == 3) mats.insert(mats.end(), {c, Amp(0.0, -sn), Amp(0.0, (i % 2) ? sn : -sn), (i % 2) ? -c : c});
       else if (kind == 0) mats.insert(mats.end(), {r, r, r, -r});
       else if (kind == 1) mats.insert(mats.end(), {std::cos(0.3 * i), -std::sin(0.3 * i), std::sin(0.3 * i), std::cos(0.3 * i)});
       else mats.insert(mats.end(), {u(0, 0), u(0, 1), u(1, 0), u(1, 1)});
