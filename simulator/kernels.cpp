@@ -3,8 +3,11 @@
 #include <algorithm>
 #include <bit>
 #include <cstring>
+#include <string>
 #include <type_traits>
 #include <utility>
+
+#include "circuit/error.hpp"
 
 #if defined(__AVX512F__)
 // GCC 12 reports the intrinsics' own _mm512_undefined_pd() placeholders as "may be used
@@ -517,10 +520,14 @@ void avx_dense_lanes(Amp* a, int n, std::span<const int> targets, const Amp* m, 
   }
 }
 
-// A sequence of uncontrolled one-qubit gates on qubits 0, 1 and at most three qubits >= 2, in one
-// pass: the 2^K vectors of a group (K = number of qubits >= 2) are loaded once, every gate is
-// applied in registers, and they are stored once. An exact Hadamard is applied as the butterfly
-// (a + b, a - b) and the 2^(-1/2) factors are applied once at the end.
+// A sequence of one-qubit gates, each uncontrolled or with one control, on qubits 0, 1 and at most
+// kMaxSequenceRows qubits >= 2 (targets and controls), in one pass: the 2^K vectors of a group
+// (K = number of qubits >= 2) are loaded once, every gate is applied in registers, and they are
+// stored once. An uncontrolled exact Hadamard is applied as the butterfly (a + b, a - b) and the
+// 2^(-1/2) factors are applied once at the end. A control on a row skips the pairs of the group
+// where it fails; a control on qubit 0 or 1 keeps the old value in the lanes where it fails. X
+// (type 6) only moves amplitudes, and a diagonal diag(1, d) (type 7, d = -1: type 8) touches only
+// the |1> member.
 //
 // An x rotation, a [[c, -is], [-is, c]] (rx, and products of rx), is applied with its larger
 // entry factored out into the same end-of-pass scale: as x + i t y (t = -s / c, type 4) when
@@ -529,16 +536,120 @@ void avx_dense_lanes(Amp* a, int n, std::span<const int> targets, const Amp* m, 
 struct SeqGate {
   int where;  // 0, 1: lane gate on qubit 0 / 1; 2 + h: gate on the h-th qubit >= 2
   int type;   // 0 complex, 1 real, 2 butterfly, 3 real diagonal and imaginary off-diagonal (c[1], c[2].im
-              // as isplat), 4 x rotation as x + i t y (c[1].im = isplat(t)), 5 as u x + i y (c[0].re = u)
-  CV c[4];    // lane gates: self, other; row gates: m00, m01, m10, m11
+              // as isplat), 4 x rotation as x + i t y (c[1].im = isplat(t)), 5 as u x + i y (c[0].re = u),
+              // 6 X, 7 diag(1, d) (row gates: c[3] = d; lane gates: c[0] = the lane factors), 8 diag(1, -1)
+  int crow = 0, cval = 0;  // a control on a row: the group index bit, and its required value (0 or crow)
+  __mmask8 lanes = 0xFF;   // a control on qubit 0 or 1: the double lanes where it holds
+  CV c[4];                 // lane gates: self, other; row gates: m00, m01, m10, m11
 };
 // x + i t y with it as isplat(t) (or per lane, times imag_sign()); u x + i y. Both take ys, the
 // partner y with real and imaginary parts swapped.
 inline V x_rot_t(V x, V it, V ys) noexcept { return _mm512_fmadd_pd(it, ys, x); }
 inline V x_rot_u(V u, V x, V ys) noexcept { return _mm512_fmaddsub_pd(u, x, ys); }
 
-// One gate of a sequence on the register group; R and H are compile-time so every v[] index is a
-// constant and the group stays in registers.
+// Ty is the gate's type, Ctl whether some gate of the sequence has a control: both compile-time,
+// so the unrolled loop is straight-line code (with run-time tests in it the compiler no longer kept
+// the group in registers: an rx sequence ran 1.6 times slower).
+template <int R, int H, int Ty, bool Ctl>
+[[gnu::always_inline]] inline void seq_row_typed(V* v, const SeqGate& q) noexcept {
+#pragma GCC unroll 16
+  for (int r = 0; r < R; ++r) {
+    if (r & H) continue;
+    if (Ctl && (r & q.crow) != q.cval) continue;
+    const V x = v[r], y = v[r | H];
+    if constexpr (Ty == 6) {
+      v[r] = _mm512_mask_blend_pd(q.lanes, x, y);
+      v[r | H] = _mm512_mask_blend_pd(q.lanes, y, x);
+    } else if constexpr (Ty == 7) {
+      v[r | H] = cmul_masked(q.lanes, q.c[3], y);
+    } else if constexpr (Ty == 8) {
+      v[r | H] = _mm512_mask_sub_pd(y, q.lanes, _mm512_setzero_pd(), y);
+    } else {
+      V nx, ny;
+      if constexpr (Ty == 2) {
+        nx = _mm512_add_pd(x, y);
+        ny = _mm512_sub_pd(x, y);
+      } else if constexpr (Ty == 4) {
+        nx = x_rot_t(x, q.c[1].im, swap_ri(y));
+        ny = x_rot_t(y, q.c[1].im, swap_ri(x));
+      } else if constexpr (Ty == 5) {
+        nx = x_rot_u(q.c[0].re, x, swap_ri(y));
+        ny = x_rot_u(q.c[0].re, y, swap_ri(x));
+      } else if constexpr (Ty == 1) {
+        nx = rmul2(q.c[0].re, x, q.c[1].re, y);
+        ny = rmul2(q.c[2].re, x, q.c[3].re, y);
+      } else if constexpr (Ty == 3) {
+        nx = ri2(q.c[0].re, x, q.c[1].im, y);
+        ny = ri2(q.c[3].re, y, q.c[2].im, x);
+      } else {
+        nx = cmul2(q.c[0], x, q.c[1], y);
+        ny = cmul2(q.c[2], x, q.c[3], y);
+      }
+      v[r] = Ctl ? _mm512_mask_blend_pd(q.lanes, x, nx) : nx;
+      v[r | H] = Ctl ? _mm512_mask_blend_pd(q.lanes, y, ny) : ny;
+    }
+  }
+}
+
+template <int R, int T, int Ty, bool Ctl>
+[[gnu::always_inline]] inline void seq_lane_typed(V* v, const SeqGate& q) noexcept {
+#pragma GCC unroll 16
+  for (int r = 0; r < R; ++r) {
+    if (Ctl && (r & q.crow) != q.cval) continue;
+    const V x = v[r];
+    if constexpr (Ty == 4 || Ty == 5) {
+      const V ys = partner_swapped(x, T);
+      v[r] = Ty == 4 ? x_rot_t(x, q.c[1].im, ys) : x_rot_u(q.c[0].re, x, ys);
+    } else if constexpr (Ty == 7) {
+      v[r] = cmul_masked(q.lanes, q.c[0], x);
+    } else if constexpr (Ty == 8) {
+      v[r] = _mm512_mask_mul_pd(x, q.lanes, q.c[0].re, x);
+    } else {
+      const V y = partner(x, T);
+      const V nx = Ty == 6   ? y
+                   : Ty == 0 ? cmul2(q.c[0], x, q.c[1], y)
+                   : Ty == 3 ? ri2(q.c[0].re, x, q.c[1].im, y)
+                             : rmul2(q.c[0].re, x, q.c[1].re, y);
+      v[r] = Ctl ? _mm512_mask_blend_pd(q.lanes, x, nx) : nx;
+    }
+  }
+}
+
+// One gate of a sequence with a control, an X or a diag(1, d) on the register group, H (a row's
+// group bit) or T (a lane qubit) compile-time so every v[] index is a constant and the group stays
+// in registers.
+template <int R, int H, bool Ctl>
+[[gnu::always_inline]] inline void seq_row_ext(V* v, const SeqGate& q) noexcept {
+  switch (q.type) {
+    case 1: return seq_row_typed<R, H, 1, Ctl>(v, q);
+    case 2: return seq_row_typed<R, H, 2, Ctl>(v, q);
+    case 3: return seq_row_typed<R, H, 3, Ctl>(v, q);
+    case 4: return seq_row_typed<R, H, 4, Ctl>(v, q);
+    case 5: return seq_row_typed<R, H, 5, Ctl>(v, q);
+    case 6: return seq_row_typed<R, H, 6, Ctl>(v, q);
+    case 7: return seq_row_typed<R, H, 7, Ctl>(v, q);
+    case 8: return seq_row_typed<R, H, 8, Ctl>(v, q);
+    default: return seq_row_typed<R, H, 0, Ctl>(v, q);
+  }
+}
+
+template <int R, int T, bool Ctl>
+[[gnu::always_inline]] inline void seq_lane_ext(V* v, const SeqGate& q) noexcept {
+  switch (q.type) {
+    case 1: return seq_lane_typed<R, T, 1, Ctl>(v, q);
+    case 3: return seq_lane_typed<R, T, 3, Ctl>(v, q);
+    case 4: return seq_lane_typed<R, T, 4, Ctl>(v, q);
+    case 5: return seq_lane_typed<R, T, 5, Ctl>(v, q);
+    case 6: return seq_lane_typed<R, T, 6, Ctl>(v, q);
+    case 7: return seq_lane_typed<R, T, 7, Ctl>(v, q);
+    case 8: return seq_lane_typed<R, T, 8, Ctl>(v, q);
+    default: return seq_lane_typed<R, T, 0, Ctl>(v, q);
+  }
+}
+
+// One gate of a sequence of types 0-5 only, none controlled: the loops as they were before the
+// other types came (the same code through seq_row_ext ran 1.15-1.2 times slower). R and H are
+// compile-time so every v[] index is a constant and the group stays in registers.
 template <int R, int H>
 inline void seq_row(V* v, const SeqGate& q) noexcept {
 #pragma GCC unroll 16
@@ -584,33 +695,49 @@ inline void seq_lane(V* v, const SeqGate& q) noexcept {
   }
 }
 
-template <int K>
-void seq_groups(Amp* p, std::uint64_t len, const std::uint64_t* off, const SeqGate* g, int ng, V scale,
-                bool scaled) noexcept {
-  constexpr int R = 1 << K;
-  for (std::uint64_t j = 0; j < len; j += 4) {
-    V v[R];
+// Ext: some gate has a control or is of type 6-8.
+// The groups (2^K vectors each, the row bits varying) with amplitude indices [begin, end) of the
+// space without the row bits, U neighbouring groups at a time: the gates' dispatch is shared by
+// U * 2^K vectors (a sequence with one or two rows would otherwise pay it per two or four vectors),
+// and each group's base is found by inserting the row bits, so rows on qubits 2 and 3 cost no
+// loop step per group either.
+template <int K, int U, bool Ext>
+void seq_groups(Amp* a, std::uint64_t begin, std::uint64_t end, const BitPositions& row_bits, const std::uint64_t* off,
+                const SeqGate* g, int ng, V scale, bool scaled) noexcept {
+  constexpr int R = 1 << K, N = R * U;
+  const BitPositions rb = row_bits;
+  for (std::uint64_t i = begin; i < end; i += 4 * U) {
+    Amp* base[U];
 #pragma GCC unroll 16
-    for (int r = 0; r < R; ++r) v[r] = load(p + j + off[r]);
+    for (int u = 0; u < U; ++u) base[u] = a + rb.insert_zeros(i + 4 * static_cast<std::uint64_t>(u));
+    V v[N];
+#pragma GCC unroll 16
+    for (int x = 0; x < N; ++x) v[x] = load(base[x / R] + off[x % R]);
     for (int gi = 0; gi < ng; ++gi) {
       const SeqGate& q = g[gi];
       switch (q.where) {
-        case 0: seq_lane<R, 0>(v, q); break;
-        case 1: seq_lane<R, 1>(v, q); break;
-        case 2: if constexpr (K >= 1) seq_row<R, 1>(v, q); break;
-        case 3: if constexpr (K >= 2) seq_row<R, 2>(v, q); break;
-        case 4: if constexpr (K >= 3) seq_row<R, 4>(v, q); break;
-        default: if constexpr (K >= 4) seq_row<R, 8>(v, q); break;
+        case 0: Ext ? seq_lane_ext<N, 0, true>(v, q) : seq_lane<N, 0>(v, q); break;
+        case 1: Ext ? seq_lane_ext<N, 1, true>(v, q) : seq_lane<N, 1>(v, q); break;
+        case 2: if constexpr (K >= 1) Ext ? seq_row_ext<N, 1, true>(v, q) : seq_row<N, 1>(v, q); break;
+        case 3: if constexpr (K >= 2) Ext ? seq_row_ext<N, 2, true>(v, q) : seq_row<N, 2>(v, q); break;
+        case 4: if constexpr (K >= 3) Ext ? seq_row_ext<N, 4, true>(v, q) : seq_row<N, 4>(v, q); break;
+        default: if constexpr (K >= 4) Ext ? seq_row_ext<N, 8, true>(v, q) : seq_row<N, 8>(v, q); break;
       }
     }
 #pragma GCC unroll 16
-    for (int r = 0; r < R; ++r) store(p + j + off[r], scaled ? _mm512_mul_pd(v[r], scale) : v[r]);
+    for (int x = 0; x < N; ++x) store(base[x / R] + off[x % R], scaled ? _mm512_mul_pd(v[x], scale) : v[x]);
   }
 }
 
-void avx_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* m, const Parallel& par) {
+void avx_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* m, const std::uint64_t* controls,
+                  const Parallel& par) {
   const int ng = static_cast<int>(qubits.size());
   std::vector<int> rows;
+  auto row_of = [&rows](int q) {
+    auto it = std::find(rows.begin(), rows.end(), q);
+    if (it == rows.end()) rows.push_back(q), it = rows.end() - 1;
+    return static_cast<int>(it - rows.begin());
+  };
   std::vector<SeqGate> g(static_cast<std::size_t>(ng));
   const double r2 = 0.70710678118654752440;
   double scale = 1.0;
@@ -618,14 +745,31 @@ void avx_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* m, cons
     const int q = qubits[static_cast<std::size_t>(i)];
     const Amp* mm = m + 4 * i;
     SeqGate& sg = g[static_cast<std::size_t>(i)];
+    const std::uint64_t cmask = controls ? controls[2 * i] : 0, cvals = controls ? controls[2 * i + 1] : 0;
+    if (cmask) {
+      const int cq = std::countr_zero(cmask);
+      if (cq < 2) {
+        sg.lanes = lane_mask(cmask, cvals);
+      } else {
+        sg.crow = 1 << row_of(cq);
+        sg.cval = cvals ? sg.crow : 0;
+      }
+    }
     const bool real = is_real(mm);
     const bool ri = !real && is_real_imag(mm);
     sg.type = real ? 1 : (ri ? 3 : 0);
+    const bool is_x = mm[0] == 0.0 && mm[1] == 1.0 && mm[2] == 1.0 && mm[3] == 0.0;
+    const bool one_diag = mm[0] == 1.0 && mm[1] == 0.0 && mm[2] == 0.0;
     // An x rotation: the factor out (c or -s) joins the scale, the gate keeps t = -s / c or u = c / -s.
-    const bool x_rotation = ri && mm[0] == mm[3] && mm[1] == mm[2];
+    // Only uncontrolled: the scale applies to every amplitude.
+    const bool x_rotation = !cmask && ri && mm[0] == mm[3] && mm[1] == mm[2];
     const double cr = mm[0].real(), si = mm[1].imag();
     const bool by_c = std::abs(cr) >= std::abs(si);
-    if (x_rotation) {
+    if (is_x) {
+      sg.type = 6;
+    } else if (one_diag) {
+      sg.type = mm[3] == -1.0 ? 8 : 7;
+    } else if (x_rotation) {
       sg.type = by_c ? 4 : 5;
       scale *= by_c ? cr : si;
     }
@@ -644,11 +788,9 @@ void avx_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* m, cons
       if (sg.type == 5) sg.c[0].re = _mm512_set1_pd(cr / si);
       continue;
     }
-    auto it = std::find(rows.begin(), rows.end(), q);
-    if (it == rows.end()) rows.push_back(q), it = rows.end() - 1;
-    sg.where = 2 + static_cast<int>(it - rows.begin());
+    sg.where = 2 + row_of(q);
     auto near = [](Amp x, double y) { return std::abs(x.real() - y) < 4e-16 && x.imag() == 0.0; };
-    if (near(mm[0], r2) && near(mm[1], r2) && near(mm[2], r2) && near(mm[3], -r2)) {
+    if (!cmask && near(mm[0], r2) && near(mm[1], r2) && near(mm[2], r2) && near(mm[3], -r2)) {
       sg.type = 2;
       scale *= r2;
     }
@@ -657,12 +799,13 @@ void avx_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* m, cons
     if (sg.type == 4) sg.c[1].im = isplat(si / cr);
     if (sg.type == 5) sg.c[0].re = _mm512_set1_pd(cr / si);
   }
-  // The butterflies' 1/sqrt(2) factors: folded into the coefficients of a gate that multiplies
-  // anyway (the sequence is linear, a scalar commutes with every gate), else one multiply per
-  // vector at the store.
-  for (auto& sg : g) {
+  // The butterflies' and x rotations' factors: folded into the coefficients of an uncontrolled
+  // gate that multiplies anyway (the sequence is linear, a scalar commutes with every gate), else
+  // one multiply per vector at the store.
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    SeqGate& sg = g[i];
     if (scale == 1.0) break;
-    if (sg.type == 2 || sg.type == 4 || sg.type == 5) continue;
+    if (sg.type == 2 || sg.type >= 4 || (controls && controls[2 * i])) continue;
     for (auto& c : sg.c) c = {_mm512_mul_pd(c.re, _mm512_set1_pd(scale)), _mm512_mul_pd(c.im, _mm512_set1_pd(scale))};
     scale = 1.0;
   }
@@ -675,11 +818,25 @@ void avx_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* m, cons
   const V sv = _mm512_set1_pd(scale);
   const bool scaled = scale != 1.0;
   const SeqGate* gp = g.data();
+  const bool ext = std::any_of(g.begin(), g.end(), [](const SeqGate& sg) { return sg.crow || sg.lanes != 0xFF || sg.type >= 6; });
+  const BitPositions row_bits = BitPositions::from_mask(rowmask);
+  const std::uint64_t count = std::uint64_t{1} << (n - K);
   auto run = [&](auto kc) {
     constexpr int KK = decltype(kc)::value;
-    for_runs(n, rowmask, 0, par, [=, &off](std::uint64_t s, std::uint64_t len) {
-      seq_groups<KK>(a + s, len, off, gp, ng, sv, scaled);
-    });
+    constexpr int UU = KK >= 3 ? 1 : 16 >> KK;
+    auto go = [&](auto uc, auto ec) {
+      constexpr int U = decltype(uc)::value;
+      constexpr bool E = decltype(ec)::value;
+      for_each_chunk_aligned(count, 4 * U, par, [=, &off, &row_bits](std::uint64_t begin, std::uint64_t end) {
+        seq_groups<KK, U, E>(a, begin, end, row_bits, off, gp, ng, sv, scaled);
+      });
+    };
+    // U groups at a time need 4 U amplitudes outside the rows (n >= 6 has them).
+    const bool wide = count >= 4 * static_cast<std::uint64_t>(UU);
+    if (wide && ext) go(std::integral_constant<int, UU>{}, std::true_type{});
+    else if (wide) go(std::integral_constant<int, UU>{}, std::false_type{});
+    else if (ext) go(std::integral_constant<int, 1>{}, std::true_type{});
+    else go(std::integral_constant<int, 1>{}, std::false_type{});
   };
   switch (K) {
     case 0: run(std::integral_constant<int, 0>{}); break;
@@ -820,17 +977,26 @@ void apply_dense(Amp* a, int n, std::span<const int> targets, const Amp* m, Cont
                  });
 }
 
-void apply_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* matrices, const Parallel& parallel) {
+void apply_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* matrices, const Parallel& parallel,
+                    std::span<const std::uint64_t> controls) {
+  if (!controls.empty() && controls.size() != 2 * qubits.size())
+    throw InvalidArgument("apply_sequence: controls has " + std::to_string(controls.size()) +
+                          " entries; allowed: none or 2 per gate (" + std::to_string(2 * qubits.size()) + ")");
+  const std::uint64_t* cs = controls.empty() ? nullptr : controls.data();
   const Parallel par = parallel.for_work(Work::Dense, n);
 #if defined(QLASIM_AVX512)
   if (use_simd(n, par)) {
     std::uint64_t high = 0;
-    for (int q : qubits)
-      if (q >= 2) high |= bit(q);
-    if (std::popcount(high) <= kMaxSequenceRows) return avx_sequence(a, n, qubits, matrices, par);
+    bool one_control = true;
+    for (std::size_t i = 0; i < qubits.size(); ++i) {
+      if (qubits[i] >= 2) high |= bit(qubits[i]);
+      if (cs) high |= cs[2 * i] & ~std::uint64_t{3}, one_control = one_control && std::popcount(cs[2 * i]) <= 1;
+    }
+    if (std::popcount(high) <= kMaxSequenceRows && one_control) return avx_sequence(a, n, qubits, matrices, cs, par);
   }
 #endif
-  for (std::size_t i = 0; i < qubits.size(); ++i) apply_1q(a, n, qubits[i], matrices + 4 * i, ControlSet{}, par);
+  for (std::size_t i = 0; i < qubits.size(); ++i)
+    apply_1q(a, n, qubits[i], matrices + 4 * i, cs ? ControlSet{cs[2 * i], cs[2 * i + 1]} : ControlSet{}, par);
 }
 
 namespace {

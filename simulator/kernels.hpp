@@ -91,10 +91,13 @@ void apply_phase_terms(Amp* a, int n, std::span<const PhaseTerm> terms, const Pa
                        const Amp* pre = nullptr);
 // Most distinct qubits >= 2 one sequence pass handles (2^4 vectors of amplitudes in registers).
 inline constexpr int kMaxSequenceRows = 4;
-// The uncontrolled one-qubit gates matrices[4i .. 4i+3] on qubits[i], in order, in one pass over
-// the state when they involve at most kMaxSequenceRows qubits >= 2 (any number on qubits 0 and 1);
-// otherwise one pass per gate. Used by fused plans.
-void apply_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* matrices, const Parallel& par);
+// The one-qubit gates matrices[4i .. 4i+3] on qubits[i], in order, in one pass over the state when
+// their targets and controls involve at most kMaxSequenceRows qubits >= 2 (any number on qubits 0
+// and 1) and no gate has more than one control; otherwise one pass per gate. controls is empty
+// (every gate uncontrolled) or holds, per gate, the mask and values of its controls (0, 0: none).
+// Used by fused plans. Throws InvalidArgument if controls has another size.
+void apply_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* matrices, const Parallel& par,
+                    std::span<const std::uint64_t> controls = {});
 // Multiplies every amplitude by `factor` (global phase).
 void scale(Amp* a, int n, Amp factor, const Parallel& par);
 

@@ -118,8 +118,13 @@ std::uint64_t qubit_mask(const Op& op) noexcept {
         if (op.targets[q] != static_cast<int>(q)) m |= bit(static_cast<int>(q));
       return m;
     }
+    case Kind::Sequence: {
+      std::uint64_t m = 0;
+      for (int t : op.targets) m |= bit(t);
+      for (std::size_t i = 0; i < op.terms.size(); i += 2) m |= op.terms[i];
+      return m;
+    }
     case Kind::Dense:
-    case Kind::Sequence:
     case Kind::Reflect: {
       std::uint64_t m = op.cmask;
       for (int t : op.targets) m |= bit(t);
@@ -533,8 +538,34 @@ std::vector<Step> schedule(const std::vector<Op>& ops, int n, const std::vector<
   return steps;
 }
 
-// Replaces each run of two or more consecutive uncontrolled, unconditioned one-qubit ops touching
-// at most PlanOptions::sequence_rows qubits >= 2 by one Sequence op (one pass instead of one per gate).
+// An op as a gate of a sequence: a one-qubit matrix m on q with at most one control (cmask, cvals
+// as ControlSet's; a two-qubit phase, cz or cp, is a diagonal on its higher qubit controlled by the
+// lower one).
+bool as_sequence_gate(const Op& op, int& q, M2& m, std::uint64_t& cmask, std::uint64_t& cvals) {
+  cmask = cvals = 0;
+  if (op.kind == Kind::Phase && std::popcount(op.cmask) == 2) {
+    const std::uint64_t hi = bit(63 - std::countl_zero(op.cmask));
+    q = std::countr_zero(hi);
+    cmask = op.cmask & ~hi;
+    cvals = op.cvals & cmask;
+    m = (op.cvals & hi) ? M2{1.0, 0.0, 0.0, op.m[0]} : M2{op.m[0], 0.0, 0.0, 1.0};
+    return true;
+  }
+  if (op.kind == Kind::Matrix1 || op.kind == Kind::Diagonal1 || op.kind == Kind::X) {
+    if (std::popcount(op.cmask) > 1) return false;
+    Op plain = op;
+    plain.cmask = plain.cvals = 0;
+    if (!as_one_qubit(plain, q, m)) return false;
+    cmask = op.cmask;
+    cvals = op.cvals;
+    return true;
+  }
+  return as_one_qubit(op, q, m);
+}
+
+// Replaces each run of two or more consecutive unconditioned one-qubit ops, each uncontrolled or
+// with one control (cx, cz, cp, ch, crx, ...), whose targets and controls touch at most
+// PlanOptions::sequence_rows qubits >= 2 by one Sequence op (one pass instead of one per gate).
 void merge_sequences(std::vector<Step>& steps, int max_rows) {
   std::vector<Step> out;
   out.reserve(steps.size());
@@ -548,17 +579,22 @@ void merge_sequences(std::vector<Step>& steps, int max_rows) {
       continue;
     }
     std::size_t j = i;
-    std::uint64_t high = 0;
+    std::uint64_t high = 0, cmask = 0, cvals = 0;
+    bool controlled = false;
     Op seq;
     seq.kind = Kind::Sequence;
-    while (j < steps.size() && steps[j].qubits.empty() && steps[j].op.gmask == 0 && as_one_qubit(steps[j].op, q, m)) {
-      const std::uint64_t h = q >= 2 ? high | bit(q) : high;
+    while (j < steps.size() && steps[j].qubits.empty() && steps[j].op.gmask == 0 &&
+           as_sequence_gate(steps[j].op, q, m, cmask, cvals)) {
+      const std::uint64_t h = (high | bit(q) | cmask) & ~std::uint64_t{3};
       if (std::popcount(h) > max_rows) break;
       high = h;
       seq.targets.push_back(q);
       seq.matrix.insert(seq.matrix.end(), m.begin(), m.end());
+      seq.terms.insert(seq.terms.end(), {cmask, cvals});
+      controlled = controlled || cmask != 0;
       ++j;
     }
+    if (!controlled) seq.terms.clear();
     if (j - i >= 2) {
       out.push_back(Step{std::move(seq), {}, {}, 0, {}, {}, {}, {}});
       i = j;
@@ -1033,7 +1069,7 @@ void apply_op(const Op& op, Amp* a, int n, std::uint64_t gbase, const Parallel& 
     case Kind::Phase: kernels::apply_basis_phase(a, n, op.cmask, op.cvals, op.m[0], par); return;
     case Kind::Swap: kernels::apply_swap(a, n, op.t0, op.t1, cs, par); return;
     case Kind::Dense: kernels::apply_dense(a, n, op.targets, op.matrix.data(), cs, par); return;
-    case Kind::Sequence: kernels::apply_sequence(a, n, op.targets, op.matrix.data(), par); return;
+    case Kind::Sequence: kernels::apply_sequence(a, n, op.targets, op.matrix.data(), par, op.terms); return;
     case Kind::Reflect: apply_reflection(a, n, op, par); return;
     case Kind::Permute: kernels::permute_qubits(a, n, op.targets, par); return;
     case Kind::DiagRun: {
@@ -1186,6 +1222,11 @@ void describe_steps(const std::vector<Step>& steps, int depth, std::string& out)
       for (std::size_t j = 0; j < at.size(); ++j) out += (j ? "," : "") + std::to_string(at[j]);
       out += "]";
       if (op.kind == Kind::DiagRun) out += " x" + std::to_string(op.matrix.size());
+      if (op.kind == Kind::Sequence && !op.terms.empty()) {
+        int controlled = 0;
+        for (std::size_t t = 0; t < op.terms.size(); t += 2) controlled += op.terms[t] != 0;
+        out += " c" + std::to_string(controlled);
+      }
       if (op.cmask) out += " c" + std::to_string(std::popcount(op.cmask));
       if (op.gmask) out += " g" + std::to_string(std::popcount(op.gmask));
       out += '\n';

@@ -8,8 +8,9 @@
 //  2b. (fuse, reflections) rewrites a product of one-qubit gates, a phase on one basis state and
 //     one-qubit gates as a rank-one reflection (PlanOptions::reflections): two passes, not
 //     two layers of one-qubit gates;
-//  3. (fuse) merges consecutive uncontrolled one-qubit operations on qubits 0, 1 and at most
-//     PlanOptions::sequence_rows others into one pass that keeps the touched amplitudes in registers (kernels::apply_sequence);
+//  3. (fuse) merges consecutive one-qubit operations, uncontrolled or with one control (cx, cz,
+//     cp, ...), on qubits 0, 1 and at most PlanOptions::sequence_rows others into one pass that
+//     keeps the touched amplitudes in registers (kernels::apply_sequence);
 //  4. groups (PlanOptions::block) operations into cache-blocked stages. A stage has a set S of at
 //     most b qubits, grown greedily from the next operations' targets (so gates on high qubits run
 //     in cache too: the tile gathers them, which is a qubit remapping undone by the scatter); the state splits into tiles of 2^|S| amplitudes (the bits outside S fixed);
@@ -85,7 +86,8 @@ struct Op {
                                        // Reflect: every qubit 0..n-1; Permute: the image of each qubit 0..n-1
   std::vector<Amp> matrix;             // Dense: row-major; Sequence: four entries per gate; DiagRun: factors;
                                        // Reflect: u_q[0], u_q[1] of each qubit q (m[0] = e^{i phi} - 1)
-  std::vector<std::uint64_t> terms;    // DiagRun: mask, values, gmask, gvals of each factor
+  std::vector<std::uint64_t> terms;    // DiagRun: mask, values, gmask, gvals of each factor;
+                                       // Sequence: empty, or the control mask and values of each gate
 };
 
 struct Step {

@@ -183,6 +183,61 @@ TEST(FastKernels, OneQubitSequenceInOnePassMatchesGateByGate) {
   }
 }
 
+TEST(FastKernels, SequencesWithOneControlPerGateMatchGateByGate) {
+  // Controlled gates in a sequence: the control on qubit 0 or 1 (a lane mask) or on a row, on |0>
+  // and on |1>; X (moves only), diag(1, d) and diag(1, -1) (touch the |1> member only), real,
+  // rx-like and complex matrices, mixed with uncontrolled gates (Hadamards and x rotations, whose
+  // factors go to the end-of-pass scale, must not take a controlled gate's coefficients).
+  ref::RefRng rng(29);
+  const int n = 9;
+  const double r = 1.0 / std::sqrt(2.0);
+  for (int rep = 0; rep < 150; ++rep) {
+    const int count = ref::random_int(rng, 1, 10);
+    const int spread = rep % 4 == 3 ? n - 1 : 5;
+    std::vector<int> qubits;
+    std::vector<Amp> mats;
+    std::vector<std::uint64_t> controls;
+    for (int i = 0; i < count; ++i) {
+      const int q = ref::random_int(rng, 0, spread);
+      qubits.push_back(q);
+      const int kind = ref::random_int(rng, 0, 6);
+      const double c = std::cos(0.3 * rep + i), sn = std::sin(0.3 * rep + i);
+      const ref::Mat u = ref::random_unitary(1, rng);
+      if (kind == 0) mats.insert(mats.end(), {0.0, 1.0, 1.0, 0.0});
+      else if (kind == 1) mats.insert(mats.end(), {1.0, 0.0, 0.0, -1.0});
+      else if (kind == 2) mats.insert(mats.end(), {1.0, 0.0, 0.0, std::polar(1.0, 0.7 * i + 0.2)});
+      else if (kind == 3) mats.insert(mats.end(), {c, Amp(0.0, -sn), Amp(0.0, -sn), c});
+      else if (kind == 4) mats.insert(mats.end(), {r, r, r, -r});
+      else if (kind == 5) mats.insert(mats.end(), {c, -sn, sn, c});
+      else mats.insert(mats.end(), {u(0, 0), u(0, 1), u(1, 0), u(1, 1)});
+      int cq = ref::random_int(rng, 0, spread);
+      if (ref::random_int(rng, 0, 3) == 0 || cq == q) {
+        controls.insert(controls.end(), {0, 0});
+      } else {
+        const std::uint64_t cb = std::uint64_t{1} << cq;
+        controls.insert(controls.end(), {cb, ref::random_int(rng, 0, 1) ? cb : 0});
+      }
+    }
+    const ref::Vec v = ref::random_state(n, rng);
+    StateVector want = from_vec(v, n);
+    for (int i = 0; i < count; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      kernels::apply_1q(want.data(), n, qubits[k], mats.data() + 4 * i, {controls[2 * k], controls[2 * k + 1]},
+                        with_simd(Parallel::serial(), false));
+    }
+    for (const auto& path : all_paths()) {
+      StateVector s = from_vec(v, n);
+      kernels::apply_sequence(s.data(), n, qubits, mats.data(), path.parallel, controls);
+      ASSERT_LE(max_diff(s, want), kTol) << "rep " << rep << " " << path.name;
+    }
+  }
+  StateVector s(3);
+  const std::vector<int> one = {0};
+  const std::vector<Amp> x = {0.0, 1.0, 1.0, 0.0};
+  const std::vector<std::uint64_t> bad = {2};
+  EXPECT_THROW(kernels::apply_sequence(s.data(), 3, one, x.data(), Parallel::serial(), bad), InvalidArgument);
+}
+
 namespace {
 
 

@@ -381,6 +381,41 @@ TEST(PlanFusion, SwapLayersWiderThanATileRunAsOnePermutation) {
   EXPECT_EQ(count_of(plan.describe(), "permute"), 1) << plan.describe();
 }
 
+TEST(PlanFusion, SinglyControlledGatesJoinSequences) {
+  // One-qubit gates with one control (cx, cz, cp, ch, crx; controls on |0> and |1>, on qubits 0
+  // and 1 or higher) between uncontrolled ones on a few qubits become gates of register sequences
+  // ("c" counts a sequence's controlled gates); two controls do not. Every plan matches gate by gate.
+  ref::RefRng rng(1112);
+  const int n = 12;
+  Circuit c(n);
+  const double a = 0.37;
+  for (int layer = 0; layer < 3; ++layer) {
+    for (int q = 0; q < 5; ++q) c.append(gates::rx(a + q, q));
+    c.append(gates::cx(0, 3));
+    c.append(gates::cz(2, 4));
+    c.append(gates::cp(0.9, 4, 1));
+    Gate ch = gates::h(2);
+    ch.controls = {{3, false}};
+    c.append(ch);
+    Gate crx = gates::rx(1.1, 0);
+    crx.controls = {{1, true}};
+    c.append(crx);
+    c.append(gates::ccx(0, 1, 2));
+    c.append(gates::h(1));
+  }
+  for (bool block : {false, true}) {
+    const PlanOptions o = options(block, 8, 1);
+    const Plan plan(c, n, o);
+    const std::string d = plan.describe();
+    EXPECT_GE(count_of(d, "sequence"), 1) << d;
+    EXPECT_NE(d.find("] c"), std::string::npos) << "a sequence with controlled gates\n" << d;
+    EXPECT_EQ(count_of(d, "x [2] c2"), 3) << "each Toffoli stays an op of its own\n" << d;
+    expect_plan_matches(c, n, o, rng, block ? "tiled" : "whole state");
+  }
+  for (int rep = 0; rep < 4; ++rep)
+    expect_plan_matches(biased_circuit(n, 80, rng), n, options(true, 7, 1), rng, "biased, k = 1");
+}
+
 TEST(PlanFusion, DiagonalsWaitForTheNextGateOnTheirQubits) {
   // An H layer before a QFT (the CLI's circuit): the first ladder's cp on qubit j follows the
   // layer's H on j, so each H would be folded into a run of its one cp (a pass per H). The cps
