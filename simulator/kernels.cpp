@@ -539,6 +539,8 @@ struct SeqGate {
               // as isplat), 4 x rotation as x + i t y (c[1].im = isplat(t)), 5 as u x + i y (c[0].re = u),
               // 6 X, 7 diag(1, d) (row gates: c[3] = d; lane gates: c[0] = the lane factors), 8 diag(1, -1)
   int crow = 0, cval = 0;  // a control on a row: the group index bit, and its required value (0 or crow)
+  int mode = 0;            // 0: types 0-5 uncontrolled (seq_row, seq_lane); 1: types 6-8 uncontrolled; 2: controlled
+  __mmask8 kr[16] = {};    // controlled: the lanes where the gate acts in vector r of the group (lanes, or none)
   __mmask8 lanes = 0xFF;   // a control on qubit 0 or 1: the double lanes where it holds
   CV c[4];                 // lane gates: self, other; row gates: m00, m01, m10, m11
 };
@@ -547,23 +549,27 @@ struct SeqGate {
 inline V x_rot_t(V x, V it, V ys) noexcept { return _mm512_fmadd_pd(it, ys, x); }
 inline V x_rot_u(V u, V x, V ys) noexcept { return _mm512_fmaddsub_pd(u, x, ys); }
 
-// Ty is the gate's type, Ctl whether some gate of the sequence has a control: both compile-time,
-// so the unrolled loop is straight-line code (with run-time tests in it the compiler no longer kept
-// the group in registers: an rx sequence ran 1.6 times slower).
+// Ty is the gate's type, Ctl whether the gate has a control: both compile-time, and a control acts
+// through the per-vector lane mask kr[r] (empty where a row control fails), so the unrolled loop
+// is straight-line code (with a run-time test per vector in it the compiler no longer kept the
+// group in registers: a sequence ran up to 1.6 times slower).
 template <int R, int H, int Ty, bool Ctl>
-[[gnu::always_inline]] inline void seq_row_typed(V* v, const SeqGate& q) noexcept {
+[[gnu::always_inline]] inline void seq_row_kind(V* v, const SeqGate& q) noexcept {
 #pragma GCC unroll 16
   for (int r = 0; r < R; ++r) {
     if (r & H) continue;
-    if (Ctl && (r & q.crow) != q.cval) continue;
+    const __mmask8 k = Ctl ? q.kr[r] : q.lanes;
     const V x = v[r], y = v[r | H];
-    if constexpr (Ty == 6) {
-      v[r] = _mm512_mask_blend_pd(q.lanes, x, y);
-      v[r | H] = _mm512_mask_blend_pd(q.lanes, y, x);
+    if constexpr (Ty == 6 && !Ctl) {
+      v[r] = y;  // register moves only
+      v[r | H] = x;
+    } else if constexpr (Ty == 6) {
+      v[r] = _mm512_mask_blend_pd(k, x, y);
+      v[r | H] = _mm512_mask_blend_pd(k, y, x);
     } else if constexpr (Ty == 7) {
-      v[r | H] = cmul_masked(q.lanes, q.c[3], y);
+      v[r | H] = cmul_masked(k, q.c[3], y);
     } else if constexpr (Ty == 8) {
-      v[r | H] = _mm512_mask_sub_pd(y, q.lanes, _mm512_setzero_pd(), y);
+      v[r | H] = _mm512_mask_sub_pd(y, k, _mm512_setzero_pd(), y);
     } else {
       V nx, ny;
       if constexpr (Ty == 2) {
@@ -585,32 +591,32 @@ template <int R, int H, int Ty, bool Ctl>
         nx = cmul2(q.c[0], x, q.c[1], y);
         ny = cmul2(q.c[2], x, q.c[3], y);
       }
-      v[r] = Ctl ? _mm512_mask_blend_pd(q.lanes, x, nx) : nx;
-      v[r | H] = Ctl ? _mm512_mask_blend_pd(q.lanes, y, ny) : ny;
+      v[r] = Ctl ? _mm512_mask_blend_pd(k, x, nx) : nx;
+      v[r | H] = Ctl ? _mm512_mask_blend_pd(k, y, ny) : ny;
     }
   }
 }
 
 template <int R, int T, int Ty, bool Ctl>
-[[gnu::always_inline]] inline void seq_lane_typed(V* v, const SeqGate& q) noexcept {
+[[gnu::always_inline]] inline void seq_lane_kind(V* v, const SeqGate& q) noexcept {
 #pragma GCC unroll 16
   for (int r = 0; r < R; ++r) {
-    if (Ctl && (r & q.crow) != q.cval) continue;
+    const __mmask8 k = Ctl ? q.kr[r] : q.lanes;
     const V x = v[r];
     if constexpr (Ty == 4 || Ty == 5) {
       const V ys = partner_swapped(x, T);
       v[r] = Ty == 4 ? x_rot_t(x, q.c[1].im, ys) : x_rot_u(q.c[0].re, x, ys);
     } else if constexpr (Ty == 7) {
-      v[r] = cmul_masked(q.lanes, q.c[0], x);
+      v[r] = cmul_masked(k, q.c[0], x);
     } else if constexpr (Ty == 8) {
-      v[r] = _mm512_mask_mul_pd(x, q.lanes, q.c[0].re, x);
+      v[r] = _mm512_mask_mul_pd(x, k, q.c[0].re, x);
     } else {
       const V y = partner(x, T);
       const V nx = Ty == 6   ? y
                    : Ty == 0 ? cmul2(q.c[0], x, q.c[1], y)
                    : Ty == 3 ? ri2(q.c[0].re, x, q.c[1].im, y)
                              : rmul2(q.c[0].re, x, q.c[1].re, y);
-      v[r] = Ctl ? _mm512_mask_blend_pd(q.lanes, x, nx) : nx;
+      v[r] = Ctl ? _mm512_mask_blend_pd(k, x, nx) : nx;
     }
   }
 }
@@ -619,31 +625,31 @@ template <int R, int T, int Ty, bool Ctl>
 // group bit) or T (a lane qubit) compile-time so every v[] index is a constant and the group stays
 // in registers.
 template <int R, int H, bool Ctl>
-[[gnu::always_inline]] inline void seq_row_ext(V* v, const SeqGate& q) noexcept {
+[[gnu::always_inline]] inline void seq_row_typed(V* v, const SeqGate& q) noexcept {
   switch (q.type) {
-    case 1: return seq_row_typed<R, H, 1, Ctl>(v, q);
-    case 2: return seq_row_typed<R, H, 2, Ctl>(v, q);
-    case 3: return seq_row_typed<R, H, 3, Ctl>(v, q);
-    case 4: return seq_row_typed<R, H, 4, Ctl>(v, q);
-    case 5: return seq_row_typed<R, H, 5, Ctl>(v, q);
-    case 6: return seq_row_typed<R, H, 6, Ctl>(v, q);
-    case 7: return seq_row_typed<R, H, 7, Ctl>(v, q);
-    case 8: return seq_row_typed<R, H, 8, Ctl>(v, q);
-    default: return seq_row_typed<R, H, 0, Ctl>(v, q);
+    case 1: return seq_row_kind<R, H, 1, Ctl>(v, q);
+    case 2: return seq_row_kind<R, H, 2, Ctl>(v, q);
+    case 3: return seq_row_kind<R, H, 3, Ctl>(v, q);
+    case 4: return seq_row_kind<R, H, 4, Ctl>(v, q);
+    case 5: return seq_row_kind<R, H, 5, Ctl>(v, q);
+    case 6: return seq_row_kind<R, H, 6, Ctl>(v, q);
+    case 7: return seq_row_kind<R, H, 7, Ctl>(v, q);
+    case 8: return seq_row_kind<R, H, 8, Ctl>(v, q);
+    default: return seq_row_kind<R, H, 0, Ctl>(v, q);
   }
 }
 
 template <int R, int T, bool Ctl>
-[[gnu::always_inline]] inline void seq_lane_ext(V* v, const SeqGate& q) noexcept {
+[[gnu::always_inline]] inline void seq_lane_typed(V* v, const SeqGate& q) noexcept {
   switch (q.type) {
-    case 1: return seq_lane_typed<R, T, 1, Ctl>(v, q);
-    case 3: return seq_lane_typed<R, T, 3, Ctl>(v, q);
-    case 4: return seq_lane_typed<R, T, 4, Ctl>(v, q);
-    case 5: return seq_lane_typed<R, T, 5, Ctl>(v, q);
-    case 6: return seq_lane_typed<R, T, 6, Ctl>(v, q);
-    case 7: return seq_lane_typed<R, T, 7, Ctl>(v, q);
-    case 8: return seq_lane_typed<R, T, 8, Ctl>(v, q);
-    default: return seq_lane_typed<R, T, 0, Ctl>(v, q);
+    case 1: return seq_lane_kind<R, T, 1, Ctl>(v, q);
+    case 3: return seq_lane_kind<R, T, 3, Ctl>(v, q);
+    case 4: return seq_lane_kind<R, T, 4, Ctl>(v, q);
+    case 5: return seq_lane_kind<R, T, 5, Ctl>(v, q);
+    case 6: return seq_lane_kind<R, T, 6, Ctl>(v, q);
+    case 7: return seq_lane_kind<R, T, 7, Ctl>(v, q);
+    case 8: return seq_lane_kind<R, T, 8, Ctl>(v, q);
+    default: return seq_lane_kind<R, T, 0, Ctl>(v, q);
   }
 }
 
@@ -696,6 +702,21 @@ inline void seq_lane(V* v, const SeqGate& q) noexcept {
 }
 
 // Ext: some gate has a control or is of type 6-8.
+// A gate of a sequence that has controlled gates or gates of types 6-8: each gate through the loop
+// its mode needs (uncontrolled gates of types 0-5 keep the plain loops, with no control tests).
+template <int R, int H>
+[[gnu::always_inline]] inline void seq_row_ext(V* v, const SeqGate& q) noexcept {
+  if (q.mode == 0) seq_row<R, H>(v, q);
+  else if (q.mode == 1) seq_row_typed<R, H, false>(v, q);
+  else seq_row_typed<R, H, true>(v, q);
+}
+template <int R, int T>
+[[gnu::always_inline]] inline void seq_lane_ext(V* v, const SeqGate& q) noexcept {
+  if (q.mode == 0) seq_lane<R, T>(v, q);
+  else if (q.mode == 1) seq_lane_typed<R, T, false>(v, q);
+  else seq_lane_typed<R, T, true>(v, q);
+}
+
 // The groups (2^K vectors each, the row bits varying) with amplitude indices [begin, end) of the
 // space without the row bits, U neighbouring groups at a time: the gates' dispatch is shared by
 // U * 2^K vectors (a sequence with one or two rows would otherwise pay it per two or four vectors),
@@ -716,12 +737,12 @@ void seq_groups(Amp* a, std::uint64_t begin, std::uint64_t end, const BitPositio
     for (int gi = 0; gi < ng; ++gi) {
       const SeqGate& q = g[gi];
       switch (q.where) {
-        case 0: Ext ? seq_lane_ext<N, 0, true>(v, q) : seq_lane<N, 0>(v, q); break;
-        case 1: Ext ? seq_lane_ext<N, 1, true>(v, q) : seq_lane<N, 1>(v, q); break;
-        case 2: if constexpr (K >= 1) Ext ? seq_row_ext<N, 1, true>(v, q) : seq_row<N, 1>(v, q); break;
-        case 3: if constexpr (K >= 2) Ext ? seq_row_ext<N, 2, true>(v, q) : seq_row<N, 2>(v, q); break;
-        case 4: if constexpr (K >= 3) Ext ? seq_row_ext<N, 4, true>(v, q) : seq_row<N, 4>(v, q); break;
-        default: if constexpr (K >= 4) Ext ? seq_row_ext<N, 8, true>(v, q) : seq_row<N, 8>(v, q); break;
+        case 0: Ext ? seq_lane_ext<N, 0>(v, q) : seq_lane<N, 0>(v, q); break;
+        case 1: Ext ? seq_lane_ext<N, 1>(v, q) : seq_lane<N, 1>(v, q); break;
+        case 2: if constexpr (K >= 1) Ext ? seq_row_ext<N, 1>(v, q) : seq_row<N, 1>(v, q); break;
+        case 3: if constexpr (K >= 2) Ext ? seq_row_ext<N, 2>(v, q) : seq_row<N, 2>(v, q); break;
+        case 4: if constexpr (K >= 3) Ext ? seq_row_ext<N, 4>(v, q) : seq_row<N, 4>(v, q); break;
+        default: if constexpr (K >= 4) Ext ? seq_row_ext<N, 8>(v, q) : seq_row<N, 8>(v, q); break;
       }
     }
 #pragma GCC unroll 16
@@ -818,7 +839,11 @@ void avx_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* m, cons
   const V sv = _mm512_set1_pd(scale);
   const bool scaled = scale != 1.0;
   const SeqGate* gp = g.data();
-  const bool ext = std::any_of(g.begin(), g.end(), [](const SeqGate& sg) { return sg.crow || sg.lanes != 0xFF || sg.type >= 6; });
+  for (SeqGate& sg : g) {
+    sg.mode = (sg.crow || sg.lanes != 0xFF) ? 2 : (sg.type >= 6 ? 1 : 0);
+    for (int x = 0; x < 16; ++x) sg.kr[x] = (x & sg.crow) == sg.cval ? sg.lanes : __mmask8{0};
+  }
+  const bool ext = std::any_of(g.begin(), g.end(), [](const SeqGate& sg) { return sg.mode != 0; });
   const BitPositions row_bits = BitPositions::from_mask(rowmask);
   const std::uint64_t count = std::uint64_t{1} << (n - K);
   auto run = [&](auto kc) {
