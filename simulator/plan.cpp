@@ -563,6 +563,12 @@ bool as_sequence_gate(const Op& op, int& q, M2& m, std::uint64_t& cmask, std::ui
   return as_one_qubit(op, q, m);
 }
 
+// Rows of a sequence at positions >= 8 lie 4 KiB or more apart, so the vectors of a group map to
+// one set of the 8-way L1 cache: with four such rows (16 vectors) the group no longer fits its set
+// and a sequence ran 1.8 times slower per gate (in cache, one thread). At most three far rows.
+constexpr std::uint64_t kNearRows = 0xFF;
+constexpr int kMaxFarRows = 3;
+
 // Replaces each run of two or more consecutive unconditioned one-qubit ops, each uncontrolled or
 // with one control (cx, cz, cp, ch, crx, ...), whose targets and controls touch at most
 // PlanOptions::sequence_rows qubits >= 2 by one Sequence op (one pass instead of one per gate).
@@ -586,7 +592,7 @@ void merge_sequences(std::vector<Step>& steps, int max_rows) {
     while (j < steps.size() && steps[j].qubits.empty() && steps[j].op.gmask == 0 &&
            as_sequence_gate(steps[j].op, q, m, cmask, cvals)) {
       const std::uint64_t h = (high | bit(q) | cmask) & ~std::uint64_t{3};
-      if (std::popcount(h) > max_rows) break;
+      if (std::popcount(h) > max_rows || std::popcount(h & ~kNearRows) > kMaxFarRows) break;
       high = h;
       seq.targets.push_back(q);
       seq.matrix.insert(seq.matrix.end(), m.begin(), m.end());

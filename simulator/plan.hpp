@@ -48,9 +48,9 @@ struct PlanOptions {
   // 14.9 sweeps with 15/0, 20.2 with 15/11), so it is off by default.
   int inner_block_qubits = 0;
   // Step 3 above (only with fuse), with at most this many qubits >= 2 per sequence
-  // (1..kernels::kMaxSequenceRows).
+  // (1..kernels::kMaxSequenceRows), at most three of them >= 8 (see merge_sequences).
   bool sequences = true;
-  int sequence_rows = 3;
+  int sequence_rows = 4;
   // Dense fusion (with fuse): inside every stage (or the whole state when it is not tiled),
   // neighbouring gates are grown greedily into blocks on at most k qubits (a gate's controls count
   // as block qubits); a block becomes one dense 2^k x 2^k operation when the cost model says the
