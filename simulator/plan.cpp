@@ -565,7 +565,8 @@ bool as_sequence_gate(const Op& op, int& q, M2& m, std::uint64_t& cmask, std::ui
 
 // Rows of a sequence at positions >= 8 lie 4 KiB or more apart, so the vectors of a group map to
 // one set of the 8-way L1 cache: with four such rows (16 vectors) the group no longer fits its set
-// and a sequence ran 1.8 times slower per gate (in cache, one thread). At most three far rows.
+// and a sequence on rows 9-12 ran 2.2-2.4 times slower per gate than one on rows 5-8 (in cache,
+// one thread). At most three far rows.
 constexpr std::uint64_t kNearRows = 0xFF;
 constexpr int kMaxFarRows = 3;
 
