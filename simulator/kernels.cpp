@@ -724,7 +724,7 @@ template <int R, int T>
 // loop step per group either.
 template <int K, int U, bool Ext>
 void seq_groups(Amp* a, std::uint64_t begin, std::uint64_t end, const BitPositions& row_bits, const std::uint64_t* off,
-                const SeqGate* g, int ng, V scale, bool scaled) noexcept {
+                const std::uint64_t* out, const SeqGate* g, int ng, V scale, bool scaled) noexcept {
   constexpr int R = 1 << K, N = R * U;
   const BitPositions rb = row_bits;
   for (std::uint64_t i = begin; i < end; i += 4 * U) {
@@ -746,27 +746,38 @@ void seq_groups(Amp* a, std::uint64_t begin, std::uint64_t end, const BitPositio
       }
     }
 #pragma GCC unroll 16
-    for (int x = 0; x < N; ++x) store(base[x / R] + off[x % R], scaled ? _mm512_mul_pd(v[x], scale) : v[x]);
+    for (int x = 0; x < N; ++x) store(base[x / R] + out[x % R], scaled ? _mm512_mul_pd(v[x], scale) : v[x]);
   }
 }
 
 void avx_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* m, const std::uint64_t* controls,
                   const Parallel& par) {
-  const int ng = static_cast<int>(qubits.size());
+  // rows[h]: the qubit row h of a group holds when loaded; row_now[q]: the row that holds qubit q
+  // now. A SWAP of two rows only exchanges their row_now (the gates after it address the other
+  // row) and the group is stored through the final map: no instruction at all.
   std::vector<int> rows;
-  auto row_of = [&rows](int q) {
-    auto it = std::find(rows.begin(), rows.end(), q);
-    if (it == rows.end()) rows.push_back(q), it = rows.end() - 1;
-    return static_cast<int>(it - rows.begin());
+  int row_now[64];
+  std::fill(std::begin(row_now), std::end(row_now), -1);
+  auto row_of = [&rows, &row_now](int q) {
+    if (row_now[q] < 0) row_now[q] = static_cast<int>(rows.size()), rows.push_back(q);
+    return row_now[q];
   };
-  std::vector<SeqGate> g(static_cast<std::size_t>(ng));
+  std::vector<SeqGate> g;
+  g.reserve(qubits.size());
   const double r2 = 0.70710678118654752440;
   double scale = 1.0;
-  for (int i = 0; i < ng; ++i) {
-    const int q = qubits[static_cast<std::size_t>(i)];
+  for (std::size_t i = 0; i < qubits.size(); ++i) {
+    const int q = qubits[i];
     const Amp* mm = m + 4 * i;
-    SeqGate& sg = g[static_cast<std::size_t>(i)];
     const std::uint64_t cmask = controls ? controls[2 * i] : 0, cvals = controls ? controls[2 * i + 1] : 0;
+    if (cvals == kSequenceSwap) {
+      const int other = std::countr_zero(cmask);
+      row_of(q);
+      row_of(other);
+      std::swap(row_now[q], row_now[other]);
+      continue;
+    }
+    SeqGate& sg = g.emplace_back();
     if (cmask) {
       const int cq = std::countr_zero(cmask);
       if (cq < 2) {
@@ -823,19 +834,19 @@ void avx_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* m, cons
   // The butterflies' and x rotations' factors: folded into the coefficients of an uncontrolled
   // gate that multiplies anyway (the sequence is linear, a scalar commutes with every gate), else
   // one multiply per vector at the store.
-  for (std::size_t i = 0; i < g.size(); ++i) {
-    SeqGate& sg = g[i];
+  for (SeqGate& sg : g) {
     if (scale == 1.0) break;
-    if (sg.type == 2 || sg.type >= 4 || (controls && controls[2 * i])) continue;
+    if (sg.type == 2 || sg.type >= 4 || sg.crow || sg.lanes != 0xFF) continue;
     for (auto& c : sg.c) c = {_mm512_mul_pd(c.re, _mm512_set1_pd(scale)), _mm512_mul_pd(c.im, _mm512_set1_pd(scale))};
     scale = 1.0;
   }
   const int K = static_cast<int>(rows.size());
-  std::uint64_t rowmask = 0, off[16] = {};
-  for (int q : rows) rowmask |= bit(q);
+  const int ng = static_cast<int>(g.size());
+  std::uint64_t rowmask = 0, off[16] = {}, out[16] = {}, held[4] = {};
+  for (int q : rows) rowmask |= bit(q), held[row_now[q]] = bit(q);
   for (int r = 0; r < (1 << K); ++r)
     for (int h = 0; h < K; ++h)
-      if ((r >> h) & 1) off[r] |= bit(rows[static_cast<std::size_t>(h)]);
+      if ((r >> h) & 1) off[r] |= bit(rows[static_cast<std::size_t>(h)]), out[r] |= held[h];
   const V sv = _mm512_set1_pd(scale);
   const bool scaled = scale != 1.0;
   const SeqGate* gp = g.data();
@@ -852,8 +863,8 @@ void avx_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* m, cons
     auto go = [&](auto uc, auto ec) {
       constexpr int U = decltype(uc)::value;
       constexpr bool E = decltype(ec)::value;
-      for_each_chunk_aligned(count, 4 * U, par, [=, &off, &row_bits](std::uint64_t begin, std::uint64_t end) {
-        seq_groups<KK, U, E>(a, begin, end, row_bits, off, gp, ng, sv, scaled);
+      for_each_chunk_aligned(count, 4 * U, par, [=, &off, &out, &row_bits](std::uint64_t begin, std::uint64_t end) {
+        seq_groups<KK, U, E>(a, begin, end, row_bits, off, out, gp, ng, sv, scaled);
       });
     };
     // U groups at a time need 4 U amplitudes outside the rows (n >= 6 has them).
@@ -1007,21 +1018,32 @@ void apply_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* matri
   if (!controls.empty() && controls.size() != 2 * qubits.size())
     throw InvalidArgument("apply_sequence: controls has " + std::to_string(controls.size()) +
                           " entries; allowed: none or 2 per gate (" + std::to_string(2 * qubits.size()) + ")");
+  for (std::size_t i = 0; i < controls.size(); i += 2)
+    if (controls[i + 1] == kSequenceSwap && (std::popcount(controls[i]) != 1 || controls[i] == bit(qubits[i / 2])))
+      throw InvalidArgument("apply_sequence: gate " + std::to_string(i / 2) +
+                            " is a SWAP whose mask does not name one other qubit");
   const std::uint64_t* cs = controls.empty() ? nullptr : controls.data();
   const Parallel par = parallel.for_work(Work::Dense, n);
 #if defined(QLASIM_AVX512)
   if (use_simd(n, par)) {
     std::uint64_t high = 0;
-    bool one_control = true;
+    bool fits = true;  // one control at most; swaps between qubits >= 2 only
     for (std::size_t i = 0; i < qubits.size(); ++i) {
       if (qubits[i] >= 2) high |= bit(qubits[i]);
-      if (cs) high |= cs[2 * i] & ~std::uint64_t{3}, one_control = one_control && std::popcount(cs[2 * i]) <= 1;
+      if (!cs) continue;
+      high |= cs[2 * i] & ~std::uint64_t{3};
+      fits = fits && std::popcount(cs[2 * i]) <= 1 &&
+             (cs[2 * i + 1] != kSequenceSwap || (qubits[i] >= 2 && (cs[2 * i] & 3) == 0));
     }
-    if (std::popcount(high) <= kMaxSequenceRows && one_control) return avx_sequence(a, n, qubits, matrices, cs, par);
+    if (std::popcount(high) <= kMaxSequenceRows && fits) return avx_sequence(a, n, qubits, matrices, cs, par);
   }
 #endif
-  for (std::size_t i = 0; i < qubits.size(); ++i)
-    apply_1q(a, n, qubits[i], matrices + 4 * i, cs ? ControlSet{cs[2 * i], cs[2 * i + 1]} : ControlSet{}, par);
+  for (std::size_t i = 0; i < qubits.size(); ++i) {
+    if (cs && cs[2 * i + 1] == kSequenceSwap)
+      apply_swap(a, n, qubits[i], std::countr_zero(cs[2 * i]), ControlSet{}, par);
+    else
+      apply_1q(a, n, qubits[i], matrices + 4 * i, cs ? ControlSet{cs[2 * i], cs[2 * i + 1]} : ControlSet{}, par);
+  }
 }
 
 namespace {

@@ -95,7 +95,11 @@ inline constexpr int kMaxSequenceRows = 4;
 // their targets and controls involve at most kMaxSequenceRows qubits >= 2 (any number on qubits 0
 // and 1) and no gate has more than one control; otherwise one pass per gate. controls is empty
 // (every gate uncontrolled) or holds, per gate, the mask and values of its controls (0, 0: none).
-// Used by fused plans. Throws InvalidArgument if controls has another size.
+// A gate whose control values are kSequenceSwap is SWAP(qubits[i], the one qubit of its mask)
+// (its matrix is ignored); between two qubits >= 2 it costs nothing (the rows are relabelled).
+// Used by fused plans. Throws InvalidArgument if controls has another size, or a SWAP's mask does
+// not name one qubit other than qubits[i].
+inline constexpr std::uint64_t kSequenceSwap = ~std::uint64_t{0};
 void apply_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* matrices, const Parallel& par,
                     std::span<const std::uint64_t> controls = {});
 // Multiplies every amplitude by `factor` (global phase).

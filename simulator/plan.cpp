@@ -540,9 +540,18 @@ std::vector<Step> schedule(const std::vector<Op>& ops, int n, const std::vector<
 
 // An op as a gate of a sequence: a one-qubit matrix m on q with at most one control (cmask, cvals
 // as ControlSet's; a two-qubit phase, cz or cp, is a diagonal on its higher qubit controlled by the
-// lower one).
+// lower one), or a SWAP (cvals = kernels::kSequenceSwap, the other qubit in cmask).
 bool as_sequence_gate(const Op& op, int& q, M2& m, std::uint64_t& cmask, std::uint64_t& cvals) {
   cmask = cvals = 0;
+  if (op.kind == Kind::Swap) {
+    // An uncontrolled SWAP of two qubits >= 2: a relabelling of the sequence's rows.
+    if (op.cmask || op.t0 < 2 || op.t1 < 2) return false;
+    q = op.t0;
+    m = {0.0, 0.0, 0.0, 0.0};
+    cmask = bit(op.t1);
+    cvals = kernels::kSequenceSwap;
+    return true;
+  }
   if (op.kind == Kind::Phase && std::popcount(op.cmask) == 2) {
     const std::uint64_t hi = bit(63 - std::countl_zero(op.cmask));
     q = std::countr_zero(hi);
@@ -571,7 +580,7 @@ constexpr std::uint64_t kNearRows = 0xFF;
 constexpr int kMaxFarRows = 3;
 
 // Replaces each run of two or more consecutive unconditioned one-qubit ops, each uncontrolled or
-// with one control (cx, cz, cp, ch, crx, ...), whose targets and controls touch at most
+// with one control (cx, cz, cp, ch, crx, ...), and SWAPs of qubits >= 2, whose qubits touch at most
 // PlanOptions::sequence_rows qubits >= 2 by one Sequence op (one pass instead of one per gate).
 void merge_sequences(std::vector<Step>& steps, int max_rows) {
   std::vector<Step> out;
@@ -1230,9 +1239,11 @@ void describe_steps(const std::vector<Step>& steps, int depth, std::string& out)
       out += "]";
       if (op.kind == Kind::DiagRun) out += " x" + std::to_string(op.matrix.size());
       if (op.kind == Kind::Sequence && !op.terms.empty()) {
-        int controlled = 0;
-        for (std::size_t t = 0; t < op.terms.size(); t += 2) controlled += op.terms[t] != 0;
-        out += " c" + std::to_string(controlled);
+        int controlled = 0, swaps = 0;
+        for (std::size_t t = 0; t < op.terms.size(); t += 2)
+          (op.terms[t + 1] == kernels::kSequenceSwap ? swaps : controlled) += op.terms[t] != 0;
+        if (controlled) out += " c" + std::to_string(controlled);
+        if (swaps) out += " s" + std::to_string(swaps);
       }
       if (op.cmask) out += " c" + std::to_string(std::popcount(op.cmask));
       if (op.gmask) out += " g" + std::to_string(std::popcount(op.gmask));

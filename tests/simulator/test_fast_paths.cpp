@@ -5,6 +5,8 @@
 // have norm 1, so this is rounding, never a wrong entry). Fixed seeds throughout.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <bit>
 #include <complex>
 #include <numbers>
 #include <sstream>
@@ -187,7 +189,9 @@ TEST(FastKernels, SequencesWithOneControlPerGateMatchGateByGate) {
   // Controlled gates in a sequence: the control on qubit 0 or 1 (a lane mask) or on a row, on |0>
   // and on |1>; X (moves only), diag(1, d) and diag(1, -1) (touch the |1> member only), real,
   // rx-like and complex matrices, mixed with uncontrolled gates (Hadamards and x rotations, whose
-  // factors go to the end-of-pass scale, must not take a controlled gate's coefficients).
+  // factors go to the end-of-pass scale, must not take a controlled gate's coefficients), and
+  // SWAPs (kernels::kSequenceSwap: between rows a relabelling, with qubit 0 or 1 the gate-by-gate
+  // fallback).
   ref::RefRng rng(29);
   const int n = 9;
   const double r = 1.0 / std::sqrt(2.0);
@@ -200,8 +204,18 @@ TEST(FastKernels, SequencesWithOneControlPerGateMatchGateByGate) {
     for (int i = 0; i < count; ++i) {
       const int q = ref::random_int(rng, 0, spread);
       qubits.push_back(q);
-      const int kind = ref::random_int(rng, 0, 6);
+      const int kind = ref::random_int(rng, 0, 7);
       const double c = std::cos(0.3 * rep + i), sn = std::sin(0.3 * rep + i);
+      if (kind == 7) {
+        // Between two qubits >= 2 (with one of qubits 0, 1 in one rep of five).
+        const int lo = rep % 5 == 4 ? 0 : 2;
+        int a = std::max(q, lo), b = ref::random_int(rng, lo, spread);
+        if (b == a) b = a == spread ? a - 1 : a + 1;
+        qubits.back() = a;
+        mats.insert(mats.end(), {0.0, 0.0, 0.0, 0.0});
+        controls.insert(controls.end(), {std::uint64_t{1} << b, kernels::kSequenceSwap});
+        continue;
+      }
       const ref::Mat u = ref::random_unitary(1, rng);
       if (kind == 0) mats.insert(mats.end(), {0.0, 1.0, 1.0, 0.0});
       else if (kind == 1) mats.insert(mats.end(), {1.0, 0.0, 0.0, -1.0});
@@ -222,8 +236,11 @@ TEST(FastKernels, SequencesWithOneControlPerGateMatchGateByGate) {
     StateVector want = from_vec(v, n);
     for (int i = 0; i < count; ++i) {
       const auto k = static_cast<std::size_t>(i);
-      kernels::apply_1q(want.data(), n, qubits[k], mats.data() + 4 * i, {controls[2 * k], controls[2 * k + 1]},
-                        with_simd(Parallel::serial(), false));
+      const Parallel plain = with_simd(Parallel::serial(), false);
+      if (controls[2 * k + 1] == kernels::kSequenceSwap)
+        kernels::apply_swap(want.data(), n, qubits[k], std::countr_zero(controls[2 * k]), {}, plain);
+      else
+        kernels::apply_1q(want.data(), n, qubits[k], mats.data() + 4 * i, {controls[2 * k], controls[2 * k + 1]}, plain);
     }
     for (const auto& path : all_paths()) {
       StateVector s = from_vec(v, n);
@@ -236,6 +253,9 @@ TEST(FastKernels, SequencesWithOneControlPerGateMatchGateByGate) {
   const std::vector<Amp> x = {0.0, 1.0, 1.0, 0.0};
   const std::vector<std::uint64_t> bad = {2};
   EXPECT_THROW(kernels::apply_sequence(s.data(), 3, one, x.data(), Parallel::serial(), bad), InvalidArgument);
+  const std::vector<std::uint64_t> self_swap = {1, kernels::kSequenceSwap}, two_swap = {6, kernels::kSequenceSwap};
+  EXPECT_THROW(kernels::apply_sequence(s.data(), 3, one, x.data(), Parallel::serial(), self_swap), InvalidArgument);
+  EXPECT_THROW(kernels::apply_sequence(s.data(), 3, one, x.data(), Parallel::serial(), two_swap), InvalidArgument);
 }
 
 namespace {

@@ -384,13 +384,16 @@ TEST(PlanFusion, SwapLayersWiderThanATileRunAsOnePermutation) {
 TEST(PlanFusion, SinglyControlledGatesJoinSequences) {
   // One-qubit gates with one control (cx, cz, cp, ch, crx; controls on |0> and |1>, on qubits 0
   // and 1 or higher) between uncontrolled ones on a few qubits become gates of register sequences
-  // ("c" counts a sequence's controlled gates); two controls do not. Every plan matches gate by gate.
+  // ("c" counts a sequence's controlled gates); two controls do not. So do SWAPs of two qubits >= 2
+  // ("s"), which relabel the sequence's rows; a SWAP with qubit 0 stays a pass. Every plan matches
+  // gate by gate.
   ref::RefRng rng(1112);
   const int n = 12;
   Circuit c(n);
   const double a = 0.37;
   for (int layer = 0; layer < 3; ++layer) {
     for (int q = 0; q < 5; ++q) c.append(gates::rx(a + q, q));
+    c.append(gates::swap(2, 4));
     c.append(gates::cx(0, 3));
     c.append(gates::cz(2, 4));
     c.append(gates::cp(0.9, 4, 1));
@@ -401,6 +404,7 @@ TEST(PlanFusion, SinglyControlledGatesJoinSequences) {
     crx.controls = {{1, true}};
     c.append(crx);
     c.append(gates::ccx(0, 1, 2));
+    c.append(gates::swap(0, 3));
     c.append(gates::h(1));
   }
   for (bool block : {false, true}) {
@@ -410,6 +414,10 @@ TEST(PlanFusion, SinglyControlledGatesJoinSequences) {
     EXPECT_GE(count_of(d, "sequence"), 1) << d;
     EXPECT_NE(d.find("] c"), std::string::npos) << "a sequence with controlled gates\n" << d;
     EXPECT_EQ(count_of(d, "x [2] c2"), 3) << "each Toffoli stays an op of its own\n" << d;
+    if (!block) {
+      EXPECT_EQ(count_of(d, " s1"), 3) << "each swap(2, 4) in a sequence\n" << d;
+      EXPECT_EQ(count_of(d, "swap [0,3]") + count_of(d, "swap [3,0]"), 3) << d;
+    }
     expect_plan_matches(c, n, o, rng, block ? "tiled" : "whole state");
   }
   for (int rep = 0; rep < 4; ++rep)
