@@ -623,7 +623,8 @@ template <int R, int T, int Ty, bool Ctl>
 
 // One gate of a sequence with a control, an X or a diag(1, d) on the register group, H (a row's
 // group bit) or T (a lane qubit) compile-time so every v[] index is a constant and the group stays
-// in registers.
+// in registers. The two switches are written out: one dispatcher calling a generic lambda per type
+// made these sequences 1.15-1.2 times slower in cache.
 template <int R, int H, bool Ctl>
 [[gnu::always_inline]] inline void seq_row_typed(V* v, const SeqGate& q) noexcept {
   switch (q.type) {
