@@ -524,10 +524,11 @@ void avx_dense_lanes(Amp* a, int n, std::span<const int> targets, const Amp* m, 
 // kMaxSequenceRows qubits >= 2 (targets and controls), in one pass: the 2^K vectors of a group
 // (K = number of qubits >= 2) are loaded once, every gate is applied in registers, and they are
 // stored once. An uncontrolled exact Hadamard is applied as the butterfly (a + b, a - b) and the
-// 2^(-1/2) factors are applied once at the end. A control on a row skips the pairs of the group
-// where it fails; a control on qubit 0 or 1 keeps the old value in the lanes where it fails. X
-// (type 6) only moves amplitudes, and a diagonal diag(1, d) (type 7, d = -1: type 8) touches only
-// the |1> member.
+// 2^(-1/2) factors are applied once at the end. A control acts through a lane mask per vector of
+// the group (kr): empty in the vectors where a control on a row fails, the lanes where it holds for
+// a control on qubit 0 or 1; elsewhere the old value is kept. X (type 6) only moves amplitudes, a
+// diagonal diag(1, d) (type 7, d = -1: type 8) touches only the |1> member, and a SWAP of two rows
+// relabels them (avx_sequence).
 //
 // An x rotation, a [[c, -is], [-is, c]] (rx, and products of rx), is applied with its larger
 // entry factored out into the same end-of-pass scale: as x + i t y (t = -s / c, type 4) when
@@ -655,7 +656,7 @@ template <int R, int T, bool Ctl>
 }
 
 // One gate of a sequence of types 0-5 only, none controlled: the loops as they were before the
-// other types came (the same code through seq_row_ext ran 1.15-1.2 times slower). R and H are
+// other types came (the same gates through seq_row_typed ran 1.15-1.2 times slower). R and H are
 // compile-time so every v[] index is a constant and the group stays in registers.
 template <int R, int H>
 inline void seq_row(V* v, const SeqGate& q) noexcept {
@@ -702,7 +703,6 @@ inline void seq_lane(V* v, const SeqGate& q) noexcept {
   }
 }
 
-// Ext: some gate has a control or is of type 6-8.
 // A gate of a sequence that has controlled gates or gates of types 6-8: each gate through the loop
 // its mode needs (uncontrolled gates of types 0-5 keep the plain loops, with no control tests).
 template <int R, int H>
@@ -722,7 +722,8 @@ template <int R, int T>
 // space without the row bits, U neighbouring groups at a time: the gates' dispatch is shared by
 // U * 2^K vectors (a sequence with one or two rows would otherwise pay it per two or four vectors),
 // and each group's base is found by inserting the row bits, so rows on qubits 2 and 3 cost no
-// loop step per group either.
+// loop step per group either. Loads go through off, stores through out (the rows' map after the
+// sequence's SWAPs). Ext: some gate has a control or is of type 6-8.
 template <int K, int U, bool Ext>
 void seq_groups(Amp* a, std::uint64_t begin, std::uint64_t end, const BitPositions& row_bits, const std::uint64_t* off,
                 const std::uint64_t* out, const SeqGate* g, int ng, V scale, bool scaled) noexcept {
