@@ -1052,7 +1052,10 @@ namespace {
 
 // The terms of a phase run split for per-block evaluation over blocks of 2^L amplitudes: terms on
 // the low L bits only (one table A[lo]), and per block, terms whose high bits match: a scalar
-// (no low bits) or a pattern on low bits (one or, rarely, several).
+// (no low bits), a factor on one half of the block (the only low bit is the run's one-qubit
+// target t: a QFT's cp(t, j) with j above the block; folded into the 2x2's rows, no table), or a
+// pattern on low bits (one or, rarely, several; each combination a table).
+static_assert(kPhaseBlockBits == 8, "the block tables below hold 256 amplitudes");
 struct PhaseRun {
   int L = 0;
   std::size_t lo_n = 0;
@@ -1064,14 +1067,16 @@ struct PhaseRun {
     Amp factor;
     int lbits;  // popcount(lmask)
   };
-  std::vector<HighTerm> scalars, patterns;
+  std::vector<HighTerm> scalars, patterns, halves;
+  std::uint64_t tbit = 0;  // bit t when the run has a one-qubit target t inside the block
   std::uint64_t chigh = 0, chigh_vals = 0;
   std::uint64_t ccommon = 0, ccommon_vals = 0;  // bits every term conditions on with the same value
 
-  PhaseRun(int n, std::span<const PhaseTerm> terms) {
-    L = std::min(n, 8);
+  PhaseRun(int n, std::span<const PhaseTerm> terms, int target = -1) {
+    L = std::min(n, kPhaseBlockBits);
     lo_n = std::size_t{1} << L;
     lomask = lo_n - 1;
+    if (target >= 0 && target < L) tbit = std::uint64_t{1} << target;
     low_table.assign(lo_n, Amp(1.0, 0.0));
     for (const PhaseTerm& t : terms) {
       if ((t.mask & ~lomask) == 0) {
@@ -1081,7 +1086,7 @@ struct PhaseRun {
       } else {
         const HighTerm h{t.mask & ~lomask, t.values & ~lomask, t.mask & lomask, t.values & lomask, t.factor,
                          std::popcount(t.mask & lomask)};
-        (h.lbits ? patterns : scalars).push_back(h);
+        (h.lbits == 0 ? scalars : tbit != 0 && h.lmask == tbit ? halves : patterns).push_back(h);
       }
     }
     // Bits every term conditions on with the same value: blocks failing them are left alone (a
@@ -1117,7 +1122,17 @@ struct PhaseRun {
     return true;
   }
 
-  // f[lo] = A[lo] times the factors of the patterns that apply at `base` (s not included).
+  // The factors of the block at `base` on its halves with bit t clear (h0) and set (h1).
+  void half_factors(std::uint64_t base, Amp& h0, Amp& h1) const noexcept {
+    h0 = h1 = Amp(1.0, 0.0);
+    for (const HighTerm& t : halves)
+      if ((base & t.hmask) == t.hvals) (t.lvals ? h1 : h0) = mul(t.lvals ? h1 : h0, t.factor);
+  }
+
+  // Whether table() is 1 everywhere (nothing to multiply by but the scalars and halves).
+  bool trivial_table() const noexcept { return !any_low && patterns.empty(); }
+
+  // f[lo] = A[lo] times the factors of the patterns that apply at `base` (s and halves not included).
   void table(std::uint64_t base, Amp* f) const {
     Amp p0[8], p1[8];
     bool bits = false;
@@ -1158,8 +1173,12 @@ struct PhaseRun {
     std::uint64_t key;
     if (!classify(base, s, key)) return false;
     table(base, f);
-    if (s != Amp(1.0, 0.0))
-      for (std::size_t lo = 0; lo < lo_n; ++lo) f[lo] = mul(f[lo], s);
+    Amp h0, h1;
+    half_factors(base, h0, h1);
+    h0 = mul(h0, s);
+    h1 = mul(h1, s);
+    if (h0 != Amp(1.0, 0.0) || h1 != Amp(1.0, 0.0))
+      for (std::size_t lo = 0; lo < lo_n; ++lo) f[lo] = mul(f[lo], (lo & tbit) ? h1 : h0);
     return true;
   }
 };
@@ -1254,8 +1273,8 @@ class PhaseTables {
   }
 
  private:
-  static constexpr int kSlots = 4;
-  static constexpr std::size_t kSlotDoubles = 2 * 2 * 256;
+  static constexpr int kSlots = kPhaseTables;
+  static constexpr std::size_t kSlotDoubles = 2 * 2 * (std::size_t{1} << kPhaseBlockBits);
   const V* slot(int e) const { return reinterpret_cast<const V*>(data_ + static_cast<std::size_t>(e) * kSlotDoubles); }
   const PhaseRun& pr_;
   std::uint64_t keys_[kSlots] = {};
@@ -1349,13 +1368,20 @@ void avx_phase_terms(Amp* a, int n, const PhaseRun& pr, const Parallel& bp, int 
         Amp s;
         std::uint64_t key;
         const bool any = run->classify(base, s, key);
-        const V* F = any ? tabs.get(base, key) : nullptr;
+        const V* F = any && !run->trivial_table() ? tabs.get(base, key) : nullptr;
         if (!any) s = one;
+        // The halves' factors scale the matrix's rows: s0 the row writing bit t = 0, s1 the other.
+        Amp s0 = s, s1 = s;
+        if (any) {
+          run->half_factors(base, s0, s1);
+          s0 = mul(s0, s);
+          s1 = mul(s1, s);
+        }
         Amp* p = a + base;
         auto body = [&](auto rc) {
           constexpr bool R = decltype(rc)::value;
           if (t >= 2) {
-            const CV c00 = scaled(s, pre[0]), c01 = scaled(s, pre[1]), c10 = scaled(s, pre[2]), c11 = scaled(s, pre[3]);
+            const CV c00 = scaled(s0, pre[0]), c01 = scaled(s0, pre[1]), c10 = scaled(s1, pre[2]), c11 = scaled(s1, pre[3]);
             const std::size_t h = std::size_t{1} << (t - 2);
             // Pairs (v, v + h) for v with bit h clear, as runs of h: no test per vector.
             auto pairs = [&](auto table0, auto table1) {
@@ -1380,8 +1406,8 @@ void avx_phase_terms(Amp* a, int n, const PhaseRun& pr, const Parallel& bp, int 
           Amp self[4], other[4];
           for (unsigned l = 0; l < 4; ++l) {
             const bool o = (l >> t) & 1U;
-            self[l] = mul(s, o ? pre[3] : pre[0]);
-            other[l] = mul(s, o ? pre[2] : pre[1]);
+            self[l] = mul(o ? s1 : s0, o ? pre[3] : pre[0]);
+            other[l] = mul(o ? s1 : s0, o ? pre[2] : pre[1]);
           }
           const CV cs = lanes(self), co = lanes(other);
           for (std::size_t v = 0; v < nv; ++v) {
@@ -1391,7 +1417,7 @@ void avx_phase_terms(Amp* a, int n, const PhaseRun& pr, const Parallel& bp, int 
             store(p + 4 * v, y);
           }
         };
-        if (real && s == one)
+        if (real && s0 == one && s1 == one)
           body(std::true_type{});
         else
           body(std::false_type{});
@@ -1451,7 +1477,7 @@ void avx_phase_terms(Amp* a, int n, const PhaseRun& pr, const Parallel& bp, int 
 
 void apply_phase_terms(Amp* a, int n, std::span<const PhaseTerm> terms, const Parallel& par, int pre_target,
                        const Amp* pre) {
-  const PhaseRun pr(n, terms);
+  const PhaseRun pr(n, terms, pre_target);
   // The loops run over blocks of 2^L amplitudes: a fixed threshold in indices is scaled to blocks.
   Parallel bp = par.for_work(Work::Diagonal, n);
   if (bp.threshold != 0 && bp.threshold != UINT64_MAX) {

@@ -83,10 +83,16 @@ struct PhaseTerm {
   Amp factor = 1.0;
 };
 // Every term of a run of diagonal gates in one pass over the state: each amplitude is multiplied
-// by the product of the factors of the terms it satisfies. The low 8 index bits are handled by
-// tables built per run of 256 amplitudes, so the cost per amplitude hardly depends on the number
-// of terms (a QFT's controlled phases, CZ layers, ...). With pre_target >= 0, the uncontrolled
-// 2x2 matrix `pre` (row-major) is first applied on that qubit in the same pass.
+// by the product of the factors of the terms it satisfies. The low kPhaseBlockBits index bits are
+// handled by tables built per block of 256 amplitudes, so the cost per amplitude hardly depends on
+// the number of terms (a QFT's controlled phases, CZ layers, ...). With pre_target >= 0, the
+// uncontrolled 2x2 matrix `pre` (row-major) is first applied on that qubit in the same pass.
+// A term on both low and high bits (a pattern) makes the block's table depend on those high bits;
+// kPhaseTables tables are cached per pass, so a run whose patterns span more than
+// log2(kPhaseTables) high bits rebuilds a table per block (several times the pass's own cost). A
+// term whose only low bit is pre_target is no pattern: it scales half of the matrix's rows.
+inline constexpr int kPhaseBlockBits = 8;
+inline constexpr int kPhaseTables = 4;
 void apply_phase_terms(Amp* a, int n, std::span<const PhaseTerm> terms, const Parallel& par, int pre_target = -1,
                        const Amp* pre = nullptr);
 // Most distinct qubits >= 2 one sequence pass handles (2^4 vectors of amplitudes in registers).

@@ -880,6 +880,20 @@ void add_terms(const Op& op, Op& run) {
   }
 }
 
+// The index mask of each phase term of a diagonal op (a Diagonal1's two share one).
+template <class F>
+void for_each_term_mask(const Op& op, F&& f) {
+  if (op.kind == Kind::DiagRun)
+    for (std::size_t t = 0; t < op.terms.size(); t += 4) f(op.terms[t]);
+  else if (op.kind == Kind::Phase)
+    f(op.cmask);
+  else
+    f(op.cmask | bit(op.t0));
+}
+
+// High bits a phase run's patterns may depend on: the kernel caches kPhaseTables tables per pass.
+constexpr int kMaxKeyBits = 2;
+
 // Diagonal ops gathered into one DiagRun: from each diagonal op, later diagonal ops join it when
 // they commute with every non-diagonal op between (no shared qubit), within kDiagWindow ops. The
 // run takes the place of the first; it is kept when its pass costs less than its ops one by one.
@@ -894,6 +908,22 @@ std::vector<Op> gather_diagonal_runs(const std::vector<Op>& ops, int n) {
       out.push_back(ops[i]);
       continue;
     }
+    // An uncontrolled one-qubit matrix right before the run is applied in the run's pass: its own
+    // pass is saved too.
+    const bool fold = !out.empty() && out.back().kind == Kind::Matrix1 && out.back().cmask == 0 && out.back().gmask == 0;
+    // The high bits the members' patterns depend on (kernels.hpp): beyond kMaxKeyBits of them
+    // the kernel would rebuild a table per block, so such a member is left for a later run.
+    const std::uint64_t lomask = bit(std::min(n, kernels::kPhaseBlockBits)) - 1;
+    const std::uint64_t tbit = fold && out.back().t0 < std::min(n, kernels::kPhaseBlockBits) ? bit(out.back().t0) : 0;
+    auto key_bits = [&](const Op& d) {
+      std::uint64_t k = 0;
+      for_each_term_mask(d, [&](std::uint64_t m) {
+        const std::uint64_t lo = m & lomask;
+        if (lo != 0 && lo != tbit) k |= m & ~lomask;
+      });
+      return k;
+    };
+    std::uint64_t keys = key_bits(ops[i]);
     std::vector<std::size_t> members{i};
     double cost = op_cost(ops[i]);
     std::uint64_t blocked = 0;
@@ -902,7 +932,8 @@ std::vector<Op> gather_diagonal_runs(const std::vector<Op>& ops, int n) {
       if (used[j]) continue;
       const std::uint64_t q = qubit_mask(ops[j]);
       if (is_diagonal(ops[j])) {
-        if ((q & blocked) == 0) members.push_back(j), cost += op_cost(ops[j]);
+        const std::uint64_t k = keys | key_bits(ops[j]);
+        if ((q & blocked) == 0 && std::popcount(k) <= kMaxKeyBits) members.push_back(j), cost += op_cost(ops[j]), keys = k;
       } else {
         blocked |= q;
         if ((blocked & all) == all) break;
@@ -918,9 +949,6 @@ std::vector<Op> gather_diagonal_runs(const std::vector<Op>& ops, int n) {
       else common &= m & ~(v ^ vals);
     }
     const double run_cost = kDiagRunCost * std::ldexp(1.0, -std::popcount(common & ~std::uint64_t{255}));
-    // An uncontrolled one-qubit matrix right before the run is applied in the run's pass: its own
-    // pass is saved too.
-    const bool fold = !out.empty() && out.back().kind == Kind::Matrix1 && out.back().cmask == 0 && out.back().gmask == 0;
     const double saved = fold ? dense_cost(1, structure_of(out.back().m, 2)) : 0.0;
     if (members.size() + (fold ? 1 : 0) < 2 || cost + saved <= run_cost) {
       out.push_back(ops[i]);

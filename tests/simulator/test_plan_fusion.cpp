@@ -239,8 +239,17 @@ TEST(PlanKernels, PhaseTermsMatchOneByOne) {
       std::vector<kernels::PhaseTerm> need_set = terms, need_clear = terms;
       for (auto& term : need_set) term.mask |= tbit, term.values |= tbit;
       for (auto& term : need_clear) term.mask |= tbit, term.values &= ~tbit;
+      // Terms on t and one other qubit each, t set or clear (cp(t, j) ladders, both orientations
+      // of a QFT): above the block they scale the halves of a block, below they fill its table.
+      std::vector<kernels::PhaseTerm> pairs;
+      for (int j = 0; j < n; ++j) {
+        if (j == t) continue;
+        const std::uint64_t jb = std::uint64_t{1} << j;
+        pairs.push_back({tbit | jb, tbit | jb, std::polar(1.0, ref::random_angle(rng))});
+        if (j % 3 == 0) pairs.push_back({tbit | jb, jb, std::polar(1.0, ref::random_angle(rng))});
+      }
       for (const Amp* m : {complex_m, real_m})
-        for (const auto* ts : {&terms, &need_set, &need_clear}) {
+        for (const auto* ts : {&terms, &need_set, &need_clear, &pairs}) {
           ref::Vec want_pre = v;
           for (Eigen::Index i = 0; i < want_pre.size(); ++i) {
             const auto j = static_cast<std::uint64_t>(i);
@@ -258,7 +267,7 @@ TEST(PlanKernels, PhaseTermsMatchOneByOne) {
             kernels::apply_phase_terms(s.data(), n, *ts, path.parallel, t, m);
             ASSERT_LE(max_diff(s, want_pre), kTol) << "n=" << n << " rep " << rep << " pre on " << t << " "
                                                    << (m == real_m ? "real" : "complex") << " terms "
-                                                   << (ts == &terms ? "random" : ts == &need_set ? "need set" : "need clear")
+                                                   << (ts == &terms ? "random" : ts == &need_set ? "need set" : ts == &pairs ? "pairs" : "need clear")
                                                    << " " << path.name;
           }
         }
