@@ -6,6 +6,7 @@ add_library(qlasim_circuit
   unitary.cpp
   io.cpp
   passes/decompose.cpp
+  passes/swaps.cpp
   qasm/ast_printer.cpp
   qasm/lexer.cpp
   qasm/library.cpp

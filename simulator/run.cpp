@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "circuit/error.hpp"
+#include "circuit/passes/swaps.hpp"
 #include "simulator/branching.hpp"
 #include "simulator/kernels.hpp"
 #include "simulator/measure.hpp"
@@ -237,10 +238,15 @@ void name_branching_method(ExecutionStats& stats, bool branch, std::uint64_t sho
 // ---------------------------------------------------------------------------------------------
 // run_circuit
 
-RunSplit split_run(const Circuit& c, bool defer) {
+RunSplit split_run(const Circuit& c, bool defer, bool elide_swaps) {
   RunSplit out;
-  const Circuit deferred = defer ? defer_measurements(c, &out.deferred) : Circuit();
-  const Circuit& work = defer ? deferred : c;
+  Circuit prepared = defer ? defer_measurements(c, &out.deferred) : Circuit();
+  if (elide_swaps) {
+    SwapElision e = elide_swaps_from_zero(defer ? prepared : c);
+    prepared = std::move(e.circuit);
+    out.swaps_elided = e.removed;
+  }
+  const Circuit& work = defer || elide_swaps ? prepared : c;
   const std::size_t tail_start = classical_tail_start(work);
   out.body = Circuit(work.num_qubits(), work.num_clbits());
   out.body.reserve(tail_start);
@@ -293,8 +299,9 @@ CircuitRun run_circuit(const Circuit& c, std::uint64_t shots, Rng& rng, const Ca
                        const ExecutionOptions& options) {
   CircuitRun r = describe_run(c, shots);
   r.execution.fusion = options.fusion;
-  const RunSplit split = split_run(c, options.defer_measurements);
+  const RunSplit split = split_run(c, options.defer_measurements, options.elide_swaps);
   r.execution.deferred = split.deferred;
+  r.execution.swaps_elided = split.swaps_elided;
 
   const int n = c.num_qubits();
   StateVector st(n, options.parallel);  // first: a register too big is refused before any planning

@@ -5,6 +5,10 @@
 //  1. Deferral: measures and resets that no later operation depends on (no later gate, measure
 //     or condition on that qubit, no later condition reading or measure writing that bit) move to
 //     the end, in their order. Interleaved `h q[i]; measure q[i]` is then sampled once.
+//  1b. Swap elision: a SWAP equals the ops before it with its two qubits exchanged, preceded by
+//     the SWAP; at the start it acts on |0...0> and changes nothing. So every uncontrolled,
+//     unconditioned SWAP is dropped and the earlier ops relabelled (circuit/passes/swaps.hpp); the
+//     final state and the outcomes are exactly the circuit's. A QFT's closing reversal is free.
 //  2. The trailing measures and resets are classical post-processing of one basis index drawn
 //     from the state (a reset clears the bit), so a circuit without mid-circuit operations is
 //     simulated once and sampled in one pass whatever the number of shots.
@@ -60,6 +64,8 @@ inline constexpr double kCertainOutcome = 1e-12;
 struct ExecutionOptions {
   bool fusion = true;              // unitary segments through Plan; false: gate by gate (Executor)
   bool defer_measurements = true;  // step 1
+  // Step 1b: SWAPs as relabellings of the qubits (the run starts from |0...0>, which absorbs them).
+  bool elide_swaps = true;
   bool branch = true;              // step 4; false: shot by shot from the first non-unitary op
   // Memory for live branch states (the first one included); 0 = default_branch_memory(). At least
   // two states are always allowed (a branch and the scratch copy of shot-by-shot runs).
@@ -77,6 +83,7 @@ struct ExecutionStats {
   bool fusion = true;
   std::size_t segments = 0;        // unitary segments (each planned once)
   std::size_t deferred = 0;        // measures and resets moved to the end
+  std::size_t swaps_elided = 0;    // SWAPs dropped by relabelling (step 1b)
   std::uint64_t branches = 0;      // state copies made to split shots between outcomes
   std::uint64_t certain = 0;       // measures and resets with a certain outcome (no split)
   std::uint64_t shot_by_shot = 0;  // shots run one at a time (budget exhausted, or branch = false)
@@ -170,9 +177,12 @@ struct RunSplit {
   std::vector<TailOp> tail;   // the trailing measures and resets (after deferral)
   bool body_dynamic = false;  // the body still measures, resets or is conditioned
   std::size_t deferred = 0;   // measures and resets moved to the end
+  std::size_t swaps_elided = 0;
 };
 // Steps 1 and 2 of the header: deferral (if `defer`), then the body / classical-tail split.
-RunSplit split_run(const Circuit& circuit, bool defer);
+// Then (if `elide_swaps`, run from |0...0> only) every uncontrolled, unconditioned SWAP of the body
+// is dropped and the ops before it relabelled (circuit/passes/swaps.hpp).
+RunSplit split_run(const Circuit& circuit, bool defer, bool elide_swaps = false);
 // A CircuitRun describing `circuit` for `shots` (num_qubits, clbits, dynamic, shots, measures,
 // has_final_measures); state, counts and execution stats left empty.
 CircuitRun describe_run(const Circuit& circuit, std::uint64_t shots);

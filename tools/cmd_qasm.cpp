@@ -176,6 +176,7 @@ void run_command(const RunOptions& o) {
     j["branches"] = x.branches;
     j["execution"] = {{"method", x.method},         {"fusion", x.fusion},
                       {"segments", x.segments},     {"deferred", x.deferred},
+                      {"swaps_elided", x.swaps_elided},
                       {"branches", x.branches},     {"certain_outcomes", x.certain},
                       {"shot_by_shot", x.shot_by_shot}, {"max_live_states", x.max_live_states}};
     if (list_all && state) {
@@ -282,9 +283,13 @@ void add_qasm_commands(CLI::App& app) {
   run->add_option("--param", opts->params, "Value of an OpenQASM 3 'input' declaration: NAME=VALUE (repeatable)");
   add_noise_options(run, opts->noise);
   run->add_flag_function(
-      "--no-fusion", [opts](std::int64_t) { opts->exec.fusion = false; },
+      "--no-fusion",
+      [opts](std::int64_t) {
+        opts->exec.fusion = false;
+        opts->exec.elide_swaps = false;
+      },
       "Run the unitary segments (of a run-time 3.0 program: the stretches between measurements) gate by gate "
-      "instead of through fused, cache-blocked plans (for comparison)");
+      "instead of through fused, cache-blocked plans, every SWAP applied as written (for comparison)");
   run->add_flag_function(
       "--shot-by-shot",
       [opts](std::int64_t) {

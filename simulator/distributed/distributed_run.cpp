@@ -86,7 +86,7 @@ DistributedRun run_circuit_distributed(const Comm& comm, const Circuit& c, std::
   const int n = c.num_qubits();
   DistributedRun out;
   // The single-process executor's steps (simulator/run.hpp): deferral, then the classical tail.
-  const RunSplit split = split_run(c, opt.defer_measurements);
+  const RunSplit split = split_run(c, opt.defer_measurements, opt.elide_swaps);
   CircuitRun& r = out.run;
   r = describe_run(c, shots);
   const int max_targets = max_local_targets(c);
@@ -94,6 +94,7 @@ DistributedRun run_circuit_distributed(const Comm& comm, const Circuit& c, std::
   const BodySteps body = cut_body(split.body);
   r.execution.fusion = opt.fusion;
   r.execution.deferred = split.deferred;
+  r.execution.swaps_elided = split.swaps_elided;
   r.execution.segments = body.segments.size();
   const bool root = comm.rank() == 0;
   const bool gather = request.kind == StateRequest::Kind::Whole && !r.dynamic;

@@ -218,6 +218,39 @@ TEST(RunCircuit, UnitaryCircuitsMatchTheExecutor) {
   }
 }
 
+// Swap elision (step 1b) in a whole run: a unitary circuit's state, and a dynamic circuit's counts,
+// with SWAPs relabelled away and applied as written.
+TEST(RunCircuit, ElidedSwapsGiveTheSameStateAndCounts) {
+  ref::RefRng rng(8);
+  const int n = 12;
+  Circuit c = ref::random_circuit(n, 60, rng);
+  for (int q = 0; q < n / 2; ++q) c.append(gates::swap(q, n - 1 - q));  // a QFT's closing reversal
+  ExecutionOptions kept;
+  kept.elide_swaps = false;
+  Rng r1(0), r2(0);
+  const CircuitRun a = run_circuit(c, 0, r1), b = run_circuit(c, 0, r2, {}, kept);
+  std::size_t swaps = 0;
+  for (const Gate& g : c.ops()) swaps += g.kind == GateKind::Swap && g.controls.empty();
+  EXPECT_EQ(a.execution.swaps_elided, swaps);
+  EXPECT_EQ(b.execution.swaps_elided, 0u);
+  ASSERT_TRUE(a.state && b.state);
+  double err = 0;
+  for (std::uint64_t i = 0; i < a.state->size(); ++i) err = std::max(err, std::abs((*a.state)[i] - (*b.state)[i]));
+  EXPECT_LT(err, kTol);
+  // Teleportation with its qubits exchanged twice on the way: measures and conditioned gates are
+  // relabelled, the counts keep their distribution.
+  Circuit t(3, 3);
+  t.append(gates::ry(1.2, 0)).append(gates::swap(0, 2)).append(gates::h(1)).append(gates::cx(1, 0));
+  t.append(gates::cx(2, 1)).append(gates::h(2)).append(gates::swap(1, 2));
+  t.append(gates::measure(1, 0)).append(gates::measure(2, 1));
+  t.append(conditioned(gates::x(0), 1, 1, 1)).append(conditioned(gates::z(0), 0, 1, 1));
+  t.append(gates::ry(-1.0, 0)).append(gates::measure(0, 2));
+  ExecutionStats stats;
+  const auto elided = counts_of(t, 5000, 31, {}, &stats);
+  EXPECT_EQ(stats.swaps_elided, 2u);
+  expect_same_distribution(elided, executor_counts(t, 5000, 32), "teleportation with swaps");
+}
+
 TEST(Deferral, MovesOnlyWhatNothingLaterDependsOn) {
   Circuit c(3, 3);
   c.append(gates::h(0)).append(gates::measure(0, 0));  // deferrable: nothing later on q0 or c0
