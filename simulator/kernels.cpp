@@ -1129,6 +1129,13 @@ struct PhaseRun {
       if ((base & t.hmask) == t.hvals) (t.lvals ? h1 : h0) = mul(t.lvals ? h1 : h0, t.factor);
   }
 
+  // The block-index bits (index bits >= L, shifted down by L) the patterns depend on.
+  std::uint64_t key_block_bits() const noexcept {
+    std::uint64_t k = 0;
+    for (const HighTerm& t : patterns) k |= t.hmask;
+    return k >> L;
+  }
+
   // Whether table() is 1 everywhere (nothing to multiply by but the scalars and halves).
   bool trivial_table() const noexcept { return !any_low && patterns.empty(); }
 
@@ -1330,17 +1337,35 @@ inline void real_pair_rows(Amp* __restrict q0, Amp* __restrict q1, std::size_t n
   }
 }
 
+// The i-th of `count` blocks (count a power of two) in an order whose bits `slow` vary slowest:
+// consecutive blocks then share their pattern table, which a run over the blocks in index order
+// would switch every block or few (its 4 tables of 8 KiB each filled L1 with the block's own data).
+// Only on arrays that sit in L2 (a tile: n <= kReorderQubits); a whole state is read in order.
+constexpr int kReorderQubits = 16;
+struct SlowBits {
+  std::uint64_t rest = 0, slow = 0;
+  int nrest = 0;
+  SlowBits(std::uint64_t bits, std::uint64_t count) noexcept
+      : rest((count - 1) & ~bits), slow((count - 1) & bits), nrest(std::popcount(rest)) {}
+  std::uint64_t operator()(std::uint64_t i) const noexcept {
+    if (slow == 0) return i;
+    return _pdep_u64(i, rest) | _pdep_u64(i >> nrest, slow);
+  }
+};
+
 void avx_phase_terms(Amp* a, int n, const PhaseRun& pr, const Parallel& bp, int pre_target, const Amp* pre) {
   const int L = pr.L;
   const std::size_t nv = pr.lo_n / 4;  // vectors per block
   const std::uint64_t blocks = std::uint64_t{1} << (n - L);
   const PhaseRun* run = &pr;
   const Amp one(1.0, 0.0);
+  const std::uint64_t keys = n <= kReorderQubits ? pr.key_block_bits() : 0;
   if (pre_target < 0) {
+    const SlowBits order(keys, blocks);
     for_each_chunk(blocks, bp, [=](std::uint64_t begin, std::uint64_t end) {
       PhaseTables tabs(*run);
-      for (std::uint64_t b = begin; b < end; ++b) {
-        const std::uint64_t base = b << L;
+      for (std::uint64_t i = begin; i < end; ++i) {
+        const std::uint64_t base = order(i) << L;
         Amp s;
         std::uint64_t key;
         if (!run->classify(base, s, key)) continue;
@@ -1361,10 +1386,11 @@ void avx_phase_terms(Amp* a, int n, const PhaseRun& pr, const Parallel& bp, int 
   if (pre_target < L) {
     const int t = pre_target;
     const bool zero_half = run->needs_one(t);  // the table is 1 wherever bit t is 0 (a QFT's run)
+    const SlowBits order(keys, blocks);
     for_each_chunk(blocks, bp, [=](std::uint64_t begin, std::uint64_t end) {
       PhaseTables tabs(*run);
-      for (std::uint64_t b = begin; b < end; ++b) {
-        const std::uint64_t base = b << L;
+      for (std::uint64_t i = begin; i < end; ++i) {
+        const std::uint64_t base = order(i) << L;
         Amp s;
         std::uint64_t key;
         const bool any = run->classify(base, s, key);
@@ -1429,9 +1455,13 @@ void avx_phase_terms(Amp* a, int n, const PhaseRun& pr, const Parallel& bp, int 
   const std::uint64_t tb = std::uint64_t{1} << (pre_target - L);
   const RealRows rows = {_mm512_set1_pd(pre[0].real()), _mm512_set1_pd(pre[1].real()), _mm512_set1_pd(pre[2].real()),
                          _mm512_set1_pd(pre[3].real())};
+  // The key bits in pair-index space (the pair's own bit tb taken out).
+  const std::uint64_t pair_keys = (keys & (tb - 1)) | ((keys >> 1) & ~(tb - 1));
+  const SlowBits order(pair_keys, blocks / 2);
   for_each_chunk(blocks / 2, bp, [=](std::uint64_t begin, std::uint64_t end) {
     PhaseTables tabs0(*run), tabs1(*run);
-    for (std::uint64_t pb = begin; pb < end; ++pb) {
+    for (std::uint64_t i = begin; i < end; ++i) {
+      const std::uint64_t pb = order(i);
       const std::uint64_t b0 = ((pb & ~(tb - 1)) << 1) | (pb & (tb - 1));
       const std::uint64_t base0 = b0 << L, base1 = (b0 | tb) << L;
       Amp s0, s1;
