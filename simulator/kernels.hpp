@@ -88,9 +88,11 @@ struct PhaseTerm {
 // the number of terms (a QFT's controlled phases, CZ layers, ...). With pre_target >= 0, the
 // uncontrolled 2x2 matrix `pre` (row-major) is first applied on that qubit in the same pass.
 // A term on both low and high bits (a pattern) makes the block's table depend on those high bits;
-// kPhaseTables tables are cached per pass, so a run whose patterns span more than
-// log2(kPhaseTables) high bits rebuilds a table per block (several times the pass's own cost). A
-// term whose only low bit is pre_target is no pattern: it scales half of the matrix's rows.
+// kPhaseTables tables are cached per pass (on arrays of up to 16 qubits the blocks are visited
+// with those bits varying slowest), so a run whose tables take more forms than that rebuilds them
+// block after block (several times the pass's own cost; plans keep runs below it). A term whose
+// only low bit is pre_target (< kPhaseBlockBits) is no pattern: it scales the row of the 2x2 that
+// writes bit pre_target = 0 or 1, per block.
 inline constexpr int kPhaseBlockBits = 8;
 inline constexpr int kPhaseTables = 4;
 void apply_phase_terms(Amp* a, int n, std::span<const PhaseTerm> terms, const Parallel& par, int pre_target = -1,

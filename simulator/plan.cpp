@@ -893,6 +893,7 @@ void for_each_term_mask(const Op& op, F&& f) {
 
 // High bits a phase run's patterns may depend on: the kernel caches kPhaseTables tables per pass.
 constexpr int kMaxKeyBits = 2;
+static_assert((1 << kMaxKeyBits) == kernels::kPhaseTables, "a run's table forms fit the kernel's cache");
 
 // Diagonal ops gathered into one DiagRun: from each diagonal op, later diagonal ops join it when
 // they commute with every non-diagonal op between (no shared qubit), within kDiagWindow ops. The
@@ -911,19 +912,22 @@ std::vector<Op> gather_diagonal_runs(const std::vector<Op>& ops, int n) {
     // An uncontrolled one-qubit matrix right before the run is applied in the run's pass: its own
     // pass is saved too.
     const bool fold = !out.empty() && out.back().kind == Kind::Matrix1 && out.back().cmask == 0 && out.back().gmask == 0;
-    // The high bits the members' patterns depend on (kernels.hpp): beyond kMaxKeyBits of them
-    // the kernel would rebuild a table per block, so such a member is left for a later run.
+    // The members' patterns (kernels.hpp: terms on low and high bits, other than those whose only
+    // low bit is the folded target) and the high bits they depend on: a run whose tables take
+    // more than 2^kMaxKeyBits forms (at most 2^patterns, at most 2^bits) would rebuild one per
+    // block, so a member that would make it so is left for a later run.
     const std::uint64_t lomask = bit(std::min(n, kernels::kPhaseBlockBits)) - 1;
     const std::uint64_t tbit = fold && out.back().t0 < std::min(n, kernels::kPhaseBlockBits) ? bit(out.back().t0) : 0;
-    auto key_bits = [&](const Op& d) {
-      std::uint64_t k = 0;
+    auto patterns_of = [&](const Op& d, std::uint64_t& bits) {
+      int count = 0;
       for_each_term_mask(d, [&](std::uint64_t m) {
-        const std::uint64_t lo = m & lomask;
-        if (lo != 0 && lo != tbit) k |= m & ~lomask;
+        const std::uint64_t lo = m & lomask, hi = m & ~lomask;
+        if (lo != 0 && lo != tbit && hi != 0) bits |= hi, ++count;
       });
-      return k;
+      return count;
     };
-    std::uint64_t keys = key_bits(ops[i]);
+    std::uint64_t keys = 0;
+    int patterns = patterns_of(ops[i], keys);
     std::vector<std::size_t> members{i};
     double cost = op_cost(ops[i]);
     std::uint64_t blocked = 0;
@@ -932,8 +936,14 @@ std::vector<Op> gather_diagonal_runs(const std::vector<Op>& ops, int n) {
       if (used[j]) continue;
       const std::uint64_t q = qubit_mask(ops[j]);
       if (is_diagonal(ops[j])) {
-        const std::uint64_t k = keys | key_bits(ops[j]);
-        if ((q & blocked) == 0 && std::popcount(k) <= kMaxKeyBits) members.push_back(j), cost += op_cost(ops[j]), keys = k;
+        std::uint64_t k = keys;
+        const int p = patterns + patterns_of(ops[j], k);
+        if ((q & blocked) == 0 && std::min(p, std::popcount(k)) <= kMaxKeyBits) {
+          members.push_back(j);
+          cost += op_cost(ops[j]);
+          keys = k;
+          patterns = p;
+        }
       } else {
         blocked |= q;
         if ((blocked & all) == all) break;

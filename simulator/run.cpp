@@ -240,12 +240,10 @@ void name_branching_method(ExecutionStats& stats, bool branch, std::uint64_t sho
 
 RunSplit split_run(const Circuit& c, bool defer, bool elide_swaps) {
   RunSplit out;
-  Circuit prepared = defer ? defer_measurements(c, &out.deferred) : Circuit();
-  if (elide_swaps) {
-    SwapElision e = elide_swaps_from_zero(defer ? prepared : c);
-    prepared = std::move(e.circuit);
-    out.swaps_elided = e.removed;
-  }
+  // Elision first: a measure before a SWAP of its qubit with one that is used later becomes
+  // deferrable once the SWAP is gone.
+  Circuit prepared = elide_swaps ? elide_swaps_from_zero(c, &out.swaps_elided) : Circuit();
+  if (defer) prepared = defer_measurements(elide_swaps ? prepared : c, &out.deferred);
   const Circuit& work = defer || elide_swaps ? prepared : c;
   const std::size_t tail_start = classical_tail_start(work);
   out.body = Circuit(work.num_qubits(), work.num_clbits());

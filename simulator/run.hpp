@@ -5,10 +5,12 @@
 //  1. Deferral: measures and resets that no later operation depends on (no later gate, measure
 //     or condition on that qubit, no later condition reading or measure writing that bit) move to
 //     the end, in their order. Interleaved `h q[i]; measure q[i]` is then sampled once.
-//  1b. Swap elision: a SWAP equals the ops before it with its two qubits exchanged, preceded by
-//     the SWAP; at the start it acts on |0...0> and changes nothing. So every uncontrolled,
-//     unconditioned SWAP is dropped and the earlier ops relabelled (circuit/passes/swaps.hpp); the
-//     final state and the outcomes are exactly the circuit's. A QFT's closing reversal is free.
+//  1b. Swap elision (before the deferral, which it can help): ops followed by a SWAP equal the
+//     SWAP followed by the same ops with its two qubits exchanged; at the start the SWAP acts on
+//     |0...0> and changes nothing. So every uncontrolled, unconditioned SWAP is dropped and the
+//     earlier ops relabelled (circuit/passes/swaps.hpp); the final state and the outcomes are
+//     exactly the circuit's. A QFT's closing reversal is free. Not in run-time OpenQASM 3
+//     programs (program_runner.hpp) or noisy runs (simulator/noise), which run ops as written.
 //  2. The trailing measures and resets are classical post-processing of one basis index drawn
 //     from the state (a reset clears the bit), so a circuit without mid-circuit operations is
 //     simulated once and sampled in one pass whatever the number of shots.
@@ -179,10 +181,10 @@ struct RunSplit {
   std::size_t deferred = 0;   // measures and resets moved to the end
   std::size_t swaps_elided = 0;
 };
-// Steps 1 and 2 of the header: deferral (if `defer`), then the body / classical-tail split.
-// Then (if `elide_swaps`, run from |0...0> only) every uncontrolled, unconditioned SWAP of the body
-// is dropped and the ops before it relabelled (circuit/passes/swaps.hpp).
-RunSplit split_run(const Circuit& circuit, bool defer, bool elide_swaps = false);
+// Steps 1b, 1 and 2 of the header: swap elision (if `elide_swaps`; for a run from |0...0> only:
+// every uncontrolled, unconditioned SWAP dropped, the ops before it relabelled), deferral (if
+// `defer`), then the body / classical-tail split.
+RunSplit split_run(const Circuit& circuit, bool defer, bool elide_swaps);
 // A CircuitRun describing `circuit` for `shots` (num_qubits, clbits, dynamic, shots, measures,
 // has_final_measures); state, counts and execution stats left empty.
 CircuitRun describe_run(const Circuit& circuit, std::uint64_t shots);

@@ -1,20 +1,21 @@
 #include "circuit/passes/swaps.hpp"
 
+#include <algorithm>
 #include <numeric>
 #include <utility>
 #include <vector>
 
 namespace qlasim {
 
-SwapElision elide_swaps_from_zero(const Circuit& circuit) {
+Circuit elide_swaps_from_zero(const Circuit& circuit, std::size_t* removed) {
   const auto& ops = circuit.ops();
   // Walked from the end: label[q] is where the content of written qubit q lies once the later
   // swaps have moved to the front (the identity at the end, where the state must be as written).
   std::vector<Qubit> label(static_cast<std::size_t>(circuit.num_qubits()));
   std::iota(label.begin(), label.end(), Qubit{0});
-  std::vector<char> dropped(ops.size(), 0);
-  std::vector<Gate> relabelled(ops.size());
-  SwapElision out{Circuit(circuit.num_qubits(), circuit.num_clbits()), 0};
+  std::vector<Gate> kept;  // relabelled, last first
+  kept.reserve(ops.size());
+  std::size_t dropped = 0;
   for (std::size_t k = ops.size(); k-- > 0;) {
     Gate g = ops[k];
     for (Qubit& t : g.targets) t = label[static_cast<std::size_t>(t)];
@@ -24,16 +25,16 @@ SwapElision elide_swaps_from_zero(const Circuit& circuit) {
       for (Qubit& l : label)
         if (l == g.targets[0]) l = g.targets[1];
         else if (l == g.targets[1]) l = g.targets[0];
-      dropped[k] = 1;
-      ++out.removed;
+      ++dropped;
       continue;
     }
-    relabelled[k] = std::move(g);
+    kept.push_back(std::move(g));
   }
-  out.circuit.reserve(ops.size() - out.removed);
-  for (std::size_t k = 0; k < ops.size(); ++k)
-    if (!dropped[k]) out.circuit.append(std::move(relabelled[k]));
-  out.circuit.add_global_phase(circuit.global_phase());
+  Circuit out(circuit.num_qubits(), circuit.num_clbits());
+  out.reserve(kept.size());
+  for (auto it = kept.rbegin(); it != kept.rend(); ++it) out.append(std::move(*it));
+  out.add_global_phase(circuit.global_phase());
+  if (removed) *removed = dropped;
   return out;
 }
 

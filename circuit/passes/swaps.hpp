@@ -14,13 +14,10 @@
 
 namespace qlasim {
 
-struct SwapElision {
-  Circuit circuit;          // the same qubits, clbits and global phase, without the dropped swaps
-  std::size_t removed = 0;  // SWAPs dropped
-};
-
-// Valid only for a circuit applied to a permutation-invariant state such as |0...0> (the result is
-// the input's applied to that state; its unitary is not the input's).
-SwapElision elide_swaps_from_zero(const Circuit& circuit);
+// The circuit without its uncontrolled, unconditioned SWAPs (the same qubits, clbits and global
+// phase; `removed`, if given, receives how many were dropped). Valid only for a circuit applied to
+// a permutation-invariant state such as |0...0>: the result applied to that state equals the
+// input's; its unitary is not the input's.
+Circuit elide_swaps_from_zero(const Circuit& circuit, std::size_t* removed = nullptr);
 
 }  // namespace qlasim

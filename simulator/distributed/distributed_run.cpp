@@ -85,7 +85,8 @@ DistributedRun run_circuit_distributed(const Comm& comm, const Circuit& c, std::
                                        const ExecutionOptions& opt, const StateRequest& request) {
   const int n = c.num_qubits();
   DistributedRun out;
-  // The single-process executor's steps (simulator/run.hpp): deferral, then the classical tail.
+  // The single-process executor's steps (simulator/run.hpp): swap elision, deferral, then the
+  // classical tail.
   const RunSplit split = split_run(c, opt.defer_measurements, opt.elide_swaps);
   CircuitRun& r = out.run;
   r = describe_run(c, shots);

@@ -530,14 +530,17 @@ TEST(DistributedRunCircuit, DynamicRunEqualsExecutor) {
 TEST(DistributedRunCircuit, StaticAndDynamicCountsEqual) {
   ref::RefRng rng(17);
   for (int n : {8, 12}) {
-    const Circuit stat = ref::random_circuit(n, 60, rng, 2);
+    Circuit stat = ref::random_circuit(n, 60, rng, 2);
+    stat.append(gates::swap(0, n - 1)).append(gates::h(0));  // at least one SWAP to elide
     Circuit measured(n, n);
     measured.compose(stat);
     for (int q = 0; q < n; ++q) measured.append(gates::measure(q, q));
-    for (const Circuit* c : {&stat, static_cast<const Circuit*>(&measured)}) {
+    for (const Circuit* c : {static_cast<const Circuit*>(&stat), static_cast<const Circuit*>(&measured)}) {
       Rng a(7), b(7);
       const DistributedRun d = run_circuit_distributed(comm(), *c, 2000, a);
       const CircuitRun s = run_circuit(*c, 2000, b);
+      EXPECT_EQ(d.run.execution.swaps_elided, s.execution.swaps_elided);
+      EXPECT_GT(s.execution.swaps_elided, 0u);
       if (comm().rank() == 0) {
         EXPECT_EQ(d.run.counts, s.counts);
         ASSERT_TRUE(d.run.state.has_value());
@@ -551,6 +554,7 @@ TEST(DistributedRunCircuit, StaticAndDynamicCountsEqual) {
     const DistributedRun d = run_circuit_distributed(comm(), dyn, 300, a);
     const CircuitRun s = run_circuit(dyn, 300, b);
     EXPECT_TRUE(d.run.dynamic);
+    EXPECT_EQ(d.run.execution.swaps_elided, s.execution.swaps_elided);
     if (comm().rank() == 0) {
       EXPECT_EQ(d.run.counts, s.counts);
       EXPECT_GT(d.run.counts.size(), 1u);
@@ -847,7 +851,7 @@ TEST(DistributedLookahead, InitialLayoutSeesPastAMeasure) {
 // gates and a conditioned gate that holds none, then the return to logical order that sampling
 // makes. For circuits whose measures certainly read 0 (one path, no branch, no collapse).
 std::uint64_t exchanges_segment_by_segment(const Circuit& c) {
-  const BodySteps body = cut_body(split_run(c, true).body);
+  const BodySteps body = cut_body(split_run(c, true, true).body);
   DistributedState st(comm(), c.num_qubits(), {}, max_local_targets(c));
   const std::vector<std::uint8_t> zeros(static_cast<std::size_t>(c.num_clbits()), 0);
   for (const BodySteps::Step& step : body.steps) {

@@ -41,12 +41,13 @@ TEST(SwapElision, SameStateFromZeroOnRandomCircuits) {
       }
     }
     c.add_global_phase(0.4);
-    const SwapElision e = elide_swaps_from_zero(c);
-    EXPECT_EQ(e.removed, plain_swaps(c)) << trial;
-    EXPECT_EQ(plain_swaps(e.circuit), 0u) << trial;
-    EXPECT_EQ(e.circuit.size(), c.size() - e.removed) << trial;
-    EXPECT_EQ(e.circuit.global_phase(), c.global_phase());
-    EXPECT_LT(ref::max_abs_diff(from_zero(e.circuit), from_zero(c)), 1e-12) << trial;
+    std::size_t removed = 0;
+    const Circuit e = elide_swaps_from_zero(c, &removed);
+    EXPECT_EQ(removed, plain_swaps(c)) << trial;
+    EXPECT_EQ(plain_swaps(e), 0u) << trial;
+    EXPECT_EQ(e.size(), c.size() - removed) << trial;
+    EXPECT_EQ(e.global_phase(), c.global_phase());
+    EXPECT_LT(ref::max_abs_diff(from_zero(e), from_zero(c)), 1e-12) << trial;
   }
 }
 
@@ -59,8 +60,9 @@ TEST(SwapElision, RelabelsMeasuresAndKeepsConditionedSwaps) {
   cond.condition = Condition{1, 1, 1};
   c.append(cond).append(gates::cswap(2, 0, 1)).append(gates::reset(1));
   c.append(gates::swap(0, 1)).append(gates::swap(1, 2));
-  const SwapElision e = elide_swaps_from_zero(c);
-  EXPECT_EQ(e.removed, 2u);
+  std::size_t removed = 0;
+  const Circuit e = elide_swaps_from_zero(c, &removed);
+  EXPECT_EQ(removed, 2u);
   // Walked from the end: swap(1, 2) exchanges labels 1 and 2; swap(0, 1) then reads swap(0, 2)
   // and exchanges labels 0 and 2. The ops before them see written qubit 0 as 2, 1 as 0, 2 as 1.
   Circuit want(3, 2);
@@ -68,5 +70,5 @@ TEST(SwapElision, RelabelsMeasuresAndKeepsConditionedSwaps) {
   Gate wcond = gates::swap(2, 1);
   wcond.condition = Condition{1, 1, 1};
   want.append(wcond).append(gates::cswap(1, 2, 0)).append(gates::reset(0));
-  EXPECT_EQ(e.circuit, want);
+  EXPECT_EQ(e, want);
 }

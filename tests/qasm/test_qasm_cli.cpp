@@ -46,6 +46,23 @@ TEST(QasmCli, RunJsonHasProbabilitiesByBasisIndex) {
   EXPECT_FALSE(j.contains("amplitudes"));
 }
 
+// SWAPs are relabellings (execution.swaps_elided), applied as written under --no-fusion: the same
+// probabilities either way.
+TEST(QasmCli, RunElidesSwapsUnlessNoFusion) {
+  const std::string f = write("swaps.qasm",
+                              "OPENQASM 3.0;\ninclude \"stdgates.inc\";\nqubit[3] q;\nx q[0];\nry(0.7) q[1];\n"
+                              "swap q[0], q[2];\ncx q[2], q[1];\nswap q[1], q[2];\n");
+  const auto a = nlohmann::json::parse(run_qlasim("run '" + f + "' --json").out);
+  const auto b = nlohmann::json::parse(run_qlasim("run '" + f + "' --json --no-fusion").out);
+  EXPECT_EQ(a.at("execution").at("swaps_elided"), 2);
+  EXPECT_EQ(b.at("execution").at("swaps_elided"), 0);
+  ASSERT_EQ(a.at("probabilities").size(), 8u);
+  for (std::size_t i = 0; i < 8; ++i)
+    EXPECT_NEAR(a.at("probabilities")[i].get<double>(), b.at("probabilities")[i].get<double>(), 1e-12) << i;
+  // x on 0, swapped to 2; cx 2 -> 1 flips 1; swap 1, 2: qubit 1 is |1>, qubit 2 is ry(0.7)|0> flipped.
+  EXPECT_NEAR(a.at("probabilities")[0b010].get<double>() + a.at("probabilities")[0b110].get<double>(), 1.0, 1e-12);
+}
+
 TEST(QasmCli, RunJsonBitOrderPutsQubitZeroLeastSignificant) {
   // x on q[0] only: basis index 1, bitstring "001" (q[2] q[1] q[0]).
   const std::string f = write("x0.qasm", "OPENQASM 2.0;\ninclude \"qelib1.inc\";\nqreg q[3];\nx q[0];\n");

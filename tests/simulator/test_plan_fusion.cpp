@@ -129,6 +129,29 @@ Circuit biased_circuit(int n, int count, ref::RefRng& rng) {
 
 
 
+// apply_phase_terms with the one-qubit matrix m on t first, on every path, against the matrix
+// applied pair by pair and then every term's factor amplitude by amplitude.
+void expect_phase_terms_with_pre(const ref::Vec& v, int n, const std::vector<kernels::PhaseTerm>& terms, int t,
+                                 const Amp* m, const std::string& what) {
+  const std::uint64_t tbit = std::uint64_t{1} << t;
+  ref::Vec want = v;
+  for (Eigen::Index i = 0; i < want.size(); ++i) {
+    const auto j = static_cast<std::uint64_t>(i);
+    if ((j >> t) & 1U) continue;
+    const Eigen::Index k = static_cast<Eigen::Index>(j | tbit);
+    want(i) = m[0] * v(i) + m[1] * v(k);
+    want(k) = m[2] * v(i) + m[3] * v(k);
+  }
+  for (Eigen::Index i = 0; i < want.size(); ++i)
+    for (const auto& term : terms)
+      if ((static_cast<std::uint64_t>(i) & term.mask) == term.values) want(i) *= term.factor;
+  for (const auto& path : all_paths()) {
+    StateVector s = from_vec(v, n);
+    kernels::apply_phase_terms(s.data(), n, terms, path.parallel, t, m);
+    ASSERT_LE(max_diff(s, want), kTol) << what << ", pre on " << t << ", " << path.name;
+  }
+}
+
 }  // namespace
 
 TEST(PlanKernels, RegisterDenseMatchesReferenceOnAnyTargetsAndControls) {
@@ -249,30 +272,45 @@ TEST(PlanKernels, PhaseTermsMatchOneByOne) {
         if (j % 3 == 0) pairs.push_back({tbit | jb, jb, std::polar(1.0, ref::random_angle(rng))});
       }
       for (const Amp* m : {complex_m, real_m})
-        for (const auto* ts : {&terms, &need_set, &need_clear, &pairs}) {
-          ref::Vec want_pre = v;
-          for (Eigen::Index i = 0; i < want_pre.size(); ++i) {
-            const auto j = static_cast<std::uint64_t>(i);
-            if ((j >> t) & 1U) continue;
-            const Eigen::Index k = static_cast<Eigen::Index>(j | tbit);
-            const Amp x0 = v(i), x1 = v(k);
-            want_pre(i) = m[0] * x0 + m[1] * x1;
-            want_pre(k) = m[2] * x0 + m[3] * x1;
-          }
-          for (Eigen::Index i = 0; i < want_pre.size(); ++i)
-            for (const auto& term : *ts)
-              if ((static_cast<std::uint64_t>(i) & term.mask) == term.values) want_pre(i) *= term.factor;
-          for (const auto& path : all_paths()) {
-            StateVector s = from_vec(v, n);
-            kernels::apply_phase_terms(s.data(), n, *ts, path.parallel, t, m);
-            ASSERT_LE(max_diff(s, want_pre), kTol) << "n=" << n << " rep " << rep << " pre on " << t << " "
-                                                   << (m == real_m ? "real" : "complex") << " terms "
-                                                   << (ts == &terms ? "random" : ts == &need_set ? "need set" : ts == &pairs ? "pairs" : "need clear")
-                                                   << " " << path.name;
-          }
-        }
+        for (const auto* ts : {&terms, &need_set, &need_clear, &pairs})
+          expect_phase_terms_with_pre(v, n, *ts, t, m,
+                                      "n=" + std::to_string(n) + " rep " + std::to_string(rep) + " " +
+                                          (m == real_m ? "real" : "complex") + " terms " +
+                                          (ts == &terms ? "random" : ts == &need_set ? "need set" : ts == &pairs ? "pairs" : "need clear"));
     }
   }
+}
+
+// Every path of the kernel's one-qubit target with fixed terms: targets on a lane (0, 1), inside
+// the 256-amplitude blocks (3, 7) and above them (8, 10, 11); halves (terms on t and one qubit above
+// the blocks), a table (terms on t and a qubit below 8), and patterns on other high bits, some
+// several (the blocks are then visited with those bits varying slowest), at 11 and 12 qubits.
+TEST(PlanKernels, PhaseRunTargetsHalvesAndPatternsMatchOneByOne) {
+  ref::RefRng rng(1105);
+  const ref::Mat u = ref::random_unitary(1, rng);
+  const double r = 1.0 / std::sqrt(2.0);
+  const Amp complex_m[4] = {u(0, 0), u(0, 1), u(1, 0), u(1, 1)}, hadamard[4] = {r, r, r, -r};
+  auto b = [](int q) { return std::uint64_t{1} << q; };
+  for (int n : {11, 12})
+    for (int t : {0, 1, 3, 7, 8, 10, 11}) {
+      if (t >= n) continue;
+      std::vector<kernels::PhaseTerm> terms;
+      auto add = [&](std::uint64_t mask, std::uint64_t values) {
+        terms.push_back({mask, values, std::polar(1.0, ref::random_angle(rng))});
+      };
+      for (int j = 0; j < n; ++j)
+        if (j != t) add(b(t) | b(j), b(t) | b(j));  // halves above 8, a table below
+      add(b(t) | b(9), b(9));                        // the half with t clear
+      const int lo = t == 2 ? 4 : 2, hi = t == 9 ? 10 : 9;
+      add(b(lo) | b(hi), b(lo) | b(hi));                     // patterns on bits other than t
+      add(b(lo + 1) | b(hi) | b(n - 1), b(lo + 1) | b(n - 1));
+      if (t != 5) add(b(5) | b(n - 2), b(5) | b(n - 2));
+      const ref::Vec v = ref::random_state(n, rng);
+      for (const Amp* m : {complex_m, hadamard})
+        expect_phase_terms_with_pre(v, n, terms, t, m,
+                                    "n=" + std::to_string(n) + " t=" + std::to_string(t) +
+                                        (m == hadamard ? " hadamard" : " complex"));
+    }
 }
 
 TEST(PlanFusion, RandomCircuitsOfEveryKindMatchGateByGate) {
@@ -339,6 +377,29 @@ TEST(PlanFusion, QftDiagonalsRunInFewPasses) {
   expect_plan_matches(c, n, options(true, 8, 0), rng, "qft");
   expect_plan_matches(c, n, options(true, 8, 0, false), rng, "qft no runs");
   expect_plan_matches(c, n, options(false, 15, 0), rng, "qft untiled");
+}
+
+TEST(PlanFusion, PhaseRunsKeepTheirTablesFew) {
+  // cz from qubits 0 and 1 (inside the kernel's 256-amplitude blocks) to four qubits above them:
+  // one run would need 2^4 tables per pass, so it splits in two runs of two high qubits each. A
+  // controlled phase on one low and three high qubits takes two tables only: it and the low cz
+  // share one run.
+  ref::RefRng rng(1111);
+  const int n = 12;
+  Circuit spread(n);
+  for (int lo : {0, 1})
+    for (int q = 8; q < 12; ++q) spread.append(gates::cz(lo, q));
+  const std::string d = Plan(spread, n, options(false, 15, 0)).describe();
+  EXPECT_EQ(count_of(d, "diagrun"), 2) << d;
+  EXPECT_EQ(count_of(d, "x4"), 2) << d;
+  expect_plan_matches(spread, n, options(false, 15, 0), rng, "spread");
+  Circuit few(n);
+  few.append(gates::mcp(0.4, {8, 9, 10}, 0));
+  for (int q = 1; q < 7; ++q) few.append(gates::cz(q, q + 1));
+  const std::string f = Plan(few, n, options(false, 15, 0)).describe();
+  EXPECT_EQ(count_of(f, "diagrun"), 1) << f;
+  EXPECT_EQ(count_of(f, "\n"), 1) << f;  // one op in all
+  expect_plan_matches(few, n, options(false, 15, 0), rng, "few");
 }
 
 TEST(PlanFusion, SwapLayersWiderThanATileRunAsOnePermutation) {

@@ -249,6 +249,20 @@ TEST(RunCircuit, ElidedSwapsGiveTheSameStateAndCounts) {
   const auto elided = counts_of(t, 5000, 31, {}, &stats);
   EXPECT_EQ(stats.swaps_elided, 2u);
   expect_same_distribution(elided, executor_counts(t, 5000, 32), "teleportation with swaps");
+  // Elision comes before deferral: a measure whose qubit is swapped with one used later is
+  // deferred once the swap is a relabelling (sampled once, no branch), not as written.
+  Circuit m(2, 1);
+  m.append(gates::ry(0.9, 0)).append(gates::measure(0, 0)).append(gates::swap(0, 1)).append(gates::h(0));
+  ExecutionStats with, without;
+  const auto cm = counts_of(m, 4000, 5, {}, &with);
+  EXPECT_EQ(with.deferred, 1u);
+  EXPECT_EQ(with.method, "single pass");
+  ExecutionOptions as_written;
+  as_written.elide_swaps = false;
+  const auto cw = counts_of(m, 4000, 6, as_written, &without);
+  EXPECT_EQ(without.deferred, 0u);
+  EXPECT_EQ(without.method, "branching");
+  expect_same_distribution(cm, cw, "measure before a swap");
 }
 
 TEST(Deferral, MovesOnlyWhatNothingLaterDependsOn) {

@@ -195,7 +195,7 @@ void BM_Dynamic(benchmark::State& state) {
         Rng rng(1);
         exchanges = run_circuit_distributed(*g_comm, c, 1, rng).stats.exchanges;
       } else {  // its measure is certain and its conditions fail: the segments are the whole run
-        const BodySteps body = cut_body(split_run(c, true).body);
+        const BodySteps body = cut_body(split_run(c, true, true).body);
         DistributedState st(*g_comm, c.num_qubits());
         for (const BodySteps::Step& step : body.steps)
           if (step.segment) st.run(body.segments[step.index]);
