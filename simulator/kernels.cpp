@@ -1349,7 +1349,18 @@ struct SlowBits {
       : rest((count - 1) & ~bits), slow((count - 1) & bits), nrest(std::popcount(rest)) {}
   std::uint64_t operator()(std::uint64_t i) const noexcept {
     if (slow == 0) return i;
-    return _pdep_u64(i, rest) | _pdep_u64(i >> nrest, slow);
+    return deposit(i, rest) | deposit(i >> nrest, slow);
+  }
+  // The low bits of x placed, in order, on the set bits of mask (pdep).
+  static std::uint64_t deposit(std::uint64_t x, std::uint64_t mask) noexcept {
+#if defined(__BMI2__)
+    return _pdep_u64(x, mask);
+#else
+    std::uint64_t r = 0;
+    for (; mask; mask &= mask - 1, x >>= 1)
+      if (x & 1U) r |= mask & (~mask + 1);
+    return r;
+#endif
   }
 };
 
