@@ -891,7 +891,8 @@ void for_each_term_mask(const Op& op, F&& f) {
     f(op.cmask | bit(op.t0));
 }
 
-// High bits a phase run's patterns may depend on: the kernel caches kPhaseTables tables per pass.
+// A phase run's table forms are at most 2^kMaxKeyBits: the kernel caches kPhaseTables tables per
+// pass.
 constexpr int kMaxKeyBits = 2;
 static_assert((1 << kMaxKeyBits) == kernels::kPhaseTables, "a run's table forms fit the kernel's cache");
 

@@ -1,6 +1,5 @@
 #include "circuit/passes/swaps.hpp"
 
-#include <algorithm>
 #include <numeric>
 #include <utility>
 #include <vector>
