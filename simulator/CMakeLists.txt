@@ -2,6 +2,8 @@ add_library(qlasim_simulator
   parallel.cpp
   state_vector.cpp
   kernels.cpp
+  kernels_sequence.cpp
+  kernels_phase.cpp
   permutation.cpp
   measure.cpp
   executor.cpp

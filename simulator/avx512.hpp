@@ -1,5 +1,5 @@
 #pragma once
-// AVX-512 helpers shared by the kernels (kernels.cpp) and the tiny-register programs
+// AVX-512 helpers shared by the kernels (kernels*.cpp) and the tiny-register programs
 // (compiled.cpp). Internal: include only where __AVX512F__ is defined, after <immintrin.h>.
 //
 // One __m512d holds 4 interleaved complex amplitudes (re, im, re, im, ...): complex lane l is
@@ -59,5 +59,20 @@ inline __mmask8 lane_mask(std::uint64_t mask, std::uint64_t values) noexcept {
     if ((l & mask) == values) m |= 3U << (2 * l);
   return static_cast<__mmask8>(m);
 }
+
+// A 2x2 matrix (row-major) with real entries.
+inline bool is_real(const Amp m[4]) noexcept {
+  return m[0].imag() == 0.0 && m[1].imag() == 0.0 && m[2].imag() == 0.0 && m[3].imag() == 0.0;
+}
+// A 2x2 matrix with real diagonal and imaginary off-diagonal entries (rx, and rx fused with
+// other rotations about x): x0' = a x0 + i b x1 costs a multiply and an FMA per vector.
+inline bool is_real_imag(const Amp m[4]) noexcept {
+  return m[0].imag() == 0.0 && m[3].imag() == 0.0 && m[1].real() == 0.0 && m[2].real() == 0.0;
+}
+// i b x as b * (-x.im, x.re): the vector (-b, b, -b, b, ...) times swap_ri(x).
+inline V isplat(double b) noexcept { return _mm512_set_pd(b, -b, b, -b, b, -b, b, -b); }
+inline V imag_sign() noexcept { return _mm512_set_pd(1.0, -1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0); }
+// a x + i b y, with a as a real broadcast and ib as isplat(b) (or per lane, times imag_sign()).
+inline V ri2(V a, V x, V ib, V y) noexcept { return _mm512_fmadd_pd(a, x, _mm512_mul_pd(ib, swap_ri(y))); }
 
 }  // namespace qlasim::avx512
