@@ -8,6 +8,9 @@ add_library(qlasim_simulator
   measure.cpp
   executor.cpp
   plan.cpp
+  plan_ops.cpp
+  plan_stages.cpp
+  plan_fusion.cpp
   product_state.cpp
   compiled.cpp
   program_runner.cpp

@@ -64,7 +64,7 @@ struct PlanOptions {
   // (with fuse) One-qubit gates A on most qubits, a phase e^{i phi} on one basis state |b> of all
   // the qubits, then one-qubit gates B on most qubits, B A the identity on most (Grover's diffusion
   // H^n X^n MCZ X^n H^n, and its oracle between two H layers) run as C R: R = I + (e^{i phi} - 1)|u><u| with the product
-  // state u = A^dagger |b>, one reduction and one update pass (kernel apply_reflection in plan.cpp),
+  // state u = A^dagger |b>, one reduction and one update pass (kernel apply_reflection in plan_ops.cpp),
   // then the one-qubit gates C = B A where they are not the identity. From kMinReflectQubits qubits.
   bool reflections = true;
 };

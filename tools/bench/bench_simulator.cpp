@@ -337,7 +337,7 @@ void register_big(int n, int threads, bool all_targets, bool floors) {
     reg("in-cache 2x2 complex", [=](benchmark::State& st) {
       in_cache(st, n, threads, 1, [&](Amp* a, int m) { kernels::apply_1q(a, m, 6, m2.data(), {}, Parallel::serial()); });
     });
-    // The kernels behind Plan's cost model (simulator/plan.cpp, kDenseCost and the phase runs'
+    // The kernels behind Plan's cost model (simulator/plan_fusion.cpp, kDenseCost and the phase runs'
     // costs), one thread only: a real 2x2, dense k-qubit unitaries (complex, and rx-like with a
     // real even and imaginary odd part) on qubits 0..k-1 and 6..6+k-1, and phase runs without a
     // matrix whose terms lie on the low 8 bits or above them.
