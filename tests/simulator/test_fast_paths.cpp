@@ -277,6 +277,90 @@ void expect_plan_matches(const Circuit& c, int n, PlanOptions opts, ref::RefRng&
 
 }  // namespace
 
+TEST(FastKernels, SequenceTailsMatchGatesThenBasisPhases) {
+  // A sequence's tail (phase terms applied after its gates, in the same pass where the kernel can):
+  // terms with one of the sequence's qubits (a lane or a row, either value, after SWAPs of rows)
+  // and one or two qubits outside it, below and above the kernel's table bits; terms on outside
+  // qubits only or inside ones only; and terms the pass cannot take (two inside qubits, outside
+  // qubits on both sides of the table bits), which go to a second pass. Reference: the gates one
+  // by one, then each term as a basis phase. n = 14 leaves table bits and higher bits outside four rows.
+  ref::RefRng rng(41);
+  const double r = 1.0 / std::sqrt(2.0);
+  for (int rep = 0; rep < 90; ++rep) {
+    const int n = rep % 3 == 0 ? 9 : (rep % 3 == 1 ? 12 : 14);
+    // Gates on qubits 0, 1 and up to four rows among 2..7.
+    std::vector<int> rows;
+    for (int q = 2; q < 8; ++q)
+      if (ref::random_int(rng, 0, 1) && rows.size() < 4) rows.push_back(q);
+    std::vector<int> seq_qubits = {0, 1};
+    seq_qubits.insert(seq_qubits.end(), rows.begin(), rows.end());
+    std::vector<int> qubits;
+    std::vector<Amp> mats;
+    std::vector<std::uint64_t> controls;
+    const int count = ref::random_int(rng, 1, 8);
+    for (int i = 0; i < count; ++i) {
+      const int q = seq_qubits[static_cast<std::size_t>(ref::random_int(rng, 0, static_cast<int>(seq_qubits.size()) - 1))];
+      if (rows.size() >= 2 && ref::random_int(rng, 0, 5) == 0) {  // a SWAP of two rows
+        qubits.push_back(rows[0]);
+        mats.insert(mats.end(), {0.0, 0.0, 0.0, 0.0});
+        controls.insert(controls.end(), {std::uint64_t{1} << rows[1], kernels::kSequenceSwap});
+        continue;
+      }
+      qubits.push_back(q);
+      if (ref::random_int(rng, 0, 1)) {
+        mats.insert(mats.end(), {r, r, r, -r});
+      } else {
+        const ref::Mat u = ref::random_unitary(1, rng);
+        mats.insert(mats.end(), {u(0, 0), u(0, 1), u(1, 0), u(1, 1)});
+      }
+      controls.insert(controls.end(), {0, 0});
+    }
+    std::uint64_t inside = 3;
+    for (int q : rows) inside |= std::uint64_t{1} << q;
+    std::vector<int> outside;
+    for (int q = 2; q < n; ++q)
+      if (!((inside >> q) & 1U)) outside.push_back(q);
+    auto pick = [&](const std::vector<int>& from) {
+      return from[static_cast<std::size_t>(ref::random_int(rng, 0, static_cast<int>(from.size()) - 1))];
+    };
+    std::vector<kernels::PhaseTerm> tail;
+    const int terms = ref::random_int(rng, 0, 24);
+    for (int t = 0; t < terms; ++t) {
+      kernels::PhaseTerm term;
+      const int shape = ref::random_int(rng, 0, 9);
+      std::vector<int> qs;
+      if (shape <= 5) qs = {pick(seq_qubits), pick(outside)};          // a cp between inside and outside
+      else if (shape == 6) qs = {pick(seq_qubits), pick(outside), pick(outside)};
+      else if (shape == 7) qs = {pick(outside)};                       // outside only
+      else if (shape == 8) qs = {pick(seq_qubits)};                    // inside only
+      else qs = {pick(seq_qubits), pick(seq_qubits), pick(outside)};   // two inside: a second pass
+      for (int q : qs) {
+        term.mask |= std::uint64_t{1} << q;
+        if (ref::random_int(rng, 0, 3) != 0) term.values |= std::uint64_t{1} << q;
+      }
+      term.values &= term.mask;
+      term.factor = std::polar(1.0, 0.37 * t + 0.1 * rep + 0.05);
+      tail.push_back(term);
+    }
+    const ref::Vec v = ref::random_state(n, rng);
+    StateVector want = from_vec(v, n);
+    const Parallel plain = with_simd(Parallel::serial(), false);
+    for (int i = 0; i < static_cast<int>(qubits.size()); ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      if (controls[2 * k + 1] == kernels::kSequenceSwap)
+        kernels::apply_swap(want.data(), n, qubits[k], std::countr_zero(controls[2 * k]), {}, plain);
+      else
+        kernels::apply_1q(want.data(), n, qubits[k], mats.data() + 4 * i, {}, plain);
+    }
+    for (const auto& term : tail) kernels::apply_basis_phase(want.data(), n, term.mask, term.values, term.factor, plain);
+    for (const auto& path : all_paths()) {
+      StateVector s = from_vec(v, n);
+      kernels::apply_sequence(s.data(), n, qubits, mats.data(), path.parallel, controls, tail);
+      ASSERT_LE(max_diff(s, want), kTol) << "rep " << rep << " n " << n << " " << path.name;
+    }
+  }
+}
+
 TEST(Plan, RandomCircuitsMatchGateByGate) {
   ref::RefRng rng(11);
   const PlanOptions variants[] = {
