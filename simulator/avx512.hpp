@@ -50,8 +50,6 @@ inline V cmul2(CV c, V x, CV d, V y) noexcept {
 inline V cmul_masked(__mmask8 k, CV c, V x) noexcept {
   return _mm512_mask_fmaddsub_pd(x, k, c.re, _mm512_mul_pd(c.im, swap_ri(x)));
 }
-// f * x with f given as duplicated real and imaginary parts.
-inline V cmul_split(V fr, V fi, V x) noexcept { return _mm512_fmaddsub_pd(fr, x, _mm512_mul_pd(fi, swap_ri(x))); }
 inline V rmul2(V c, V x, V d, V y) noexcept { return _mm512_fmadd_pd(c, x, _mm512_mul_pd(d, y)); }
 
 // Double-lane mask (8 bits) of the complex lanes l = 0..3 with (l & mask) == values.

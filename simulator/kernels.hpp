@@ -105,17 +105,11 @@ inline constexpr int kMaxSequenceRows = 4;
 // (every gate uncontrolled) or holds, per gate, the mask and values of its controls (0, 0: none).
 // A gate whose control values are kSequenceSwap is SWAP(qubits[i], the one qubit of its mask)
 // (its matrix is ignored); between two qubits >= 2 it costs nothing (the rows are relabelled).
-// After the gates, every amplitude is multiplied by the factors of the `tail` terms it satisfies
-// (apply_phase_terms' terms). In the same pass when a term holds at most one of the sequence's
-// qubits (0, 1 and the qubits >= 2 of its gates and controls) and its other qubits lie all within
-// or all above the lowest 10 - rows of the others (a QFT's cp between a sequence qubit and one
-// above it; a term on the others only); the rest in a second pass. A tail takes the place of a
-// phase run after the sequence: the phases of the QFT steps the sequence holds, to the qubits
-// above it. Used by fused plans. Throws InvalidArgument if controls has another size, or a
-// SWAP's mask does not name one qubit other than qubits[i].
+// Used by fused plans. Throws InvalidArgument if controls has another size, or a SWAP's mask does
+// not name one qubit other than qubits[i].
 inline constexpr std::uint64_t kSequenceSwap = ~std::uint64_t{0};
 void apply_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* matrices, const Parallel& par,
-                    std::span<const std::uint64_t> controls = {}, std::span<const PhaseTerm> tail = {});
+                    std::span<const std::uint64_t> controls = {});
 // Multiplies every amplitude by `factor` (global phase).
 void scale(Amp* a, int n, Amp factor, const Parallel& par);
 

@@ -259,6 +259,8 @@ class PhaseTables {
   alignas(64) double data_[kSlots * kSlotDoubles];
 };
 
+// f * x with f given as duplicated real and imaginary parts.
+inline V cmul_split(V fr, V fi, V x) noexcept { return _mm512_fmaddsub_pd(fr, x, _mm512_mul_pd(fi, swap_ri(x))); }
 inline V cmul_c(CV c, V x) noexcept { return cmul_split(c.re, c.im, x); }
 
 inline CV scaled(Amp s, Amp m) noexcept { return splat(mul(s, m)); }

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <bit>
-#include <optional>
 #include <string>
 #include <type_traits>
 #include <utility>
@@ -219,213 +218,17 @@ template <int R, int T>
   else seq_lane_typed<R, T, true>(v, q);
 }
 
-// The tail of a sequence (apply_sequence's tail terms): after a group's gates, every amplitude
-// times the factors of the terms it satisfies. A term holds at most one of the sequence's own
-// qubits (0, 1 and its rows): that part selects rows or lanes of the group (after the sequence's
-// SWAPs). Its part on the other qubits (the group's outside bits: bits >= 2 of the group index i,
-// the index without the row bits) decides per group whether it applies. The factors come from a
-// table over the W lowest outside bits, built once per call (single-bit terms by doubling), times
-// the product of the terms on higher bits, folded into a per-thread copy of the table when those
-// bits change (every 2^W groups). Terms on both sides of that split, or on two of the sequence's
-// qubits, are applied by a second pass (apply_phase_terms).
-struct TailEffect {
-  bool lanes = false;         // on the lanes (a term on qubit 0 or 1), else on rows (or all of the group)
-  std::uint32_t which = 0;    // the rows r (bit r) or lanes l (bit l) it multiplies
-  Amp f = 1.0;
-};
-struct SeqTail {
-  int R = 1, W = 0;
-  std::uint64_t wmask = 0;
-  std::vector<Amp> rows;       // [x * R + r]: the row factors of low entry x, the sequence's scale folded in
-  bool lanes = false;          // some term acts on the lanes
-  std::vector<double> lane_f;  // [x * 16 ..]: the lane factors of entry x, duplicated re (8), then im (8)
-  struct High {
-    std::uint64_t mask, values;  // on the group index, bits >= 2 + W
-    TailEffect e;
-  };
-  std::vector<High> high;
-};
-
-inline void apply_effect(const TailEffect& e, Amp* rows, Amp* lanes) noexcept {
-  Amp* p = e.lanes ? lanes : rows;
-  for (std::uint32_t w = e.which; w; w &= w - 1) p[std::countr_zero(w)] *= e.f;
-}
-
-// The group-index form of an array mask: row bits removed, the bits above them moved down.
-inline std::uint64_t without_rows(std::uint64_t x, std::uint64_t rowmask) noexcept {
-  std::uint64_t out = 0;
-  int j = 0;
-  for (int p = 0; p < 64; ++p) {
-    if ((rowmask >> p) & 1U) continue;
-    if ((x >> p) & 1U) out |= bit(j);
-    ++j;
-  }
-  return out;
-}
-
-// Splits `terms` into the tail (returns false if nothing is left for it) and `rest` (the second
-// pass). out[r]: the array offset vector r of a group is stored to, after the SWAPs.
-bool build_tail(SeqTail& t, std::span<const PhaseTerm> terms, int n, int K, std::uint64_t rowmask,
-                const std::uint64_t* out, double scale, std::vector<PhaseTerm>& rest) {
-  const int R = 1 << K;
-  t.R = R;
-  const int avail = n - K - 2;  // outside bits of a group
-  t.W = std::max(0, std::min(avail, 10 - K));  // a table of at most 1024 complex factors (16 KiB)
-  t.wmask = bit(t.W) - 1;
-  const std::uint64_t inside = rowmask | 3;
-  const std::uint64_t lowbits = t.wmask << 2;
-  struct Low {
-    std::uint64_t mask, values;
-    TailEffect e;
-  };
-  std::vector<Low> low;
-  std::vector<TailEffect> always;
-  for (const PhaseTerm& term : terms) {
-    const std::uint64_t in = term.mask & inside;
-    if (std::popcount(in) > 1 || term.factor == 0.0) {
-      rest.push_back(term);
-      continue;
-    }
-    TailEffect e;
-    e.f = term.factor;
-    const bool v1 = (term.values & in) != 0;
-    if (in == 0) {
-      e.which = (R == 32 ? 0 : (std::uint32_t{1} << R)) - 1;
-    } else if (in & 3) {
-      e.lanes = true;
-      for (unsigned l = 0; l < 4; ++l)
-        if (((l & in) != 0) == v1) e.which |= 1U << l;
-    } else {
-      for (int r = 0; r < R; ++r)
-        if (((out[r] & in) != 0) == v1) e.which |= 1U << r;
-    }
-    const std::uint64_t om = without_rows(term.mask & ~inside, rowmask);
-    const std::uint64_t ov = without_rows(term.values & term.mask & ~inside, rowmask);
-    if (om == 0) always.push_back(e);
-    else if ((om & ~lowbits) == 0) low.push_back({om >> 2, ov >> 2, e});
-    else if ((om & lowbits) == 0) t.high.push_back({om, ov, e});
-    else rest.push_back(term);
-  }
-  if (rest.size() == terms.size()) return false;
-  t.lanes = std::any_of(low.begin(), low.end(), [](const Low& l) { return l.e.lanes; }) ||
-            std::any_of(always.begin(), always.end(), [](const TailEffect& e) { return e.lanes; }) ||
-            std::any_of(t.high.begin(), t.high.end(), [](const SeqTail::High& h) { return h.e.lanes; });
-  const std::size_t X = std::size_t{1} << t.W;
-  std::vector<Amp> lanes(4 * X, Amp(1.0, 0.0));
-  t.rows.assign(X * static_cast<std::size_t>(R), Amp(scale, 0.0));
-  for (const TailEffect& e : always) apply_effect(e, t.rows.data(), lanes.data());
-  // Single-bit terms: the factors of bit k's two values, spread over the table by doubling.
-  std::vector<Amp> e1(static_cast<std::size_t>(R) + 4), e0(static_cast<std::size_t>(R) + 4);
-  for (int k = 0; k < t.W; ++k) {
-    std::fill(e1.begin(), e1.end(), Amp(1.0, 0.0));
-    std::fill(e0.begin(), e0.end(), Amp(1.0, 0.0));
-    bool any0 = false, any1 = false;
-    for (const Low& l : low) {
-      if (l.mask != bit(k)) continue;
-      const bool one = l.values != 0;
-      apply_effect(l.e, (one ? e1 : e0).data(), (one ? e1 : e0).data() + R);
-      (one ? any1 : any0) = true;
-    }
-    const std::size_t half = std::size_t{1} << k;
-    for (std::size_t x = 0; x < half; ++x) {
-      for (int r = 0; r < R + 4; ++r) {
-        Amp& lo = r < R ? t.rows[x * static_cast<std::size_t>(R) + static_cast<std::size_t>(r)] : lanes[4 * x + static_cast<std::size_t>(r - R)];
-        Amp& hi = r < R ? t.rows[(x + half) * static_cast<std::size_t>(R) + static_cast<std::size_t>(r)] : lanes[4 * (x + half) + static_cast<std::size_t>(r - R)];
-        hi = any1 ? lo * e1[static_cast<std::size_t>(r)] : lo;
-        if (any0) lo *= e0[static_cast<std::size_t>(r)];
-      }
-    }
-    // The entries above 2 half are filled by the next bits' doubling.
-  }
-  for (const Low& l : low) {
-    if (std::popcount(l.mask) == 1) continue;
-    for (std::size_t x = 0; x < X; ++x)
-      if ((x & l.mask) == l.values) apply_effect(l.e, t.rows.data() + x * static_cast<std::size_t>(R), lanes.data() + 4 * x);
-  }
-  if (t.lanes) {
-    t.lane_f.resize(16 * X);
-    for (std::size_t x = 0; x < X; ++x)
-      for (int l = 0; l < 4; ++l) {
-        const Amp f = lanes[4 * x + static_cast<std::size_t>(l)];
-        t.lane_f[16 * x + 2 * static_cast<std::size_t>(l)] = t.lane_f[16 * x + 2 * static_cast<std::size_t>(l) + 1] = f.real();
-        t.lane_f[16 * x + 8 + 2 * static_cast<std::size_t>(l)] = t.lane_f[16 * x + 8 + 2 * static_cast<std::size_t>(l) + 1] = f.imag();
-      }
-  }
-  return true;
-}
-
-// A thread's view of the tail: the tables as they stand for the current high bits.
-class TailState {
- public:
-  explicit TailState(const SeqTail& t) : t_(t) {
-    if (t.high.empty()) {
-      rows_ = t.rows.data();
-      lanes_ = t.lane_f.data();
-    } else {
-      own_rows_.resize(t.rows.size());
-      own_lanes_.resize(t.lane_f.size());
-      rows_ = own_rows_.data();
-      lanes_ = own_lanes_.data();
-    }
-  }
-  // The row factors (R) and lane factors (16 doubles) of the group at index i.
-  void at(std::uint64_t i, const Amp*& rows, const double*& lanes) {
-    const std::uint64_t x = (i >> 2) & t_.wmask;
-    if (!t_.high.empty()) {
-      const std::uint64_t hv = i & ~((t_.wmask << 2) | 3);
-      if (hv != current_) rebuild(hv);
-    }
-    rows = rows_ + x * static_cast<std::uint64_t>(t_.R);
-    lanes = lanes_ + 16 * x;
-  }
-
- private:
-  void rebuild(std::uint64_t hv) {
-    current_ = hv;
-    const std::size_t R = static_cast<std::size_t>(t_.R);
-    Amp hr[32], hl[4];
-    std::fill(hr, hr + R, Amp(1.0, 0.0));
-    std::fill(hl, hl + 4, Amp(1.0, 0.0));
-    for (const SeqTail::High& h : t_.high)
-      if ((hv & h.mask) == h.values) apply_effect(h.e, hr, hl);
-    const std::size_t X = std::size_t{1} << t_.W;
-    for (std::size_t x = 0; x < X; ++x)
-      for (std::size_t r = 0; r < R; ++r) own_rows_[x * R + r] = t_.rows[x * R + r] * hr[r];
-    if (!t_.lanes) return;
-    for (std::size_t x = 0; x < X; ++x)
-      for (std::size_t l = 0; l < 4; ++l) {
-        const Amp f = Amp(t_.lane_f[16 * x + 2 * l], t_.lane_f[16 * x + 8 + 2 * l]) * hl[l];
-        own_lanes_[16 * x + 2 * l] = own_lanes_[16 * x + 2 * l + 1] = f.real();
-        own_lanes_[16 * x + 8 + 2 * l] = own_lanes_[16 * x + 8 + 2 * l + 1] = f.imag();
-      }
-  }
-  const SeqTail& t_;
-  std::vector<Amp> own_rows_;
-  std::vector<double> own_lanes_;
-  const Amp* rows_ = nullptr;
-  const double* lanes_ = nullptr;
-  std::uint64_t current_ = ~std::uint64_t{0};
-};
-
-// c * x for one complex c broadcast to every lane.
-inline V cmul_bc(const Amp& c, V x) noexcept {
-  return _mm512_fmaddsub_pd(_mm512_set1_pd(c.real()), x, _mm512_mul_pd(_mm512_set1_pd(c.imag()), swap_ri(x)));
-}
-
 // The groups (2^K vectors each, the row bits varying) with amplitude indices [begin, end) of the
 // space without the row bits, U neighbouring groups at a time: the gates' dispatch is shared by
 // U * 2^K vectors (a sequence with one or two rows would otherwise pay it per two or four vectors),
 // and each group's base is found by inserting the row bits, so rows on qubits 2 and 3 cost no
 // loop step per group either. Loads go through off, stores through out (the rows' map after the
 // sequence's SWAPs). Ext: some gate has a control or is of type 6-8.
-// Tl: 0 no tail, 1 a tail on rows only, 2 on rows and lanes (its factors replace the scale).
-template <int K, int U, bool Ext, int Tl>
+template <int K, int U, bool Ext>
 void seq_groups(Amp* a, std::uint64_t begin, std::uint64_t end, const BitPositions& row_bits, const std::uint64_t* off,
-                const std::uint64_t* out, const SeqGate* g, int ng, V scale, bool scaled, const SeqTail* tail) noexcept {
+                const std::uint64_t* out, const SeqGate* g, int ng, V scale, bool scaled) noexcept {
   constexpr int R = 1 << K, N = R * U;
   const BitPositions rb = row_bits;
-  std::optional<TailState> ts;
-  if constexpr (Tl != 0) ts.emplace(*tail);
   for (std::uint64_t i = begin; i < end; i += 4 * U) {
     Amp* base[U];
 #pragma GCC unroll 16
@@ -444,29 +247,13 @@ void seq_groups(Amp* a, std::uint64_t begin, std::uint64_t end, const BitPositio
         default: if constexpr (K >= 4) Ext ? seq_row_ext<N, 8>(v, q) : seq_row<N, 8>(v, q); break;
       }
     }
-    if constexpr (Tl != 0) {
-#pragma GCC unroll 16
-      for (int u = 0; u < U; ++u) {
-        const Amp* f;
-        const double* lf;
-        ts->at(i + 4 * static_cast<std::uint64_t>(u), f, lf);
-#pragma GCC unroll 16
-        for (int r = 0; r < R; ++r) v[u * R + r] = cmul_bc(f[r], v[u * R + r]);
-        if constexpr (Tl == 2) {
-          const V fr = _mm512_loadu_pd(lf), fi = _mm512_loadu_pd(lf + 8);
-#pragma GCC unroll 16
-          for (int r = 0; r < R; ++r) v[u * R + r] = cmul_split(fr, fi, v[u * R + r]);
-        }
-      }
-    }
 #pragma GCC unroll 16
     for (int x = 0; x < N; ++x) store(base[x / R] + out[x % R], scaled ? _mm512_mul_pd(v[x], scale) : v[x]);
   }
 }
 
-// The sequence in one pass; tail terms it cannot take in the pass are left in `rest`.
 void avx_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* m, const std::uint64_t* controls,
-                  const Parallel& par, std::span<const PhaseTerm> tail, std::vector<PhaseTerm>& rest) {
+                  const Parallel& par) {
   // rows[h]: the qubit row h of a group holds when loaded; row_now[q]: the row that holds qubit q
   // now. A SWAP of two rows only exchanges their row_now (the gates after it address the other
   // row) and the group is stored through the final map: no instruction at all.
@@ -549,9 +336,8 @@ void avx_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* m, cons
   // The butterflies' and x rotations' factors: folded into the coefficients of an uncontrolled
   // gate that multiplies anyway (the sequence is linear, a scalar commutes with every gate), else
   // one multiply per vector at the store.
-  // With a tail, its factors take the scale instead.
   for (SeqGate& sg : g) {
-    if (scale == 1.0 || !tail.empty()) break;
+    if (scale == 1.0) break;
     if (sg.type == 2 || sg.type >= 4 || sg.crow || sg.lanes != 0xFF) continue;
     for (auto& c : sg.c) c = {_mm512_mul_pd(c.re, _mm512_set1_pd(scale)), _mm512_mul_pd(c.im, _mm512_set1_pd(scale))};
     scale = 1.0;
@@ -563,13 +349,8 @@ void avx_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* m, cons
   for (int r = 0; r < (1 << K); ++r)
     for (int h = 0; h < K; ++h)
       if ((r >> h) & 1) off[r] |= bit(rows[static_cast<std::size_t>(h)]), out[r] |= held[h];
-  SeqTail st;
-  const bool has_tail = !tail.empty() && build_tail(st, tail, n, K, rowmask, out, scale, rest);
-  if (!tail.empty() && !has_tail) rest.assign(tail.begin(), tail.end());
-  const int tl = has_tail ? (st.lanes ? 2 : 1) : 0;
   const V sv = _mm512_set1_pd(scale);
-  const bool scaled = scale != 1.0 && !has_tail;
-  const SeqTail* stp = &st;
+  const bool scaled = scale != 1.0;
   const SeqGate* gp = g.data();
   for (SeqGate& sg : g) {
     sg.mode = (sg.crow || sg.lanes != 0xFF) ? 2 : (sg.type >= 6 ? 1 : 0);
@@ -584,15 +365,9 @@ void avx_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* m, cons
     auto go = [&](auto uc, auto ec) {
       constexpr int U = decltype(uc)::value;
       constexpr bool E = decltype(ec)::value;
-      auto with = [&](auto tc) {
-        constexpr int T = decltype(tc)::value;
-        for_each_chunk_aligned(count, 4 * U, par, [=, &off, &out, &row_bits](std::uint64_t begin, std::uint64_t end) {
-          seq_groups<KK, U, E, T>(a, begin, end, row_bits, off, out, gp, ng, sv, scaled, stp);
-        });
-      };
-      if (tl == 0) with(std::integral_constant<int, 0>{});
-      else if (tl == 1) with(std::integral_constant<int, 1>{});
-      else with(std::integral_constant<int, 2>{});
+      for_each_chunk_aligned(count, 4 * U, par, [=, &off, &out, &row_bits](std::uint64_t begin, std::uint64_t end) {
+        seq_groups<KK, U, E>(a, begin, end, row_bits, off, out, gp, ng, sv, scaled);
+      });
     };
     // U groups at a time need 4 U amplitudes outside the rows (n >= 6 has them).
     const bool wide = count >= 4 * static_cast<std::uint64_t>(UU);
@@ -614,7 +389,7 @@ void avx_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* m, cons
 }  // namespace
 
 void apply_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* matrices, const Parallel& parallel,
-                    std::span<const std::uint64_t> controls, std::span<const PhaseTerm> tail) {
+                    std::span<const std::uint64_t> controls) {
   if (!controls.empty() && controls.size() != 2 * qubits.size())
     throw InvalidArgument("apply_sequence: controls has " + std::to_string(controls.size()) +
                           " entries; allowed: none or 2 per gate (" + std::to_string(2 * qubits.size()) + ")");
@@ -635,12 +410,7 @@ void apply_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* matri
       fits = fits && std::popcount(cs[2 * i]) <= 1 &&
              (cs[2 * i + 1] != kSequenceSwap || (qubits[i] >= 2 && (cs[2 * i] & 3) == 0));
     }
-    if (std::popcount(high) <= kMaxSequenceRows && fits) {
-      std::vector<PhaseTerm> rest;
-      avx_sequence(a, n, qubits, matrices, cs, par, tail, rest);
-      if (!rest.empty()) apply_phase_terms(a, n, rest, parallel);
-      return;
-    }
+    if (std::popcount(high) <= kMaxSequenceRows && fits) return avx_sequence(a, n, qubits, matrices, cs, par);
   }
 #endif
   for (std::size_t i = 0; i < qubits.size(); ++i) {
@@ -649,7 +419,6 @@ void apply_sequence(Amp* a, int n, std::span<const int> qubits, const Amp* matri
     else
       apply_1q(a, n, qubits[i], matrices + 4 * i, cs ? ControlSet{cs[2 * i], cs[2 * i + 1]} : ControlSet{}, par);
   }
-  if (!tail.empty()) apply_phase_terms(a, n, tail, parallel);
 }
 
 }  // namespace qlasim::kernels
