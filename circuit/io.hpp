@@ -4,6 +4,8 @@
 #include <streambuf>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 namespace qlasim {
 
@@ -19,6 +21,18 @@ void write_file_atomic(const std::string& path, std::string_view content, bool d
 // once); throws IoError "cannot write into folder 'DIR': REASON" otherwise. Lets a long run refuse
 // an output folder it could not use before computing anything.
 void check_folder_writable(const std::string& dir);
+
+// Writes several files so that none is replaced unless all could be written: every content goes to
+// its temporary file first (as write_file_atomic does), and only when all are written are they
+// renamed over their paths, in order. A failure before the renames leaves every old file as it
+// was and no temporary behind. Paths that are devices or FIFOs are written in place, after the
+// temporaries and before any rename. Throws IoError naming the path that failed.
+void write_files_atomic(const std::vector<std::pair<std::string, std::string_view>>& files, bool durable = true);
+
+// What a path that is not a regular file is, for messages: "a directory", "a FIFO", "a character
+// device", "a block device", "a socket", "not a regular file"; "" for a regular file or a path
+// that does not exist.
+std::string non_regular_kind(const std::string& path);
 
 // A stream buffer over a file descriptor that remembers the first failed write. main() puts it
 // under std::cout so that every command's standard output is checked.

@@ -187,7 +187,11 @@ class QlaAgent final : public RegisterAgent {
     auto v_next = [&] { return next < 0 ? 0.0 : v_[static_cast<std::size_t>(next)]; };
     double& vs = v_[static_cast<std::size_t>(s)];
     vs += st_.alpha * (reward + st_.gamma * v_next() - vs);
-    const long long L = std::min<long long>(robust_floor(st_.k * (reward + v_next())), lmax_);
+    // Clamped in floating point first: k (r + V) can be far beyond any integer (k = 1e20, 1e308),
+    // and converting it unclamped would overflow (UB; in practice L < 1, no update at all).
+    const double want = st_.k * (reward + v_next());
+    if (std::isnan(want)) return;
+    const long long L = robust_floor(std::clamp(want, -1.0, static_cast<double>(lmax_)));
     if (L < 1) return;
     const UpdateKey key{static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(L), false, 0, 0};
     switch (st_.reading) {

@@ -37,13 +37,19 @@ struct CompileOptions {
 
 void add_register_options(CLI::App* cmd, CompileOptions& o) {
   cmd->add_option("--actions", o.actions, "Number of actions; the register has ceil(log2(actions)) qubits")
-      ->capture_default_str();
-  cmd->add_option("--mark", o.mark, "The marked (reinforced) action, 0..2^n-1")->required();
+      ->capture_default_str()
+      ->check(not_negative("2..65536"));
+  cmd->add_option("--mark", o.mark, "The marked (reinforced) action, 0..actions-1")
+      ->required()
+      ->check(not_negative("0..actions-1"));
   cmd->add_option("--iterations", o.iterations, "Grover iterations L of the update (0 or more)")->capture_default_str();
   auto* phase = cmd->add_option("--phase", o.phase,
                                 "Phase-generalised iteration: oracle phase phi in radians (e.g. 1.2, pi/2, 2pi/3); "
-                                "pi is plain Grover");
-  cmd->add_option("--varphi", o.varphi, "Diffusion phase varphi (default: the same as --phase)")->needs(phase);
+                                "pi is plain Grover")
+                    ->check(not_empty("an angle in radians (e.g. 1.2, pi/2); leave the option out for plain Grover"));
+  cmd->add_option("--varphi", o.varphi, "Diffusion phase varphi (default: the same as --phase)")
+      ->needs(phase)
+      ->check(not_empty("an angle in radians (e.g. 1.2, pi/2); leave the option out to use --phase"));
   cmd->add_option("--form", o.form, "Oracle form: x (X gates around the phase gate) or negctrl (controls on |0>)")
       ->check(CLI::IsMember({"x", "negctrl"}))
       ->capture_default_str();

@@ -134,9 +134,10 @@ void run_learn(const LearnOptions& o, const CLI::App& cmd) {
   const std::string csv = o.out + "/learn.csv";
   const std::string json = qla::to_json(res);
   const std::string table = qla::to_table(res);
-  write_file_atomic(csv, qla::to_csv(res));
-  write_file_atomic(o.out + "/summary.json", json);
-  write_file_atomic(o.out + "/summary.txt", table);
+  // All three or none: each goes to a temporary file first, and they replace the old outputs only
+  // once every one is written (a failure leaves the previous run's files as they were).
+  const std::string rows = qla::to_csv(res);
+  write_files_atomic({{csv, rows}, {o.out + "/summary.json", json}, {o.out + "/summary.txt", table}});
   if (o.json) {
     std::cout << json;
   } else {
@@ -166,13 +167,15 @@ void add_qla_commands(CLI::App& app) {
   cmd->add_option("--seeds", opts->cfg.seeds, "Independent runs (seeds) per agent")
       ->capture_default_str()
       ->check(CLI::Range(1, 100'000));
-  cmd->add_option("--seed", opts->cfg.seed, "First seed; runs use SEED, SEED+1, ...")->capture_default_str();
+  cmd->add_option("--seed", opts->cfg.seed, "First seed; runs use SEED, SEED+1, ...")
+      ->capture_default_str()
+      ->check(not_negative("0..18446744073709551615"));
   cmd->add_option("--k", opts->k,
                   "qla: L = int(k (r + V(s'))) (default 0.01); qla-phase/qla-parallel: phase = k * TD error "
                   "radians (default qla-phase 0.01, qla-parallel 0.015); qla-q: not used");
-  cmd->add_option("--alpha", opts->alpha, "Learning rate (defaults: qla 0.06, qla-phase 0.5, qla-parallel 0.2, qla-q/td/sarsa 1.0)")
+  cmd->add_option("--alpha", opts->alpha, "Learning rate (defaults: qla 0.06, qla-phase 0.5, qla-parallel 0.2, qla-q 0.9, td/sarsa 1.0)")
       ->check(CLI::Range(0.0, 1.0));
-  cmd->add_option("--max-phase", opts->max_phase, "qla-phase/qla-parallel: largest phase of one update; qla-q: the phase of its one iteration (default pi)")
+  cmd->add_option("--max-phase", opts->max_phase, "qla-phase/qla-parallel: largest phase of one update (default pi); qla-q: the phase of its one iteration (default 2.6)")
       ->check(CLI::Range(0.0, 3.141592653589793));
   cmd->add_option("--gamma", opts->cfg.gamma, "Discount factor")->capture_default_str()->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--epsilon", opts->epsilon, "td/sarsa: epsilon-greedy exploration (default 0.01)")

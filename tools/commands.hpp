@@ -4,7 +4,27 @@
 // exit code.
 #include <CLI/CLI.hpp>
 
+#include <string>
+
 namespace qlasim::cli {
+
+// For options read into unsigned integers: CLI11 reads "-1" through strtoull, which wraps it to
+// 2^64-1. Refuses a negative value (a leading '-'), naming the allowed range ("0..actions-1").
+inline CLI::Validator not_negative(const std::string& allowed) {
+  return CLI::Validator(
+      [allowed](std::string& value) -> std::string {
+        const auto first = value.find_first_not_of(" \t");
+        if (first != std::string::npos && value[first] == '-') return "is " + value + ", negative; allowed " + allowed;
+        return "";
+      },
+      "");
+}
+
+// Refuses an empty value (`--phase ""` would otherwise read as the option not given).
+inline CLI::Validator not_empty(const std::string& what) {
+  return CLI::Validator(
+      [what](std::string& value) -> std::string { return value.empty() ? "is empty; give " + what : ""; }, "");
+}
 
 void add_info_command(CLI::App& app);
 void add_qasm_commands(CLI::App& app);  // run, convert (tools/cmd_qasm.cpp)

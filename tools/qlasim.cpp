@@ -8,7 +8,10 @@
 #include <CLI/CLI.hpp>
 #include <cstdlib>
 #include <exception>
+#include <functional>
 #include <iostream>
+#include <string>
+#include <utility>
 
 #include "circuit/error.hpp"
 #include "circuit/io.hpp"
@@ -27,6 +30,23 @@ int run(int argc, char** argv) {
   qlasim::cli::add_qasm_commands(app);
   qlasim::cli::add_compile_commands(app);
   qlasim::cli::add_qla_commands(app);
+  // CLI11 says only "A subcommand is required" both without a command and for an unknown one
+  // (`qlasim noise`); name the word and list the commands instead.
+  std::string names;
+  bool known = false;
+  for (const CLI::App* sub : std::as_const(app).get_subcommands(std::function<bool(const CLI::App*)>{})) {
+    names += (names.empty() ? "" : ", ") + sub->get_name();
+    known = known || (argc >= 2 && sub->get_name() == argv[1]);
+  }
+  if (argc < 2 || (argv[1][0] != '-' && !known)) {
+    if (argc < 2)
+      std::cerr << "qlasim: a command is required; commands: " << names << "\nRun with --help for more information.\n";
+    else
+      std::cerr << "qlasim: '" << argv[1] << "' is not a command; commands: " << names
+                << (std::string(argv[1]) == "noise" ? " (noise models are read by run --noise and learn --noise)" : "")
+                << "\nRun with --help for more information.\n";
+    return 2;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

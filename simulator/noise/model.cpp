@@ -46,7 +46,8 @@ std::vector<Placement> NoiseModel::after(const Gate& gate) const {
     } else if (k == 1) {
       for (Qubit q : qubits) out.push_back({&e.channel, {q}});
     } else {
-      throw InvalidArgument("noise model: " + e.where + ": a " + std::to_string(k) + "-qubit channel is attached to '" +
+      const std::string model = source_.empty() ? std::string("noise model: ") : "noise model '" + source_ + "': ";
+      throw InvalidArgument(model + e.where + ": a " + std::to_string(k) + "-qubit channel is attached to '" +
                             name + "', a gate on " + std::to_string(qubits.size()) +
                             " qubits; allowed: 1-qubit channels on any gate, k-qubit channels on k-qubit gates");
     }
@@ -55,9 +56,12 @@ std::vector<Placement> NoiseModel::after(const Gate& gate) const {
 }
 
 std::optional<ReadoutError> NoiseModel::readout(Qubit qubit) const {
-  std::optional<ReadoutError> out;
-  for (const ReadoutAttachment& r : readout_)
-    if (r.qubits.empty() || std::find(r.qubits.begin(), r.qubits.end(), qubit) != r.qubits.end()) out = r.error;
+  std::optional<ReadoutError> out, all;
+  for (const ReadoutAttachment& r : readout_) {
+    if (r.qubits.empty()) all = r.error;
+    else if (std::find(r.qubits.begin(), r.qubits.end(), qubit) != r.qubits.end()) out = r.error;
+  }
+  if (!out) out = all;  // a readout error naming the qubit wins over one on every qubit (Qiskit's rule)
   if (out && out->is_identity()) return std::nullopt;
   return out;
 }

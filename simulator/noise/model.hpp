@@ -47,11 +47,16 @@ class NoiseModel {
   void add(QuantumError e) { errors_.push_back(std::move(e)); }
   void add(ReadoutAttachment r) { readout_.push_back(std::move(r)); }
   const std::vector<QuantumError>& errors() const noexcept { return errors_; }
+  // The input the model was read from ("model.json"), named by the errors found when a circuit
+  // meets the model; empty for a model built in code.
+  const std::string& source() const noexcept { return source_; }
+  void set_source(std::string source) { source_ = std::move(source); }
 
   // The channels to apply after `gate`, in model order. Throws InvalidArgument (naming the error's
   // JSON path) when a channel of 2 qubits is attached to a gate of another width.
   std::vector<Placement> after(const Gate& gate) const;
-  // The readout error of `qubit` (the last one given for it), nullopt if it reads perfectly.
+  // The readout error of `qubit`: the last one naming it, else the last one on every qubit;
+  // nullopt if it reads perfectly. (The JSON reader refuses a second one for the same qubits.)
   std::optional<ReadoutError> readout(Qubit qubit) const;
   // True if the model does nothing to this circuit: no channel after any of its gates and no
   // readout error on any of its qubits (the noiseless path is then taken unchanged).
@@ -63,12 +68,14 @@ class NoiseModel {
   Basis basis_ = Basis::Native;
   std::vector<QuantumError> errors_;
   std::vector<ReadoutAttachment> readout_;
+  std::string source_;
 };
 
 // Reads the JSON text of a noise model. `source` names the input in messages ("model.json").
-// Throws InvalidArgument "noise model 'SOURCE': PATH: problem" for every bad model.
+// Throws InvalidArgument "noise model 'SOURCE': PATH: problem" for every bad model: unknown or
+// repeated keys, gate names that are no gate, a second readout error on a qubit, ...
 NoiseModel read_noise_model(const std::string& text, const std::string& source);
-// Reads a noise-model file (at most 64 MiB).
+// Reads a noise-model file (at most 64 MiB; a regular file only: a FIFO or a device is refused).
 NoiseModel read_noise_model_file(const std::string& path);
 
 }  // namespace qlasim::noise

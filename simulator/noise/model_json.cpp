@@ -1,10 +1,12 @@
 // The JSON form of a noise model (docs/noise.md). Every error message names the JSON path.
 #include <algorithm>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 
 #include "circuit/error.hpp"
+#include "circuit/io.hpp"
 #include "circuit/qasm/qasm.hpp"
 #include "simulator/noise/model.hpp"
 
@@ -83,15 +85,61 @@ Eigen::MatrixXcd matrix(const json& j, const std::string& path) {
   return m;
 }
 
-std::vector<std::string> operations(const json& obj, const std::string& path) {
+// The gate names a qerror may name: every name Gate::name() gives a unitary gate, plus the
+// OpenQASM / Qiskit names the circuit reader folds into one of them (circuit/qasm/library.cpp).
+const std::map<std::string, std::string>& gate_aliases() {
+  static const std::map<std::string, std::string> a = {
+      {"U", "u"},      {"u3", "u"},      {"u1", "p"},   {"phase", "p"},  {"u0", "id"},
+      {"CX", "cx"},    {"cu1", "cp"},    {"cphase", "cp"}, {"c3x", "mcx"}, {"c4x", "mcx"},
+      {"c3sqrtx", "mcsx"},
+  };
+  return a;
+}
+
+const std::set<std::string>& gate_names() {
+  static const std::set<std::string> names = [] {
+    std::set<std::string> n = {"ccx", "ccz"};
+    for (auto k = static_cast<int>(GateKind::I); k <= static_cast<int>(GateKind::Unitary); ++k) {
+      const auto kind = static_cast<GateKind>(k);
+      const std::string base(kind_name(kind));
+      n.insert(base);
+      n.insert(kind == GateKind::U ? "cu3" : "c" + base);
+      n.insert("mc" + base);
+    }
+    return n;
+  }();
+  return names;
+}
+
+// The gate `name` stands for (an alias folded as the reader folds it); refuses a name that is no
+// unitary gate, since it would attach nothing.
+std::string gate_name(const std::string& name, const std::string& path) {
+  if (name == "*" || gate_names().count(name)) return name;
+  if (const auto it = gate_aliases().find(name); it != gate_aliases().end()) return it->second;
+  if (name == "measure" || name == "reset" || name == "barrier")
+    fail(path, "is '" + name + "': a qerror acts after unitary gates only (a readout error is a roerror)");
+  std::string list;
+  for (auto k = static_cast<int>(GateKind::I); k <= static_cast<int>(GateKind::Unitary); ++k)
+    list += (list.empty() ? "" : ", ") + std::string(kind_name(static_cast<GateKind>(k)));
+  std::string aliases;
+  for (const auto& [from, to] : gate_aliases()) aliases += (aliases.empty() ? "" : ", ") + from + " (" + to + ")";
+  fail(path, "is '" + name + "', which is no gate of the simulator, so it would attach nothing; allowed: \"*\", " + list +
+                 "; each with one control as c<name> (cu3 for u), with two as ccx, ccz or mc<name>, with more as "
+                 "mc<name>; the aliases " + aliases +
+                 "; gates the reader expands into others (rzz, rxx, rccx, rc3x, cu) are charged as those gates");
+}
+
+// The operations of an error. For a qerror every name is a gate (aliases folded); a roerror's
+// are checked by readout_error.
+std::vector<std::string> operations(const json& obj, const std::string& path, bool gates) {
   const std::string p = path + ".operations";
   const json& ops = array(member(obj, path, "operations"), p);
   if (ops.empty()) fail(p, "is empty; name at least one gate (or \"*\" for every gate)");
   std::vector<std::string> out;
   for (std::size_t i = 0; i < ops.size(); ++i) {
-    if (!ops[i].is_string() || ops[i].get<std::string>().empty())
-      fail(p + "[" + std::to_string(i) + "]", "is " + ops[i].dump() + ", expected a gate name");
-    out.push_back(ops[i].get<std::string>());
+    const std::string ip = p + "[" + std::to_string(i) + "]";
+    if (!ops[i].is_string() || ops[i].get<std::string>().empty()) fail(ip, "is " + ops[i].dump() + ", expected a gate name");
+    out.push_back(gates ? gate_name(ops[i].get<std::string>(), ip) : ops[i].get<std::string>());
   }
   return out;
 }
@@ -158,6 +206,49 @@ Channel named_channel(const json& ch, const std::string& p) {
                     "pauli, thermal_relaxation");
 }
 
+// A kraus instruction's operators on its "qubits" (the error's own qubits 0 and 1, as for gate
+// instructions; qubits[0] is the least significant bit of the operators' index, Qiskit's order):
+// on [0] or [0, 1] as given, on [1] a 2-qubit channel with the identity on qubit 0, on [1, 0]
+// the 4x4 operators with their two qubits exchanged.
+std::vector<Eigen::MatrixXcd> kraus_on_qubits(std::vector<Eigen::MatrixXcd> ops, const json& qs_j, const std::string& gp) {
+  const std::string qp = gp + ".qubits";
+  const json& qs = array(qs_j, qp);
+  std::vector<int> q;
+  for (std::size_t t = 0; t < qs.size(); ++t) {
+    const std::string tp = qp + "[" + std::to_string(t) + "]";
+    q.push_back(qubit_index(qs[t], tp));
+    if (q.back() >= kMaxChannelQubits)
+      fail(tp, "is " + std::to_string(q.back()) + "; an error's own qubits are 0 and 1 (it acts on at most 2)");
+    for (std::size_t u = 0; u < t; ++u)
+      if (q[u] == q.back()) fail(tp, "is " + std::to_string(q.back()) + " again; each qubit may be named once");
+  }
+  if (ops.empty()) fail(gp + ".params", "is empty, expected at least one Kraus operator");
+  const Eigen::Index dim = ops[0].rows();
+  if (dim != (Eigen::Index{1} << q.size()))
+    fail(qp, "names " + std::to_string(q.size()) + " qubits, the operators are " + std::to_string(dim) + "x" +
+                 std::to_string(dim) + " (allowed: 1 qubit for 2x2, 2 qubits for 4x4)");
+  for (std::size_t i = 1; i < ops.size(); ++i)
+    if (ops[i].rows() != dim)
+      fail(gp + ".params[" + std::to_string(i) + "]", "is " + std::to_string(ops[i].rows()) + "x" +
+                                                          std::to_string(ops[i].rows()) + ", params[0] is " +
+                                                          std::to_string(dim) + "x" + std::to_string(dim));
+  if (q == std::vector<int>{0} || q == std::vector<int>{0, 1}) return ops;
+  for (auto& k : ops) {
+    Eigen::MatrixXcd w = Eigen::MatrixXcd::Zero(4, 4);
+    if (q == std::vector<int>{1}) {
+      for (Eigen::Index r = 0; r < 4; ++r)  // index = q0 + 2 q1: K on bit 1, identity on bit 0
+        for (Eigen::Index c = 0; c < 4; ++c)
+          if ((r & 1) == (c & 1)) w(r, c) = k(r >> 1, c >> 1);
+    } else {  // [1, 0]: bit 0 of the operators' index is qubit 1
+      auto swap_bits = [](Eigen::Index i) { return ((i & 1) << 1) | ((i >> 1) & 1); };
+      for (Eigen::Index r = 0; r < 4; ++r)
+        for (Eigen::Index c = 0; c < 4; ++c) w(swap_bits(r), swap_bits(c)) = k(r, c);
+    }
+    k = std::move(w);
+  }
+  return ops;
+}
+
 // Qiskit's form: "instructions" (lists of gates) with "probabilities"; a "kraus" instruction
 // carries its operators in "params".
 Channel instruction_channel(const json& obj, const std::string& path) {
@@ -193,6 +284,7 @@ Channel instruction_channel(const json& obj, const std::string& path) {
         for (std::size_t o = 0; o < ops.size(); ++o)
           operators.push_back(matrix(ops[o], gp + ".params[" + std::to_string(o) + "]"));
         if (p[0] != 1.0) fail(pp + "[0]", "is " + probs[0].dump() + ", a lone kraus instruction has probability 1");
+        if (g.contains("qubits")) operators = kraus_on_qubits(std::move(operators), g.at("qubits"), gp);
         return Channel::kraus("kraus", std::move(operators));
       }
       const json& qs = array(member(g, gp, "qubits"), gp + ".qubits");
@@ -238,7 +330,7 @@ Channel instruction_channel(const json& obj, const std::string& path) {
 
 QuantumError quantum_error(const json& obj, const std::string& path) {
   check_keys(obj, path, {"type", "id", "operations", "gate_qubits", "channel", "operators", "instructions", "probabilities"});
-  QuantumError e{operations(obj, path), gate_qubits(obj, path), depolarizing(0.0), path};
+  QuantumError e{operations(obj, path, true), gate_qubits(obj, path), depolarizing(0.0), path};
   const int forms = (obj.contains("channel") ? 1 : 0) + (obj.contains("operators") ? 1 : 0) +
                     (obj.contains("instructions") ? 1 : 0);
   if (forms != 1) fail(path, "give exactly one of \"channel\", \"operators\" (Kraus) or \"instructions\"");
@@ -273,7 +365,7 @@ QuantumError quantum_error(const json& obj, const std::string& path) {
 
 ReadoutAttachment readout_error(const json& obj, const std::string& path) {
   check_keys(obj, path, {"type", "id", "operations", "gate_qubits", "probabilities"});
-  const std::vector<std::string> ops = operations(obj, path);
+  const std::vector<std::string> ops = operations(obj, path, false);
   if (ops != std::vector<std::string>{"measure"}) fail(path + ".operations", "a roerror applies to [\"measure\"] only");
   const std::string p = path + ".probabilities";
   const json& rows = array(member(obj, path, "probabilities"), p);
@@ -299,17 +391,83 @@ ReadoutAttachment readout_error(const json& obj, const std::string& path) {
   return a;
 }
 
+// Refuses an object key given twice (nlohmann keeps the last one silently): a parse callback
+// that keeps one frame per open object or array, with its JSON path, the keys seen and the index
+// of its next element. It also knows where the parser is when a number overflows.
+class DuplicateKeyCheck {
+ public:
+  bool operator()(json::parse_event_t event, const json& parsed) {
+    switch (event) {
+      case json::parse_event_t::object_start:
+      case json::parse_event_t::array_start:
+        frames_.push_back({child_path(), event == json::parse_event_t::array_start, {}, 0, {}});
+        break;
+      case json::parse_event_t::key: {
+        Frame& f = frames_.back();
+        f.key = parsed.get<std::string>();
+        if (!f.keys.insert(f.key).second)
+          fail(f.path.empty() ? "(top level)" : f.path,
+               "key '" + f.key + "' is given twice; each key may appear once (JSON readers disagree on which one counts)");
+        break;
+      }
+      case json::parse_event_t::object_end:
+      case json::parse_event_t::array_end:
+        frames_.pop_back();
+        done_child();
+        break;
+      case json::parse_event_t::value:
+        done_child();
+        break;
+    }
+    return true;
+  }
+  // The path of the value being read now ("(top level)" outside every object).
+  std::string where() const {
+    const std::string p = frames_.empty() ? std::string() : child_path();
+    return p.empty() ? "(top level)" : p;
+  }
+
+ private:
+  struct Frame {
+    std::string path;
+    bool is_array;
+    std::set<std::string> keys;
+    std::size_t next;  // arrays: index of the next element
+    std::string key;   // objects: the last key
+  };
+  std::string child_path() const {
+    if (frames_.empty()) return "";
+    const Frame& f = frames_.back();
+    if (f.is_array) return f.path + "[" + std::to_string(f.next) + "]";
+    return f.path.empty() ? f.key : f.path + "." + f.key;
+  }
+  void done_child() {
+    if (!frames_.empty() && frames_.back().is_array) ++frames_.back().next;
+  }
+  std::vector<Frame> frames_;
+};
+
 }  // namespace
 
 NoiseModel read_noise_model(const std::string& text, const std::string& source) {
   const std::string prefix = "noise model '" + source + "': ";
   json doc;
+  DuplicateKeyCheck check;
   try {
-    doc = json::parse(text);
+    doc = json::parse(text, [&check](int, json::parse_event_t event, json& parsed) { return check(event, parsed); });
   } catch (const json::parse_error& e) {
     throw InvalidArgument(prefix + "not valid JSON: " + e.what());
+  } catch (const json::out_of_range& e) {
+    // A number beyond a double (1e999): the parser stops before the value is reported, so `check`
+    // still points at it.
+    std::string what = e.what();  // "[json.exception.out_of_range.406] number overflow parsing '1e999'"
+    if (const auto at = what.find("] "); what.front() == '[' && at != std::string::npos) what.erase(0, at + 2);
+    throw InvalidArgument(prefix + check.where() + ": " + what + "; numbers must fit in a double");
+  } catch (const PathError& e) {
+    throw InvalidArgument(prefix + e.path + ": " + e.what);
   }
   NoiseModel model;
+  model.set_source(source);
   try {
     if (!doc.is_object()) fail("(top level)", "is " + kind_of(doc) + ", expected an object with \"errors\"");
     check_keys(doc, "(top level)", {"errors", "basis", "x90_gates"});
@@ -321,6 +479,8 @@ NoiseModel read_noise_model(const std::string& text, const std::string& source) 
     }
     if (doc.contains("x90_gates")) array(doc.at("x90_gates"), "x90_gates");  // Qiskit writes it; no meaning here
     const json& errors = array(member(doc, "(top level)", "errors"), "errors");
+    std::string readout_all;                 // the roerror on every qubit, if any
+    std::map<Qubit, std::string> readout_on;  // qubit -> the roerror naming it
     for (std::size_t i = 0; i < errors.size(); ++i) {
       const std::string path = "errors[" + std::to_string(i) + "]";
       const json& e = errors[i];
@@ -330,7 +490,22 @@ NoiseModel read_noise_model(const std::string& text, const std::string& source) 
       if (t == "qerror") {
         model.add(quantum_error(e, path));
       } else if (t == "roerror") {
-        model.add(readout_error(e, path));
+        ReadoutAttachment r = readout_error(e, path);
+        // One readout error per qubit: a second one would silently replace the first.
+        if (r.qubits.empty()) {
+          if (!readout_all.empty())
+            fail(path, "is a second readout error on every qubit (" + readout_all +
+                           " is one already); give one roerror without gate_qubits at most");
+          readout_all = path;
+        }
+        for (std::size_t k = 0; k < r.qubits.size(); ++k) {
+          const auto [it, fresh] = readout_on.emplace(r.qubits[k], path);
+          if (!fresh)
+            fail(path + ".gate_qubits[" + std::to_string(k) + "]",
+                 "is qubit " + std::to_string(r.qubits[k]) + ", which has a readout error already (" + it->second +
+                     "); give one roerror per qubit");
+        }
+        model.add(std::move(r));
       } else {
         fail(path + ".type", "is " + type.dump() + ", allowed \"qerror\" or \"roerror\"");
       }
@@ -342,6 +517,9 @@ NoiseModel read_noise_model(const std::string& text, const std::string& source) 
 }
 
 NoiseModel read_noise_model_file(const std::string& path) {
+  // Only regular files (and "-", standard input): a FIFO would block until a writer comes.
+  if (const std::string kind = path == "-" ? "" : non_regular_kind(path); !kind.empty())
+    throw InvalidArgument("noise model '" + path + "' is " + kind + "; allowed: a regular file");
   return read_noise_model(qasm::read_source(path, std::size_t{64} << 20), path);
 }
 

@@ -1,7 +1,11 @@
 // The JSON noise model: what it reads, where it attaches channels, and every bad model's message.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <numbers>
+
 #include "circuit/error.hpp"
+#include "simulator/noise/density_matrix.hpp"
 #include "simulator/noise/model.hpp"
 #include "simulator/noise/trajectory.hpp"
 
@@ -129,9 +133,122 @@ TEST(NoiseModelJson, EveryBadModelNamesItsPathAndTheProblem) {
     m.after(gates::h(0));
     ADD_FAILURE() << "no error";
   } catch (const InvalidArgument& e) {
-    EXPECT_NE(std::string(e.what()).find("errors[0]: a 2-qubit channel is attached to 'h', a gate on 1 qubits"),
+    EXPECT_NE(std::string(e.what()).find("noise model 'm.json': errors[0]: a 2-qubit channel is attached to 'h', a gate on 1 qubits"),
               std::string::npos)
         << e.what();
+  }
+}
+
+// The probabilities of `c` on the exact density matrix under `model_text`.
+std::vector<double> exact(const Circuit& c, const std::string& model_text) {
+  const NoiseModel m = read_noise_model(model_text, "m.json");
+  const NoisyCircuit nc(c, m);
+  DensityMatrix rho(nc.circuit().num_qubits());
+  nc.run_density(rho);
+  return rho.probabilities();
+}
+
+// OpenQASM / Qiskit names are folded as the circuit reader folds them (u3 is read as u, u1 as p,
+// ...), so a Qiskit model's names attach; a name that is no gate is refused, never ignored.
+TEST(NoiseModelJson, GateAliasesAttachAndUnknownNamesAreRefused) {
+  const NoiseModel m = read_noise_model(R"({"errors": [
+      {"type": "qerror", "operations": ["u3", "u1", "CX", "cphase", "u0", "c3x"], "channel": {"name": "bit_flip", "p": 0.1}}]})",
+                                        "m.json");
+  EXPECT_EQ(m.errors()[0].operations, (std::vector<std::string>{"u", "p", "cx", "cp", "id", "mcx"}));
+  EXPECT_EQ(m.after(gates::u(0.1, 0.2, 0.3, 0)).size(), 1u);
+  EXPECT_EQ(m.after(gates::p(0.4, 0)).size(), 1u);
+  EXPECT_EQ(m.after(gates::cx(0, 1)).size(), 2u);
+  EXPECT_EQ(m.after(gates::cp(0.4, 0, 1)).size(), 2u);
+  EXPECT_EQ(m.after(gates::mcx({0, 1, 2}, 3)).size(), 4u);
+  EXPECT_TRUE(m.after(gates::h(0)).empty());
+  // u3(pi, 0, pi) = X, then full amplitude damping named by its Qiskit name: back to |0>.
+  Circuit c(1);
+  c.append(gates::u(std::numbers::pi, 0, std::numbers::pi, 0));
+  const auto p = exact(c, R"({"errors": [{"type": "qerror", "operations": ["u3"], "channel": {"name": "amplitude_damping", "gamma": 1}}]})");
+  EXPECT_NEAR(p[0], 1.0, 1e-12);
+  // Every Gate::name() of a unitary gate is accepted as it is.
+  for (const char* name : {"id", "x", "sxdg", "u2", "swap", "unitary", "cu3", "ch", "ccx", "ccz", "mcz", "mcp", "cswap", "*"})
+    EXPECT_NO_THROW(read_noise_model(std::string(R"({"errors": [{"type": "qerror", "operations": [")") + name +
+                                         R"("], "channel": {"name": "bit_flip", "p": 0.1}}]})",
+                                     "m.json"))
+        << name;
+  const std::string typo = message_of(
+      R"({"errors": [{"type": "qerror", "operations": ["h", "hadamard"], "channel": {"name": "depolarizing", "p": 1}}]})");
+  EXPECT_NE(typo.find("noise model 'm.json': errors[0].operations[1]: is 'hadamard', which is no gate of the simulator, "
+                      "so it would attach nothing; allowed: \"*\", id, x, y, z, h"),
+            std::string::npos)
+      << typo;
+  EXPECT_NE(typo.find("u3 (u)"), std::string::npos) << typo;
+  const std::string measure =
+      message_of(R"({"errors": [{"type": "qerror", "operations": ["measure"], "channel": {"name": "bit_flip", "p": 0.1}}]})");
+  EXPECT_NE(measure.find("errors[0].operations[0]: is 'measure': a qerror acts after unitary gates only"), std::string::npos)
+      << measure;
+}
+
+// A kraus instruction acts on its "qubits", the error's own qubits as for gate instructions: on
+// [1] after cx it is on the target only.
+TEST(NoiseModelJson, KrausInstructionActsOnItsQubits) {
+  Circuit c(2);
+  c.append(gates::x(0));
+  c.append(gates::cx(0, 1));  // |11>
+  const std::string damping = R"("params": [[[1, 0], [0, 0]], [[0, 1], [0, 0]]]}]], "probabilities": [1]}]})";
+  const std::string head = R"({"errors": [{"type": "qerror", "operations": ["cx"], "instructions": [[{"name": "kraus", )";
+  auto on = [&](const std::string& qubits) { return exact(c, head + R"("qubits": )" + qubits + ", " + damping); };
+  const std::vector<double> q1 = on("[1]");  // the target relaxes, the control stays: |01>, index 1
+  EXPECT_NEAR(q1[1], 1.0, 1e-12);
+  EXPECT_NEAR(q1[3], 0.0, 1e-12);
+  const std::vector<double> q0 = on("[0]");  // a 1-qubit channel after a 2-qubit gate: on each qubit
+  EXPECT_NEAR(q0[0], 1.0, 1e-12);
+  // The same as a gate instruction would place it: x on [1] flips the target.
+  EXPECT_NEAR(exact(c, R"({"errors": [{"type": "qerror", "operations": ["cx"], "instructions": [[{"name": "x", "qubits": [1]}]], "probabilities": [1]}]})")[1],
+              1.0, 1e-12);
+  // 4x4 operators on [1, 0]: their qubit 0 (the low bit of their index) is the gate's second. One
+  // unitary operator, x on that qubit, flips the target on [1, 0] and the control on [0, 1].
+  const std::string x_on_first = R"("params": [[[0, 1, 0, 0], [1, 0, 0, 0], [0, 0, 0, 1], [0, 0, 1, 0]]]}]], "probabilities": [1]}]})";
+  EXPECT_NEAR(exact(c, head + R"("qubits": [1, 0], )" + x_on_first)[1], 1.0, 1e-12);
+  EXPECT_NEAR(exact(c, head + R"("qubits": [0, 1], )" + x_on_first)[2], 1.0, 1e-12);
+  EXPECT_NE(message_of(head + R"("qubits": [0, 1], )" + damping).find(
+                "errors[0].instructions[0][0].qubits: names 2 qubits, the operators are 2x2"),
+            std::string::npos);
+  EXPECT_NE(message_of(head + R"("qubits": [2], )" + damping).find("errors[0].instructions[0][0].qubits[0]: is 2"),
+            std::string::npos);
+}
+
+// nlohmann keeps the last of two equal keys silently; the reader refuses them, and a second
+// readout error on a qubit, instead.
+TEST(NoiseModelJson, RepeatedKeysAndReadoutErrorsAreRefused) {
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {R"({"errors":[{"type":"qerror","operations":["x"],"channel":{"name":"bit_flip","p":0.5}}],"errors":[]})",
+       "noise model 'm.json': (top level): key 'errors' is given twice"},
+      {R"({"errors":[{"type":"qerror","operations":["x"],"channel":{"name":"bit_flip","p":0.5,"p":0.0}}]})",
+       "noise model 'm.json': errors[0].channel: key 'p' is given twice"},
+      {R"({"errors":[{"type":"qerror","operations":["x"],"channel":{"name":"bit_flip","p":0.1}},
+                     {"type":"qerror","operations":["x"],"type":"roerror","channel":{"name":"bit_flip","p":0.1}}]})",
+       "noise model 'm.json': errors[1]: key 'type' is given twice"},
+      {R"({"errors":[{"type":"roerror","operations":["measure"],"probabilities":[[1,0],[0.3,0.7]]},
+                     {"type":"roerror","operations":["measure"],"probabilities":[[1,0],[1,0]]}]})",
+       "noise model 'm.json': errors[1]: is a second readout error on every qubit (errors[0] is one already)"},
+      {R"({"errors":[{"type":"roerror","operations":["measure"],"probabilities":[[1,0],[0.3,0.7]],"gate_qubits":[[0],[2]]},
+                     {"type":"roerror","operations":["measure"],"probabilities":[[1,0],[1,0]],"gate_qubits":[[2]]}]})",
+       "noise model 'm.json': errors[1].gate_qubits[0]: is qubit 2, which has a readout error already (errors[0])"},
+      {R"({"errors":[{"type":"qerror","operations":["x"],"channel":{"name":"bit_flip","p":1e999}}]})",
+       "noise model 'm.json': errors[0].channel.p: number overflow parsing '1e999'; numbers must fit in a double"},
+      {R"({"errors":[{"type":"qerror","operations":["x"],"operators":[[[1,0],[0,-1e400]]]}]})",
+       "noise model 'm.json': errors[0].operators[0][1][1]: number overflow"},
+  };
+  for (const auto& [text, wanted] : bad) {
+    const std::string m = message_of(text);
+    EXPECT_NE(m.find(wanted), std::string::npos) << "model: " << text << "\ngot: " << m << "\nwanted: " << wanted;
+  }
+  // Equal keys in different objects are fine; a readout error on every qubit and one naming a
+  // qubit may go together, the one naming the qubit wins (Qiskit's rule) in either order.
+  for (const bool all_first : {true, false}) {
+    const std::string all = R"({"type":"roerror","operations":["measure"],"probabilities":[[0.9,0.1],[0.1,0.9]]})";
+    const std::string one = R"({"type":"roerror","operations":["measure"],"probabilities":[[0.8,0.2],[0.2,0.8]],"gate_qubits":[[1]]})";
+    const NoiseModel m = read_noise_model("{\"errors\":[" + (all_first ? all + "," + one : one + "," + all) + "]}", "m.json");
+    ASSERT_TRUE(m.readout(0) && m.readout(1));
+    EXPECT_DOUBLE_EQ(m.readout(0)->p[0][1], 0.1);
+    EXPECT_DOUBLE_EQ(m.readout(1)->p[0][1], 0.2);
   }
 }
 

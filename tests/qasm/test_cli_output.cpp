@@ -2,9 +2,11 @@
 // marks, long chains, big registers, 3.0 conditions, and failed writes (files and standard output,
 // every command).
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <filesystem>
+#include <iterator>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -160,6 +162,79 @@ TEST(CliMessages, OneCauseOneMessage) {
   EXPECT_EQ(r.err, "qlasim: error: " + decl + ":3:14: a qubit declaration takes no initial value\n");
 }
 
+TEST(CliMessages, RepeatedAgentsNegativeNumbersAndEmptyPhasesAreRefused) {
+  Outcome r = sh("learn --map open13 --agent td --agent qla --agent td --episodes 3 --seeds 1 --quiet --out " +
+                 q((kTmp / "dup-agent").string()));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.err, "qlasim: error: learn: agent 'td' is given twice (agents 1 and 3); allowed: each agent once (use "
+                   "--seeds for more runs)\n");
+  EXPECT_FALSE(fs::exists(kTmp / "dup-agent" / "learn.csv"));
+  r = sh("compile --actions 5 --mark -1");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("--mark: is -1, negative; allowed 0..actions-1"), std::string::npos) << r.err;
+  r = sh("compile --actions -5 --mark 1");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("--actions: is -5, negative; allowed 2..65536"), std::string::npos) << r.err;
+  r = sh("stats --actions 4 --mark ' -2'");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("--mark: is  -2, negative"), std::string::npos) << r.err;
+  r = sh("learn --map open13 --agent td --episodes 1 --seeds 1 --quiet --seed -1 --out " + q((kTmp / "neg").string()));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("--seed: is -1, negative; allowed 0..18446744073709551615"), std::string::npos) << r.err;
+  r = sh("run " + q(file("bell.qasm", kBell)) + " --shots 4 --seed -3");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("--seed: is -3, negative"), std::string::npos) << r.err;
+  r = sh("compile --actions 4 --mark 1 --phase ''");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("--phase: is empty; give an angle in radians"), std::string::npos) << r.err;
+  r = sh("compile --actions 4 --mark 1 --phase pi/2 --varphi ''");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("--varphi: is empty"), std::string::npos) << r.err;
+  // The range the help text names is the one checked.
+  r = sh("compile --actions 5 --mark 6");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("allowed 0..4"), std::string::npos) << r.err;
+}
+
+TEST(CliMessages, AMissingOrUnknownCommandNamesItAndListsTheCommands) {
+  const std::string list = "commands: info, run, convert, compile, stats, learn";
+  Outcome r = sh("noise");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("qlasim: 'noise' is not a command; " + list), std::string::npos) << r.err;
+  r = sh("");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("qlasim: a command is required; " + list), std::string::npos) << r.err;
+  EXPECT_EQ(sh("--version").status, 0);
+}
+
+TEST(CliMessages, HelpTextsStateTheRealRangesAndDefaults) {
+  const std::string compile = sh("compile --help").out;
+  EXPECT_NE(compile.find("0..actions-1"), std::string::npos) << compile;
+  EXPECT_EQ(compile.find("2^n-1"), std::string::npos) << compile;
+  // qla-q's defaults (qla/agents.cpp default_settings, docs/qla.md): alpha 0.9, max phase 2.6.
+  const std::string learn = replace_all(replace_all(sh("learn --help").out, "\n", " "), "  ", " ");
+  EXPECT_NE(learn.find("qla-q 0.9, td/sarsa 1.0"), std::string::npos) << learn;
+  EXPECT_NE(learn.find("(default 2.6)"), std::string::npos) << learn;
+}
+
+TEST(CliInputs, AMapThatIsNotARegularFileIsRefusedWithoutOpeningIt) {
+  fs::create_directories(kTmp);
+  const fs::path fifo = kTmp / "fifo.map";
+  fs::remove(fifo);
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  const std::string learn = "learn --agent td --episodes 1 --seeds 1 --quiet --out " + q((kTmp / "fifo-out").string());
+  Outcome r = sh(learn + " --map " + q(fifo.string()), "", "timeout 20");  // a regression would block on open
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.err, "qlasim: error: map file '" + fifo.string() + "' is a FIFO; allowed: a built-in map or a regular file\n");
+  r = sh(learn + " --map " + q(kTmp.string()));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.err, "qlasim: error: map file '" + kTmp.string() + "' is a directory; allowed: a built-in map or a regular file\n");
+  r = sh("run " + q(file("bell.qasm", kBell)) + " --noise " + q(fifo.string()), "", "timeout 20");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.err, "qlasim: error: noise model '" + fifo.string() + "' is a FIFO; allowed: a regular file\n");
+  fs::remove(fifo);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Failed writes.
 
@@ -255,4 +330,40 @@ TEST(CliWrites, AFailedWriteLeavesTheOldFileAndNoTemporary) {
   int files = 0;
   for (const auto& e : fs::directory_iterator(dir)) files += e.path().filename() != "out.qasm";
   EXPECT_EQ(files, 0) << "a temporary file was left behind";
+}
+
+// learn writes learn.csv, summary.json and summary.txt all or none: one that cannot be written
+// leaves the other two old files as they were.
+TEST(CliWrites, OneOutputThatCannotBeWrittenLeavesEveryOldOutput) {
+  const fs::path dir = kTmp / "all-or-none";
+  fs::remove_all(dir);
+  fs::create_directories(dir / "summary.txt");  // a folder where a file should go
+  std::ofstream(dir / "learn.csv") << "old csv\n";
+  std::ofstream(dir / "summary.json") << "old json\n";
+  const std::string learn =
+      "learn --map open13 --agent td --agent sarsa --agent qla-q --episodes 3 --seeds 1 --quiet --out " + q(dir.string());
+  Outcome r = sh(learn);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.err, "qlasim: error: cannot write '" + (dir / "summary.txt").string() + "': it is a directory\n");
+  EXPECT_EQ(slurp(dir / "learn.csv"), "old csv\n");
+  EXPECT_EQ(slurp(dir / "summary.json"), "old json\n");
+  // A later file failing half way (EFBIG under a limit of one block, 512 or 1024 bytes: learn.csv
+  // of 3 x 3 episodes, about 280 bytes, fits, summary.json, about 1500, does not), after the first
+  // temporary was written: still nothing replaced, nothing left behind.
+  fs::remove(dir / "summary.txt");
+  std::ofstream(dir / "summary.txt") << "old txt\n";
+  r = sh(learn, "", "trap '' XFSZ; ulimit -f 1;");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("': File too large"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("learn.csv"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(dir / "learn.csv"), "old csv\n");
+  EXPECT_EQ(slurp(dir / "summary.json"), "old json\n");
+  EXPECT_EQ(slurp(dir / "summary.txt"), "old txt\n");
+  const auto files = std::distance(fs::directory_iterator(dir), fs::directory_iterator());
+  EXPECT_EQ(files, 3) << "a temporary file was left behind";
+  // Without the obstacle all three are written.
+  r = sh(learn);
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(slurp(dir / "learn.csv"), "old csv\n");
+  EXPECT_NE(slurp(dir / "summary.txt"), "old txt\n");
 }

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <utility>
 
 #include "circuit/error.hpp"
 #include "qla/gridworld.hpp"
@@ -167,7 +168,17 @@ TEST(GridworldMaps, OversizedFilesAndEndlessDevicesAreRefused) {
   };
   expect_refused(path.string());
   std::filesystem::remove(path);
-  if (std::filesystem::exists("/dev/zero")) expect_refused("/dev/zero");
+  // Devices, FIFOs and directories are refused before they are opened (a FIFO would block).
+  for (const auto& [file, kind] : {std::pair<std::string, std::string>{"/dev/zero", "a character device"},
+                                   {std::filesystem::temp_directory_path().string(), "a directory"}}) {
+    if (!std::filesystem::exists(file)) continue;
+    try {
+      (void)Gridworld::load(file);
+      ADD_FAILURE() << file << " was accepted";
+    } catch (const InvalidArgument& e) {
+      EXPECT_EQ(std::string(e.what()), "map file '" + file + "' is " + kind + "; allowed: a built-in map or a regular file");
+    }
+  }
 }
 
 TEST(GridworldEnvironment, WallsRewardsAndGoal) {

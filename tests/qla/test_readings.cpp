@@ -21,12 +21,12 @@ struct Corridor {
   Gridworld world = Gridworld::parse("S.G\n", "corridor");
   Rng rng{5};
   std::unique_ptr<Agent> agent;
-  explicit Corridor(QlaReading reading) {
-    AgentSettings st = default_settings("qla");
+  explicit Corridor(QlaReading reading, double k = 1.0, const char* name = "qla") {
+    AgentSettings st = default_settings(name);
     st.alpha = 1.0;
-    st.k = 1.0;
+    st.k = k;
     st.reading = reading;
-    agent = make_agent("qla", world, st);
+    agent = make_agent(name, world, st);
   }
   void move(int s, int a) { agent->step(s, a, world.step(s, a), rng); }
   double p(int s, int a) const { return agent->registers()->probability(s, a); }
@@ -110,6 +110,29 @@ TEST(Readings, SkipReplayLearnsBackwardAtTheEndAndSkipsTargetsAlreadyReached) {
   c.agent->end_episode();
   EXPECT_EQ(c.updates(), 3u);
   EXPECT_LT(c.p(1, kRight), 0.5);
+}
+
+// L = min(int(k (r + V)), L_max) is clamped in floating point: k = 1e20 or 1e308 gives L_max
+// (here 1), not an overflowed integer conversion and no update (as before the fix); a huge
+// negative k (r + V) gives no update. Every reading, and qla-phase's min(max_phase, k delta).
+TEST(Readings, AHugeKGivesLmaxIterationsInEveryReading) {
+  for (const double k : {1e20, 1e308}) {
+    for (const auto& name : reading_names()) {
+      Corridor c(parse_reading(name), k);
+      c.move(0, kUp);  // blocked: V(0) = -1, k (r + V(0)) = -2k (-inf for 1e308): no update
+      c.agent->end_episode();
+      EXPECT_EQ(c.updates(), 0u) << name << " k " << k;
+      c.move(1, kRight);
+      c.agent->end_episode();  // skip-replay learns here; the others already did
+      EXPECT_EQ(c.updates(), 1u) << name << " k " << k;
+      EXPECT_EQ(c.agent->registers()->info(1).iterations, 1u) << name << " k " << k;
+      EXPECT_NEAR(c.p(1, kRight), 1.0, kTol) << name << " k " << k;
+    }
+    Corridor phase(QlaReading::Paper, k, "qla-phase");
+    phase.move(1, kRight);  // phase min(pi, k delta) (1 - 1/4)
+    EXPECT_EQ(phase.updates(), 1u) << "qla-phase k " << k;
+    EXPECT_GT(phase.p(1, kRight), 0.25) << "qla-phase k " << k;
+  }
 }
 
 TEST(Readings, TheExperimentCallsTheEpisodeEndSoSkipReplayLearnsThroughIt) {
