@@ -140,13 +140,13 @@ Circuit& Circuit::compose(const Circuit& other, const std::vector<Qubit>& map) {
     added.push_back(std::move(g));
   }
   ops_.insert(ops_.end(), std::make_move_iterator(added.begin()), std::make_move_iterator(added.end()));
-  global_phase_ += other.global_phase();
+  global_phase_ = add_angles(global_phase_, other.global_phase());
   return *this;
 }
 
 void Circuit::add_global_phase(double phase) {
   if (!std::isfinite(phase)) throw InvalidArgument("add_global_phase: phase is not finite");
-  global_phase_ += phase;
+  global_phase_ = add_angles(global_phase_, phase);  // reduced modulo 2 pi once large: never overflows
 }
 
 bool Circuit::is_unitary() const noexcept {

@@ -36,6 +36,8 @@ class Circuit {
   Circuit& compose(const Circuit& other);
   // Appends `other` with its qubit i mapped to qubits[i] (clbits map identically).
   Circuit& compose(const Circuit& other, const std::vector<Qubit>& qubits);
+  // Throws InvalidArgument for a phase that is not finite. Phases add as doubles while they stay
+  // within 1024 radians; beyond, modulo 2 pi (add_angles in gate.hpp), so the sum never overflows.
   void add_global_phase(double phase);
   void reserve(std::size_t n) { ops_.reserve(n); }
   void clear() noexcept { ops_.clear(); global_phase_ = 0.0; }

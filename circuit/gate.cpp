@@ -53,14 +53,31 @@ std::vector<Control> on_one(const std::vector<Qubit>& qs) {
   return cs;
 }
 
+// e^{i(phi+lambda)} as e^{i phi} e^{i lambda}: phi + lambda may overflow (1e308 + 1e308) where
+// each factor is exact.
 Eigen::Matrix2cd u3_matrix(double theta, double phi, double lambda) {
   const double c = std::cos(theta / 2), s = std::sin(theta / 2);
+  const cplx ep = std::exp(I1 * phi), el = std::exp(I1 * lambda);
   Eigen::Matrix2cd m;
-  m << c, -std::exp(I1 * lambda) * s, std::exp(I1 * phi) * s, std::exp(I1 * (phi + lambda)) * c;
+  m << c, -el * s, ep * s, ep * el * c;
   return m;
 }
 
+constexpr double kExactSumBound = 1024.0;  // below it, phases add as plain doubles
+
 }  // namespace
+
+double reduce_angle(double x) noexcept {
+  if (std::abs(x) <= pi) return x;
+  if (std::abs(x) <= kExactSumBound) return std::remainder(x, 2 * pi);
+  if (!std::isfinite(x)) return x;
+  return std::atan2(std::sin(x), std::cos(x));
+}
+
+double add_angles(double a, double b) noexcept {
+  if (std::abs(a) <= kExactSumBound && std::abs(b) <= kExactSumBound) return a + b;
+  return reduce_angle(reduce_angle(a) + reduce_angle(b));
+}
 
 std::string_view kind_name(GateKind kind) noexcept { return info(kind).name; }
 std::size_t kind_num_params(GateKind kind) noexcept { return info(kind).params; }

@@ -87,6 +87,14 @@ Eigen::MatrixXcd target_matrix(const Gate& gate);
 // 2x2 matrix of a one-qubit kind with parameters (kind must have one target).
 Eigen::Matrix2cd one_qubit_matrix(GateKind kind, const std::vector<double>& params);
 
+// Angles modulo 2 pi, for phases that accumulate. reduce_angle(x): an angle in [-pi, pi] equal to
+// x modulo 2 pi (x itself when |x| <= pi; std::remainder by 2 pi up to |x| = 1024; beyond, from
+// sin and cos, whose argument reduction is exact for any double, so 1e308 reduces correctly).
+// add_angles(a, b): a + b when both are at most 1024 in magnitude, else the reduced sum of the
+// reduced angles; finite inputs never overflow to infinity.
+double reduce_angle(double radians) noexcept;
+double add_angles(double a, double b) noexcept;
+
 // The inverse of a unitary gate (same targets and controls). Throws for non-unitary ops.
 Gate inverse(const Gate& gate);
 

@@ -65,7 +65,7 @@ void StateMachine::reset(Qubit qubit) {
 
 void StateMachine::global_phase(double angle) {
   if (options_.plans) {
-    pending_phase_ += angle;
+    pending_phase_ = add_angles(pending_phase_, angle);  // modulo 2 pi once large: never overflows
     return;
   }
   const Amp f = std::polar(1.0, angle);

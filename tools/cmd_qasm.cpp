@@ -5,6 +5,7 @@
 // convert: parse and print as OpenQASM 2.0 or 3.0.
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <iomanip>
 #include <iostream>
 #include <map>
@@ -60,7 +61,7 @@ qasm::Inputs parse_params(const std::vector<std::string>& params) {
   return inputs;
 }
 
-// --max-ops / --max-file-mib / --max-loop-iterations: the reader's limits that a user may
+// --max-ops / --max-file-mib / --max-loop-iterations / --max-subroutine-calls: the reader's limits that a user may
 // legitimately need to raise.
 void add_limit_options(CLI::App* cmd, qasm::Limits& limits) {
   static const qasm::Limits defaults;
@@ -74,6 +75,10 @@ void add_limit_options(CLI::App* cmd, qasm::Limits& limits) {
   cmd->add_option("--max-loop-iterations", limits.max_loop_iterations,
                   "OpenQASM 3: refuse programs whose loops run more than N iterations in one run (all loops, per "
                   "shot; default " + std::to_string(defaults.max_loop_iterations) + ")")
+      ->check(CLI::Range(std::uint64_t{1}, std::uint64_t{1} << 40));
+  cmd->add_option("--max-subroutine-calls", limits.max_subroutine_calls,
+                  "OpenQASM 3: refuse programs that make more than N subroutine calls in one run (all calls, per "
+                  "shot; default " + std::to_string(defaults.max_subroutine_calls) + ")")
       ->check(CLI::Range(std::uint64_t{1}, std::uint64_t{1} << 40));
 }
 
@@ -251,6 +256,17 @@ void run_command(const RunOptions& o) {
 
 void convert_command(const std::string& in, const std::string& to, const std::string& out,
                      const qasm::Limits& limits, const std::vector<std::string>& params) {
+  if (!out.empty() && out != "-") {
+    // -o names a file in an existing folder: a missing folder is refused (not created), before
+    // anything is read.
+    namespace fs = std::filesystem;
+    const fs::path parent = fs::path(out).has_parent_path() ? fs::path(out).parent_path() : fs::path(".");
+    std::error_code ec;
+    const fs::file_status st = fs::status(parent, ec);
+    if (!fs::exists(st))  // (a parent that is not a folder is reported by write_file_atomic)
+      throw IoError("cannot write '" + out + "': folder '" + parent.string() + "' does not exist; allowed: a file in an "
+                    "existing folder (convert does not create folders)");
+  }
   const qasm::Program program = qasm::load_file(in, limits, parse_params(params));
   // A program with run-time control has no Circuit: 2.0 cannot say it (circuit() refuses, naming
   // the construct); 3.0 is written as the program itself.
@@ -270,7 +286,22 @@ void add_qasm_commands(CLI::App& app) {
   run->add_option("file", opts->file, "OpenQASM file ('-' reads standard input)")->required();
   run->add_option("--shots", opts->shots, "Sample N outcomes and print their counts instead of probabilities")
       ->check(CLI::Range(std::uint64_t{1}, kMaxShots));
-  auto* seed = run->add_option("--seed", opts->seed, "Seed of the random generator (default: random)");
+  auto* seed = run->add_option("--seed", opts->seed, "Seed of the random generator (default: random)")
+                   ->check(not_negative("0..18446744073709551615"))
+                   ->check(CLI::Validator(
+                       [](std::string& value) -> std::string {
+                         // CLI11 reads a number past 2^64-1 through strtoull, which saturates to 2^64-1.
+                         const auto first = value.find_first_not_of(" \t");
+                         const auto last = value.find_last_not_of(" \t");
+                         const std::string digits = first == std::string::npos ? "" : value.substr(first, last - first + 1);
+                         const std::string max = "18446744073709551615";
+                         const bool plain = !digits.empty() && digits.find_first_not_of("0123456789") == std::string::npos;
+                         std::string d = plain ? digits.substr(std::min(digits.find_first_not_of('0'), digits.size() - 1)) : "";
+                         if (plain && (d.size() > max.size() || (d.size() == max.size() && d > max)))
+                           return "is " + value + ", out of range; allowed 0..18446744073709551615";
+                         return "";
+                       },
+                       ""));
   run->add_flag("--statevector", opts->statevector, "Also print the amplitudes of the final state");
   run->add_flag("--json", opts->json,
                 "Print JSON: num_qubits, probabilities (by basis index), counts (with --shots), amplitudes");

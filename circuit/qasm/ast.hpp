@@ -14,7 +14,7 @@ namespace qlasim::qasm::ast {
 
 struct Pos {
   int file = 0;  // index into the front end's file table
-  std::size_t line = 1, column = 1;
+  std::uint32_t line = 1, column = 1;  // 12 bytes in all: every node has one (Token's 32-bit positions)
 };
 
 struct Expr;
@@ -52,7 +52,7 @@ struct Expr {
   Pos pos;
   std::string text;
   std::uint64_t value = 0;
-  Type type;  // Cast
+  std::unique_ptr<Type> cast;  // Cast: the type (a pointer: most nodes are not casts, and a Type is 48 bytes)
   std::vector<ExprPtr> args;
 
   Expr() = default;
@@ -64,7 +64,7 @@ struct Expr {
     auto take = [&](Expr& e) {
       for (auto& a : e.args)
         if (a) pending.push_back(std::move(a));
-      if (e.type.width) pending.push_back(std::move(e.type.width));
+      if (e.cast && e.cast->width) pending.push_back(std::move(e.cast->width));
     };
     take(*this);
     while (!pending.empty()) {

@@ -77,7 +77,7 @@ class Printer {
       }
       case Expr::Set: return "{" + list(e.args) + "}";
       case Expr::Call: return e.text + "(" + list(e.args) + ")";
-      case Expr::Cast: return type(e.type) + "(" + expr(*e.args[0]) + ")";
+      case Expr::Cast: return type(*e.cast) + "(" + expr(*e.args[0]) + ")";
       case Expr::Measure: return "measure " + expr(*e.args[0]);
       case Expr::Concat: return expr(*e.args[0]) + " ++ " + expr(*e.args[1]);
     }

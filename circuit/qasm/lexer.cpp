@@ -52,8 +52,8 @@ class Lexer {
     while (true) {
       skip_space_and_comments(out);
       Token t;
-      t.line = line_;
-      t.column = col_;
+      t.line = position32(line_);
+      t.column = position32(col_);
       if (pos_ >= s_.size()) {
         t.kind = Tok::End;
         out.push_back(std::move(t));
@@ -116,8 +116,8 @@ class Lexer {
         while (pos_ < s_.size() && !at_line_end()) take();
       } else if (c == '/' && peek(1) == '*') {
         Token t;
-        t.line = line_;
-        t.column = col_;
+        t.line = position32(line_);
+        t.column = position32(col_);
         take();
         take();
         bool closed = false;

@@ -2,6 +2,7 @@
 // Tokens of OpenQASM 2.0 and 3.0 text, each with its position (internal to circuit/qasm).
 #include <algorithm>
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -20,12 +21,18 @@ enum class Tok {
   Bad,         // a character or construct the lexer cannot read; text says what
 };
 
+// 48 bytes: a file of short tokens holds one per 2 bytes or so, all at once. Positions are 32-bit
+// (saturating at 2^32-1, reached only past 4 GiB of text).
 struct Token {
   Tok kind = Tok::End;
   std::string text;
-  std::size_t line = 1;
-  std::size_t column = 1;
+  std::uint32_t line = 1;
+  std::uint32_t column = 1;
 };
+
+inline std::uint32_t position32(std::size_t v) noexcept {
+  return v > 0xFFFFFFFFu ? 0xFFFFFFFFu : static_cast<std::uint32_t>(v);
+}
 
 // Splits `source` into tokens, dropping whitespace and // and /* */ comments. Lexical problems
 // (unknown character, unterminated string or comment) become Bad tokens so that the parser reports

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <numbers>
 
 namespace qlasim::qasm::detail {
@@ -23,6 +24,13 @@ void rzz(double t, Qubit a, Qubit b, Sequence& s) {
   add(s, gates::cx(a, b));
   add(s, gates::rz(t, b));
   add(s, gates::cx(a, b));
+}
+
+// -(a + b) / 2, stdgates' u2/u3 phase, without overflowing: for large angles each half is
+// reduced modulo 2 pi first (a/2 is exact, so this is the same angle modulo 2 pi).
+double minus_half_sum(double a, double b) {
+  if (std::abs(a) <= 1024 && std::abs(b) <= 1024) return -(a + b) / 2;
+  return -reduce_angle(reduce_angle(a / 2) + reduce_angle(b / 2));
 }
 
 // Gates both libraries share with the same meaning.
@@ -146,11 +154,11 @@ constexpr std::array<LibraryGate, 5> kStdgatesOnly{{
     // In 3.0, u2 and u3 carry a global phase -(phi+lambda)/2 relative to U.
     {"u2", 2, 1, [](P p, Q q, Sequence& s) {
        add(s, gates::u2(p[0], p[1], q[0]));
-       s.phase -= (p[0] + p[1]) / 2;
+       s.phase = add_angles(s.phase, minus_half_sum(p[0], p[1]));
      }},
     {"u3", 3, 1, [](P p, Q q, Sequence& s) {
        add(s, gates::u(p[0], p[1], p[2], q[0]));
-       s.phase -= (p[1] + p[2]) / 2;
+       s.phase = add_angles(s.phase, minus_half_sum(p[1], p[2]));
      }},
 }};
 

@@ -925,11 +925,11 @@ class Parser : detail::TokenCursor<Parser> {
       std::vector<double> inner;
       for (const auto& p : op.params) inner.push_back(value_of(*p, values, where));
       if (op.kind == BodyOp::GPhase) {
-        seq.phase += inner[0];
+        seq.phase = add_angles(seq.phase, inner[0]);
         continue;
       }
       Sequence sub = call(*op.gate, op.modifiers, inner, args, where, depth + 1);
-      seq.phase += sub.phase;
+      seq.phase = add_angles(seq.phase, sub.phase);
       for (auto& gg : sub.gates) seq.gates.push_back(std::move(gg));
     }
     gate_stack_.pop_back();
@@ -949,7 +949,7 @@ class Parser : detail::TokenCursor<Parser> {
       if (condition_) g.condition = condition_;
       push(std::move(g), where);
     }
-    if (!condition_) phase_ += seq.phase;
+    if (!condition_) phase_ = add_angles(phase_, seq.phase);
   }
 
   void push(Gate g, const Token& where) {
@@ -1054,7 +1054,7 @@ class Parser : detail::TokenCursor<Parser> {
     if (!is_symbol(";")) not_supported(peek(), "gphase on qubits");
     expect(";");
     const double v = value_of(*e, {}, kw);
-    if (!condition_) phase_ += v;
+    if (!condition_) phase_ = add_angles(phase_, v);
   }
 
   void if_statement() {
@@ -1131,7 +1131,7 @@ class Parser : detail::TokenCursor<Parser> {
       }
     }
     if (!errors_.empty()) throw ParseErrors(errors_);
-    c.add_global_phase(std::remainder(phase_, 2 * std::numbers::pi));
+    c.add_global_phase(reduce_angle(phase_));
     return c;
   }
 

@@ -827,7 +827,7 @@ class Parser3 : TokenCursor<Parser3> {
       fail(t, "'durationof' is not supported (timing has no effect on an ideal simulator, so qlasim keeps no durations)");
     if (kTypeWords.count(t.text)) {
       auto e = node(Expr::Cast, t);
-      e->type = type();
+      e->cast = std::make_unique<ast::Type>(type());
       expect("(");
       e->args.push_back(binary(1));
       expect(")");

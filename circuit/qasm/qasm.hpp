@@ -23,7 +23,7 @@
 namespace qlasim::qasm {
 
 struct Limits {
-  std::size_t max_file_bytes = std::size_t{64} << 20;   // per file (main file and each include)
+  std::size_t max_file_bytes = std::size_t{16} << 20;   // per file (main file and each include); see docs/openqasm.md, Limits
   int max_include_depth = 16;                           // nested include files
   int max_expression_depth = 500;                       // nesting of parentheses / unary operators
   int max_gate_call_depth = 100;                        // gate definitions calling gate definitions
@@ -31,6 +31,7 @@ struct Limits {
   std::size_t max_errors = 20;                          // errors collected before stopping
   std::uint64_t max_loop_iterations = 10'000'000;       // 3.0: loop iterations in one run (all loops)
   int max_call_depth = 100;                             // 3.0: subroutine calls nested (recursion)
+  std::uint64_t max_subroutine_calls = 1'000'000;      // 3.0: subroutine calls in one run (all, nested or not)
 };
 
 // Every error of one parse; what() is the errors' messages joined by newlines.

@@ -388,6 +388,11 @@ Val Interpreter::call_subroutine(const Symbol& sub, const Expr& call) {
                        (def.def_params.size() == 1 ? "" : "s") + ", found " + std::to_string(call.args.size()));
   if (call_depth_ >= p_.limits.max_call_depth)
     fail(call.pos, "subroutine calls are nested deeper than " + std::to_string(p_.limits.max_call_depth) + " levels");
+  // Depth alone does not bound the work: f(n) calling f(n - 1) twice makes 2^n calls at depth n.
+  if (++calls_ > p_.limits.max_subroutine_calls)
+    throw ResourceLimit(where(call.pos) + ": the program made more than " + std::to_string(p_.limits.max_subroutine_calls) +
+                        " subroutine calls, the limit (Limits::max_subroutine_calls; qlasim run and convert: "
+                        "--max-subroutine-calls)");
   std::map<std::string, Symbol> frame;
   for (std::size_t i = 0; i < call.args.size(); ++i) {
     const ast::Param& p = def.def_params[i];

@@ -235,27 +235,101 @@ Sequence Interpreter::expand(const Symbol& g, const std::string& name, const std
   return seq;
 }
 
-// pow(k) @: an integer k repeats (the inverse for k < 0); any other k is the principal power
-// of the gate's matrix, applied as one dense unitary.
-Sequence Interpreter::power(Sequence seq, double k, const std::vector<Qubit>& qs, const ast::Pos& pos) {
-  if (k == std::round(k) && std::abs(k) <= 1e6) {
-    if (k < 0) invert(seq);
-    const auto n = static_cast<std::size_t>(std::abs(k));
-    count(seq.gates.size() * n, pos);
-    Sequence out;
-    for (std::size_t i = 0; i < n; ++i) out.gates.insert(out.gates.end(), seq.gates.begin(), seq.gates.end());
-    out.phase = seq.phase * static_cast<double>(n);
-    return out;
+namespace {
+
+// An integer power n = mantissa * 2^shift with mantissa < 2^53 (every double from 2^53 up is an
+// even integer, so any integer-valued double splits exactly).
+struct IntegerPower {
+  std::uint64_t mantissa;
+  int shift;
+};
+IntegerPower split_integer(double n) {
+  int e = 0;
+  const double m = std::frexp(n, &e);  // n = m * 2^e, m in [0.5, 1)
+  if (e <= 53) return {static_cast<std::uint64_t>(n), 0};
+  return {static_cast<std::uint64_t>(std::ldexp(m, 53)), e - 53};
+}
+
+// The principal k-th power of e^{i phi}: e^{i k a}, a = phi reduced to (-pi, pi]. For an integer k
+// the angle is multiplied by binary doubling modulo 2 pi, so a huge k never overflows and
+// pow(2^62) @ gphase(pi) is exactly 1.
+double phase_power(double phi, double k) {
+  double a = reduce_angle(phi);
+  if (a < -std::numbers::pi + 1e-12) a += kTwoPi;  // the principal branch: (-pi, pi], as for matrices
+  if (k != std::round(k) || std::abs(k) * std::abs(a) <= 1024) return k * a;
+  const IntegerPower n = split_integer(std::abs(k));
+  double result = 0.0, base = a;
+  for (std::uint64_t m = n.mantissa; m != 0; m >>= 1) {
+    if (m & 1) result = reduce_angle(result + base);
+    base = reduce_angle(2 * base);
   }
+  for (int i = 0; i < n.shift; ++i) result = reduce_angle(2 * result);
+  return k < 0 ? -result : result;
+}
+
+// One Newton-Schulz step towards the nearest unitary, M (3 - M^dagger M) / 2: keeps the rounding
+// of repeated products from growing (each squaring would double a deviation from unitarity).
+void reunitarise(Eigen::MatrixXcd& m) {
+  const Eigen::Index d = m.rows();
+  m = 0.5 * m * (3.0 * Eigen::MatrixXcd::Identity(d, d) - m.adjoint() * m);
+}
+
+// u^n for an integer n >= 1 by repeated squaring: O(log n) products.
+Eigen::MatrixXcd integer_power(const Eigen::MatrixXcd& u, double n) {
+  const IntegerPower p = split_integer(n);
+  Eigen::MatrixXcd result = Eigen::MatrixXcd::Identity(u.rows(), u.cols()), base = u;
+  for (std::uint64_t m = p.mantissa; m != 0; m >>= 1) {
+    if (m & 1) {
+      result = result * base;
+      reunitarise(result);
+    }
+    if (m > 1) {
+      base = base * base;
+      reunitarise(base);
+    }
+  }
+  for (int i = 0; i < p.shift; ++i) {
+    result = result * result;
+    reunitarise(result);
+  }
+  return result;
+}
+
+}  // namespace
+
+// pow(k) @: an integer k repeats the gates (the inverse for k < 0) up to 10^6 times and 10^5
+// operations; beyond, the k-th power of the gate's matrix by repeated squaring, as one dense
+// unitary. Any other k is the principal power of the gate's matrix, as one dense unitary. A gate
+// on no qubits (gphase, a gate without qubit arguments) is a phase: its principal power.
+Sequence Interpreter::power(Sequence seq, double k, const std::vector<Qubit>& qs, const ast::Pos& pos) {
   std::vector<Qubit> local;
   for (const auto& g : seq.gates)
     for (Qubit q : g.qubits())
       if (std::find(local.begin(), local.end(), q) == local.end()) local.push_back(q);
   for (Qubit q : qs)
     if (std::find(local.begin(), local.end(), q) == local.end()) local.push_back(q);
-  if (static_cast<int>(local.size()) > Circuit::kMaxUnitaryQubits)
-    fail(pos, "pow(" + format_angle(k) + ") @ on " + std::to_string(local.size()) + " qubits: a non-integer power is computed as a dense matrix, allowed at most " +
-                  std::to_string(Circuit::kMaxUnitaryQubits) + " qubits");
+  if (local.empty()) {
+    Sequence out;
+    out.phase = phase_power(seq.phase, k);
+    return out;
+  }
+  const bool integer = k == std::round(k);
+  const bool dense_ok = static_cast<int>(local.size()) <= Circuit::kMaxUnitaryQubits;
+  if (integer && std::abs(k) <= 1e6 &&
+      (!dense_ok || std::abs(k) * static_cast<double>(std::max<std::size_t>(seq.gates.size(), 1)) <= 1e5)) {
+    if (k < 0) invert(seq);
+    const auto n = static_cast<std::size_t>(std::abs(k));
+    count(seq.gates.size() * n, pos);
+    Sequence out;
+    out.gates.reserve(seq.gates.size() * n);
+    for (std::size_t i = 0; i < n; ++i) out.gates.insert(out.gates.end(), seq.gates.begin(), seq.gates.end());
+    out.phase = phase_power(seq.phase, static_cast<double>(n));
+    return out;
+  }
+  if (!dense_ok)
+    fail(pos, "pow(" + format_angle(k) + ") @ on " + std::to_string(local.size()) + " qubits: " +
+                  (integer ? "a power beyond 10^6 repetitions" : "a non-integer power") +
+                  " is computed as a dense matrix, allowed at most " + std::to_string(Circuit::kMaxUnitaryQubits) + " qubits");
   Circuit c(static_cast<int>(local.size()));
   for (Gate g : seq.gates) {
     if (g.kind == GateKind::Barrier) continue;
@@ -266,18 +340,32 @@ Sequence Interpreter::power(Sequence seq, double k, const std::vector<Qubit>& qs
   }
   c.add_global_phase(seq.phase);
   const Eigen::MatrixXcd u = to_unitary(c);
-  Eigen::ComplexEigenSolver<Eigen::MatrixXcd> es(u);
-  Eigen::VectorXcd d = es.eigenvalues();
-  for (Eigen::Index i = 0; i < d.size(); ++i) {
-    double a = std::arg(d[i]);
-    if (a < -std::numbers::pi + 1e-12) a += kTwoPi;  // principal branch: arguments in (-pi, pi]
-    d[i] = std::exp(cplx(0.0, k * a));
+  Eigen::MatrixXcd m;
+  bool diagonal = true;
+  for (Eigen::Index j = 0; j < u.cols() && diagonal; ++j)
+    for (Eigen::Index i = 0; i < u.rows() && diagonal; ++i) diagonal = i == j || u(i, j) == cplx(0.0, 0.0);
+  if (diagonal) {
+    // Phase gates (z, s, t, p, rz, ...): each phase to the power on its own, by angle doubling for
+    // an integer k, so that pow(2**52 + 1) @ t is exactly t.
+    m = Eigen::MatrixXcd::Zero(u.rows(), u.cols());
+    for (Eigen::Index i = 0; i < u.rows(); ++i) m(i, i) = std::polar(1.0, phase_power(std::arg(u(i, i)), k));
+  } else if (integer) {
+    m = k == 0 ? Eigen::MatrixXcd::Identity(u.rows(), u.cols())
+               : integer_power(k < 0 ? Eigen::MatrixXcd(u.adjoint()) : u, std::abs(k));
+  } else {
+    Eigen::ComplexEigenSolver<Eigen::MatrixXcd> es(u);
+    Eigen::VectorXcd d = es.eigenvalues();
+    for (Eigen::Index i = 0; i < d.size(); ++i) {
+      double a = std::arg(d[i]);
+      if (a < -std::numbers::pi + 1e-12) a += kTwoPi;  // principal branch: arguments in (-pi, pi]
+      d[i] = std::exp(cplx(0.0, k * a));
+    }
+    const Eigen::MatrixXcd v = es.eigenvectors();
+    m = v * d.asDiagonal() * v.inverse();
+    // Re-unitarise (the eigenvectors of degenerate eigenvalues need not be orthogonal).
+    Eigen::JacobiSVD<Eigen::MatrixXcd> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    m = svd.matrixU() * svd.matrixV().adjoint();
   }
-  const Eigen::MatrixXcd v = es.eigenvectors();
-  Eigen::MatrixXcd m = v * d.asDiagonal() * v.inverse();
-  // Re-unitarise (the eigenvectors of degenerate eigenvalues need not be orthogonal).
-  Eigen::JacobiSVD<Eigen::MatrixXcd> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  m = svd.matrixU() * svd.matrixV().adjoint();
   Sequence out;
   out.gates.push_back(gates::unitary(m, local));
   count(1, pos);
@@ -298,9 +386,9 @@ void Interpreter::gphase(const Stmt& s) {
     for (const auto& a : s.args) resolve(*a);  // gphase(t) q; names its qubits but acts on all alike
     Sequence seq;
     seq.phase = params[0];
-    for (const auto& m : mods)
-      if (m.kind == ast::Modifier::Inv) seq.phase = -seq.phase;
-      else if (m.kind == ast::Modifier::Pow) seq.phase *= m.power;
+    for (std::size_t m = mods.size(); m-- > 0;)  // innermost first, as on gates
+      if (mods[m].kind == ast::Modifier::Inv) invert(seq);
+      else if (mods[m].kind == ast::Modifier::Pow) seq = power(std::move(seq), mods[m].power, {}, s.pos);
     emit(std::move(seq), s.pos);
     return;
   }
@@ -407,7 +495,7 @@ void Interpreter::too_many(const ast::Pos& pos) const {
 
 void Interpreter::emit(Sequence seq, const ast::Pos& pos) {
   if (collect_) {
-    collect_->phase += seq.phase;
+    collect_->phase = add_angles(collect_->phase, seq.phase);
     for (auto& g : seq.gates) collect_->gates.push_back(std::move(g));
     return;
   }
@@ -415,14 +503,14 @@ void Interpreter::emit(Sequence seq, const ast::Pos& pos) {
   if (mode_ == Mode::Run) {
     for (const auto& g : seq.gates)
       if (g.kind != GateKind::Barrier) machine_->apply(g);
-    if (seq.phase != 0.0) machine_->global_phase(seq.phase);
+    if (seq.phase != 0.0) machine_->global_phase(reduce_angle(seq.phase));
     return;
   }
   for (auto& g : seq.gates) {
     if (cond_) g.condition = cond_;
     push(std::move(g), pos);
   }
-  if (!cond_) phase_ += seq.phase;
+  if (!cond_) phase_ = add_angles(phase_, seq.phase);
 }
 
 void Interpreter::push(Gate g, const ast::Pos& pos) {
@@ -442,7 +530,7 @@ Circuit Interpreter::build(std::vector<ParseError>& errors) {
       if (errors.size() >= p_.limits.max_errors) break;
     }
   }
-  c.add_global_phase(std::remainder(phase_, kTwoPi));
+  c.add_global_phase(reduce_angle(phase_));
   return c;
 }
 

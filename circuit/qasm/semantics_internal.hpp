@@ -284,6 +284,7 @@ class Interpreter {
   std::size_t pending_ = 0;
   double phase_ = 0.0;
   std::uint64_t iterations_ = 0;
+  std::uint64_t calls_ = 0;  // subroutine calls made in this run (Limits::max_subroutine_calls)
   int nesting_ = 0;
 };
 

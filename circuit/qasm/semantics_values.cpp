@@ -170,7 +170,7 @@ Val Interpreter::eval(const Expr& e) {
       return make({B::Bit, static_cast<int>(hi - lo + 1), true}, u, known);
     }
     case Expr::Call: return call(e);
-    case Expr::Cast: return convert(eval(*e.args[0]), resolve_type(e.type), e.pos, true);
+    case Expr::Cast: return convert(eval(*e.args[0]), resolve_type(*e.cast), e.pos, true);
     case Expr::Measure: return eval_or_measure(e);
     case Expr::Range:
     case Expr::Set:
@@ -366,7 +366,9 @@ Val Interpreter::binary(const std::string& op, const Val& a, const Val& b, const
   if (b.u == 0) fail(pos, "division by zero");
   if (t.b == B::Int) {
     const std::int64_t x = as_int(a), y = as_int(b);
-    if (x == INT64_MIN && y == -1) return make(t, static_cast<std::uint64_t>(x), known);
+    // INT64_MIN / -1 overflows in C++: it wraps to INT64_MIN as every int[64] result does;
+    // INT64_MIN % -1 is 0 (the remainder of any x by -1).
+    if (x == INT64_MIN && y == -1) return make(t, op == "/" ? static_cast<std::uint64_t>(x) : 0, known);
     return make(t, static_cast<std::uint64_t>(op == "/" ? x / y : x % y), known);
   }
   return make(t, op == "/" ? a.u / b.u : a.u % b.u, known);

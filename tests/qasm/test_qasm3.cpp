@@ -557,3 +557,119 @@ TEST(Qasm3, IterativePhaseEstimationInAnAngleRegister) {
             "t.qasm:4:14: 'i' is a int[2]; a measurement goes into a bit, a bit register or bits of an int, uint or "
             "angle (a[i])");
 }
+
+// ---------------------------------------------------------------------------------------------
+// Huge finite angles, huge integer powers, powers of phases, the % overflow, call counts.
+
+namespace {
+
+// 1e308 modulo 2 pi, exactly (sin and cos reduce their argument exactly). fmod(1e308, 2 * pi)
+// is not this angle: the double 2 * pi is 2.4e-16 below 2 pi, and 1e308 spans 1.6e307 turns.
+double reduced_1e308() { return std::atan2(std::sin(1e308), std::cos(1e308)); }
+
+}  // namespace
+
+TEST(Qasm3, HugeFiniteAnglesAreReducedNotOverflowed) {
+  const double a = reduced_1e308();
+  const double f = std::fmod(1e308, 2 * kPi);
+  // The matrix is that of the reduced angles: phi + lambda (1e308 + 1e308) never overflows.
+  const Mat u = u3(1, a, a);
+  EXPECT_LT(diff(unitary_of(header2() + "qreg q[1];\nu3(1,1e308,1e308) q[0];\n"), u), 1e-9);
+  EXPECT_LT(diff(unitary_of(S + "qubit q;\nU(1, 1e308, 1e308) q;\n"), u), 1e-9);
+  // fmod by the double 2*pi gives another angle (1e308 spans 1.6e307 turns of a 2 pi that is
+  // 2.4e-16 too small): u3(1, f, f) differs from u3(1, 1e308, 1e308) by far more than rounding.
+  EXPECT_GT(std::abs(std::remainder(f - a, 2 * kPi)), 1e-3);
+  // stdgates' u3 and u2 carry e^{-i(phi+lambda)/2}: here e^{-i 1e308} = e^{-i a}.
+  EXPECT_LT(diff(unitary_of(S + "qubit q;\nu3(1, 1e308, 1e308) q;\n"), std::exp(-kI * a) * u), 1e-9);
+  EXPECT_LT(diff(unitary_of(S + "qubit q;\nu2(1e308, 1e308) q;\n"), std::exp(-kI * a) * u3(kPi / 2, a, a)), 1e-9);
+  EXPECT_LT(diff(unitary_of(header2() + "qreg q[1];\nu2(1e308,1e308) q[0];\n"), u3(kPi / 2, a, a)), 1e-9);
+  // Controlled: cu3, cu (with p(gamma) on the control).
+  EXPECT_LT(diff(unitary_of(header2() + "qreg q[2];\ncu3(1,1e308,1e308) q[0],q[1];\n"), op(2, {0}, {1}, u)), 1e-9);
+  EXPECT_LT(diff(unitary_of(S + "qubit[2] q;\ncu(1, 1e308, 1e308, 1e308) q[0], q[1];\n"),
+                 op(2, {0}, {1}, u) * op(2, {}, {0}, phase(a))),
+            1e-9);
+  // Global phases add modulo 2 pi: gphase(1e308) twice is e^{2ia}, not infinity.
+  const Circuit c = qasm::parse(S + "qubit[2] q;\nh q;\ngphase(1e308); gphase(1e308);\n", "t.qasm");
+  EXPECT_TRUE(std::isfinite(c.global_phase()));
+  EXPECT_LT(diff(ref::circuit_operator(c), std::exp(2.0 * kI * a) * op(2, {}, {1}, H()) * op(2, {}, {0}, H())), 1e-9);
+  Circuit d(1);
+  d.add_global_phase(1e308);
+  d.add_global_phase(1e308);
+  d.add_global_phase(-1.7e308);
+  EXPECT_TRUE(std::isfinite(d.global_phase()));
+  EXPECT_LE(std::abs(d.global_phase()), kPi);
+  // Small phases still add exactly.
+  Circuit e(1);
+  e.add_global_phase(4.0);
+  e.add_global_phase(0.25);
+  EXPECT_EQ(e.global_phase(), 4.25);
+}
+
+TEST(Qasm3, HugeIntegerPowersSquareTheMatrix) {
+  // x^(2^62) = 1, h^(2^52+1) = h, s^(2^70) = 1, z^1e300 = 1 (every double from 2^53 up is even),
+  // t^-(2^52+1) = tdg: repeated squaring, exact for these matrices.
+  EXPECT_LT(diff(unitary_of(S + "qubit q;\npow(2**62) @ x q;\n"), Id()), 1e-12);
+  EXPECT_LT(diff(unitary_of(S + "qubit q;\npow(2**52 + 1) @ h q;\n"), H()), 1e-12);
+  EXPECT_LT(diff(unitary_of(S + "qubit q;\npow(2.0**70) @ s q;\n"), Id()), 1e-12);
+  EXPECT_LT(diff(unitary_of(S + "qubit q;\npow(1e300) @ z q;\n"), Id()), 1e-12);
+  EXPECT_LT(diff(unitary_of(S + "qubit q;\npow(-(2**52) - 1) @ t q;\n"), phase(-kPi / 4)), 1e-12);
+  const Mat two = unitary_of(S + "qubit[2] q;\npow(2**62) @ x q[0];\npow(2**52 + 1) @ h q[1];\n");
+  EXPECT_LT(diff(two, op(2, {}, {1}, H())), 1e-12);
+  // A big power is one dense gate, not 2^62 repetitions; a small one still repeats.
+  EXPECT_EQ(qasm::parse(S + "qubit q;\npow(2**62) @ x q;\n").size(), 1U);
+  EXPECT_EQ(qasm::parse(S + "qubit q;\npow(3) @ x q;\n").size(), 3U);
+  // A phase to a huge integer power: e^{i pi (2^52 + 1)} = -1 (2**62 + 1 would round to the even 2^62).
+  EXPECT_LT(diff(unitary_of(S + "qubit q;\npow(2**52 + 1) @ gphase(pi);\n"), -Id()), 1e-12);
+  // rx(0.3)^(2^20) agrees with rx(0.3 * 2^20) to the rounding a million-fold power amplifies.
+  EXPECT_LT(diff(unitary_of(S + "qubit q;\npow(2**20) @ rx(0.3) q;\n"), rx(0.3 * 1048576.0)), 1e-8);
+}
+
+TEST(Qasm3, PowersOfPhasesArePrincipalPowers) {
+  // pow(0.5) @ gphase(4): 4 > pi is the angle 4 - 2 pi, so the principal root is e^{i(2 - pi)}.
+  EXPECT_LT(diff(unitary_of(S + "qubit q;\npow(0.5) @ gphase(4);\n"), -std::exp(2.0 * kI) * Id()), 1e-12);
+  // The same as a gate whose matrix is that phase: together with its inverse, the identity.
+  EXPECT_LT(diff(unitary_of(S + "qubit q;\ngate g a { gphase(4); }\npow(0.5) @ gphase(4);\ninv @ pow(0.5) @ g q;\n"),
+                 Id()),
+            1e-12);
+  // Modifiers apply innermost first: pow(0.5) @ inv @ gphase(pi) takes the root of e^{-i pi} = e^{i pi}.
+  EXPECT_LT(diff(unitary_of(S + "qubit q;\npow(0.5) @ inv @ gphase(pi);\n"), kI * Id()), 1e-12);
+  EXPECT_LT(diff(unitary_of(S + "qubit q;\ninv @ pow(0.5) @ gphase(pi);\n"), -kI * Id()), 1e-12);
+  // Under control a powered phase is a phase gate on the control(s): ctrl @ pow(0.5) @ gphase(pi) is s.
+  EXPECT_LT(diff(unitary_of(S + "qubit q;\nctrl @ pow(0.5) @ gphase(pi) q;\n"), phase(kPi / 2)), 1e-12);
+  EXPECT_LT(diff(unitary_of(S + "qubit q;\nnegctrl @ pow(0.5) @ gphase(pi) q;\n"), X() * phase(kPi / 2) * X()), 1e-12);
+  EXPECT_LT(diff(unitary_of(S + "qubit[2] q;\nctrl(2) @ pow(1.5) @ gphase(pi) q[0], q[1];\n"),
+                 op(2, {0}, {1}, phase(1.5 * kPi))),
+            1e-12);
+  // A gate on no qubits powered is a global phase.
+  EXPECT_LT(diff(unitary_of(S + "qubit q;\ngate g0 { gphase(pi); }\npow(0.5) @ g0;\n"), kI * Id()), 1e-12);
+  EXPECT_LT(diff(unitary_of(S + "qubit q;\ngate g0 { gphase(pi); }\nctrl @ pow(0.5) @ g0 q;\n"), phase(kPi / 2)), 1e-12);
+}
+
+TEST(Qasm3, SmallestIntRemainderByMinusOneIsZeroAndQuotientWraps) {
+  // a % -1 is 0 for every a; INT64_MIN / -1 wraps to INT64_MIN like every int[64] result.
+  const std::string text = S + "qubit[2] q;\nint[64] a = -9223372036854775807 - 1;\nint[64] b = -1;\n"
+                               "int r = a % b;\nif (r == 0) x q[0];\nif (a / b == a) x q[1];\n";
+  EXPECT_LT(diff(unitary_of(text), op(2, {}, {1}, X()) * op(2, {}, {0}, X())), 1e-12);
+  EXPECT_LT(diff(unitary_of(S + "qubit q;\nint[8] a = -128;\nint[8] r = a % -1;\nif (r == 0) x q;\n"), X()), 1e-12);
+}
+
+TEST(Qasm3, SubroutineCallsAreCountedNotOnlyNested) {
+  // f(60) makes 2^61 calls at depth 60: refused at the call limit, naming it and its option.
+  const std::string bomb = "def f(int n) -> int {\n  if (n <= 0) { return 0; }\n  return f(n - 1) + f(n - 1) + 1;\n}\n"
+                           "int y = f(60);\n";
+  qasm::Limits small;
+  small.max_subroutine_calls = 1000;
+  EXPECT_EQ(error_of(bomb, small),
+            "t.qasm:3:21: the program made more than 1000 subroutine calls, the limit (Limits::max_subroutine_calls; "
+            "qlasim run and convert: --max-subroutine-calls)");
+  try {
+    qasm::load(bomb, "t.qasm", small);
+    FAIL();
+  } catch (const ResourceLimit&) {
+  }
+  // Within the limit: f(8) makes 511 calls.
+  const std::string ok = S + "qubit q;\n" + bomb.substr(0, bomb.find("int y")) + "int y = f(8);\nrz(y) q;\n";
+  const std::vector<double> p = params_of(ok);
+  ASSERT_EQ(p.size(), 1U);
+  EXPECT_EQ(p[0], 255.0);
+}

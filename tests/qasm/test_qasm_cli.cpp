@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -219,4 +220,59 @@ TEST(QasmCli, LoopLimitIsAnOption) {
     EXPECT_EQ(nlohmann::json::parse(ok.out).at("counts"), nlohmann::json({{"0", 4}})) << limit;
   }
   EXPECT_EQ(run_qlasim("run '" + path + "' --max-loop-iterations 0", true).status, 2);
+}
+
+TEST(QasmCli, SeedsOutsideZeroTo2To64MinusOneAreRefused) {
+  const std::string path = write("seed3.qasm", "OPENQASM 2.0;\ninclude \"qelib1.inc\";\nqreg q[3];\nh q;\n");
+  // strtoull would read -1 as 2^64-1 and saturate 10^24 to it: both are usage errors.
+  Result r = run_qlasim("run '" + path + "' --shots 20 --seed -1", true);
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("--seed: is -1, negative; allowed 0..18446744073709551615"), std::string::npos) << r.out;
+  r = run_qlasim("run '" + path + "' --shots 20 --seed 1000000000000000000000000", true);
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("--seed: is 1000000000000000000000000, out of range; allowed 0..18446744073709551615"),
+            std::string::npos)
+      << r.out;
+  EXPECT_EQ(run_qlasim("run '" + path + "' --shots 20 --seed 18446744073709551616", true).status, 2);
+  // The ends of the range are accepted.
+  for (const std::string seed : {"0", "18446744073709551615"})
+    EXPECT_EQ(run_qlasim("run '" + path + "' --shots 20 --seed " + seed).status, 0) << seed;
+}
+
+TEST(QasmCli, ConvertRefusesAMissingOutputFolder) {
+  const std::string in = write("conv-in.qasm", kBell);
+  const std::string dir = std::string(QLASIM_TEST_TMP) + "/no-such-folder";
+  std::filesystem::remove_all(dir);
+  const Result r = run_qlasim("convert '" + in + "' --to qasm3 -o '" + dir + "/x.qasm'", true);
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("cannot write '" + dir + "/x.qasm': folder '" + dir + "' does not exist"), std::string::npos)
+      << r.out;
+  EXPECT_FALSE(std::ifstream(dir + "/x.qasm").good());
+  EXPECT_FALSE(std::filesystem::exists(dir));  // not created
+  // A file in an existing folder, and a bare file name, are written.
+  const std::string ok = std::string(QLASIM_TEST_TMP) + "/conv-out.qasm";
+  EXPECT_EQ(run_qlasim("convert '" + in + "' --to qasm3 -o '" + ok + "'").status, 0);
+  EXPECT_TRUE(std::ifstream(ok).good());
+}
+
+TEST(QasmCli, SubroutineCallLimitIsAnOption) {
+  // f(60) calls itself 2^61 times at depth 60: refused at the default limit (exit 3, naming it).
+  const std::string bomb = "OPENQASM 3.0;\ndef f(int n) -> int {\n  if (n <= 0) { return 0; }\n"
+                           "  return f(n - 1) + f(n - 1) + 1;\n}\nint y = f(60);\n";
+  Result r = run_qlasim("run '" + write("call-bomb.qasm", bomb) + "'", true);
+  EXPECT_EQ(r.status, 3) << r.out;
+  EXPECT_NE(r.out.find("call-bomb.qasm:4:"), std::string::npos) << r.out;  // at one of the two calls
+  EXPECT_NE(r.out.find(": the program made more than 1000000 subroutine calls, the limit "
+                       "(Limits::max_subroutine_calls; qlasim run and convert: --max-subroutine-calls)"),
+            std::string::npos)
+      << r.out;
+  // f(4) makes 31 calls: refused under 30, run under 31.
+  std::string small = bomb;
+  small.replace(small.find("f(60)"), 5, "f(4)");
+  const std::string path = write("calls31.qasm", small + "qubit q;\n");
+  r = run_qlasim("run '" + path + "' --max-subroutine-calls 30", true);
+  EXPECT_EQ(r.status, 3) << r.out;
+  EXPECT_EQ(run_qlasim("run '" + path + "' --max-subroutine-calls 31").status, 0);
+  EXPECT_EQ(run_qlasim("convert '" + path + "' --to qasm3 --max-subroutine-calls 30", true).status, 3);
+  EXPECT_EQ(run_qlasim("run '" + path + "' --max-subroutine-calls 0", true).status, 2);
 }

@@ -70,7 +70,8 @@ inline Mat pauli_rotation(const Mat& pauli, double theta) {
 inline Mat u_matrix(double theta, double phi, double lambda) {
   const Mat rz_phi = pauli_rotation(pauli_z(), phi), rz_lambda = pauli_rotation(pauli_z(), lambda);
   const Mat ry = pauli_rotation(pauli_y(), theta);
-  return std::polar(1.0, (phi + lambda) / 2) * (rz_phi * ry * rz_lambda);
+  // Two factors, not polar((phi + lambda) / 2): the sum of two huge angles (1e308) overflows.
+  return std::polar(1.0, phi / 2) * std::polar(1.0, lambda / 2) * (rz_phi * ry * rz_lambda);
 }
 
 // The matrix a gate applies to its targets (controls excluded).
