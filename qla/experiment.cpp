@@ -355,6 +355,12 @@ void validate_config(const ExperimentConfig& cfg, const CheckpointOptions& cko) 
   if (cko.every < 1)
     throw InvalidArgument("learn: checkpoint-every is " + std::to_string(cko.every) + ", allowed at least 1 episode");
   if (cfg.agents.empty()) throw InvalidArgument("learn: no agent given; allowed agents: qla, qla-phase, qla-parallel, qla-q, td, sarsa");
+  // The summaries are keyed by agent name: a repeated agent would be two runs under one key.
+  for (std::size_t i = 0; i < cfg.agents.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (cfg.agents[i] == cfg.agents[j])
+        throw InvalidArgument("learn: agent '" + cfg.agents[i] + "' is given twice (agents " + std::to_string(j + 1) +
+                              " and " + std::to_string(i + 1) + "); allowed: each agent once (use --seeds for more runs)");
   if (cfg.episodes < 1 || cfg.episodes > 10'000'000)
     throw InvalidArgument("learn: episodes is " + std::to_string(cfg.episodes) + ", allowed 1..10000000");
   if (cfg.seeds < 1 || cfg.seeds > 100'000)
@@ -406,11 +412,14 @@ void manifest(const CheckpointOptions& cko, const std::string& description) {
   }
 }
 
+// The experiment's map: the parsed one it was given, else the built-in map or file it names.
+Gridworld world_of(const ExperimentConfig& cfg) { return cfg.world ? *cfg.world : Gridworld::load(cfg.map, cfg.actions); }
+
 }  // namespace
 
 void prepare_checkpoint(const ExperimentConfig& cfg, const std::string& dump_dir, const CheckpointOptions& cko) {
   validate_config(cfg, cko);
-  const Gridworld world = Gridworld::load(cfg.map, cfg.actions);
+  const Gridworld world = world_of(cfg);
   const std::vector<AgentSettings> settings = agent_settings(cfg, world, dump_dir);
   if (!cko.dir.empty()) manifest(cko, describe_run(cfg, world, settings));
 }
@@ -430,7 +439,7 @@ ExperimentResult run_experiment(const ExperimentConfig& cfg, const Progress& pro
   if (share.count < 1 || share.index >= share.count)
     throw InvalidArgument("learn: share " + std::to_string(share.index) + " of " + std::to_string(share.count) +
                           "; allowed index 0..count-1");
-  const Gridworld world = Gridworld::load(cfg.map, cfg.actions);
+  const Gridworld world = world_of(cfg);
   const std::vector<AgentSettings> settings = agent_settings(cfg, world, dump_dir);
 
   RunCheckpoint ck;
@@ -527,7 +536,7 @@ ExperimentResult run_experiment(const ExperimentConfig& cfg, const Progress& pro
 }
 
 void summarise_experiment(const ExperimentConfig& cfg, ExperimentResult& res, const std::string& dump_dir) {
-  const Gridworld world = Gridworld::load(cfg.map, cfg.actions);
+  const Gridworld world = world_of(cfg);
   const std::vector<AgentSettings> settings = agent_settings(cfg, world, dump_dir);
   const std::size_t all_tasks = cfg.agents.size() * static_cast<std::size_t>(cfg.seeds);
   if (res.runs.size() != all_tasks)

@@ -20,6 +20,7 @@ namespace qlasim::qla {
 
 struct ExperimentConfig {
   std::string map = "paper13";              // built-in name or file
+  std::shared_ptr<const Gridworld> world;   // set: this map itself (its cells and action count); map and actions unused
   std::vector<std::string> agents = {"qla", "td"};
   int episodes = 3000;
   int seeds = 20;

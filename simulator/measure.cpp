@@ -2,12 +2,44 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "circuit/error.hpp"
 #include "simulator/kernels.hpp"
 
 namespace qlasim {
+namespace {
+
+std::string bytes_text(std::uint64_t b) {
+  const char* units[] = {"B", "KiB", "MiB", "GiB", "TiB", "PiB"};
+  double v = static_cast<double>(b);
+  int u = 0;
+  while (v >= 1024.0 && u < 5) {
+    v /= 1024.0;
+    ++u;
+  }
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.1f %s", v, units[u]);
+  return std::to_string(b) + " bytes (" + buf + ")";
+}
+
+// sample() holds three words per shot at once (the uniforms, their order, the draws). Like the
+// state's own check (state_vector.cpp), a request past the memory available now is refused before
+// anything is allocated; below 64 MiB the check is skipped (reading /proc/meminfo costs more).
+constexpr std::uint64_t kSampleBytesPerShot = sizeof(double) + 2 * sizeof(std::uint64_t);
+
+void check_sample_memory(std::uint64_t shots) {
+  const std::uint64_t need = shots * kSampleBytesPerShot;  // shots <= kMaxShots: no overflow
+  if (need < (std::uint64_t{1} << 26)) return;
+  const std::uint64_t avail = StateVector::bytes_available();
+  if (avail != 0 && need > avail)
+    throw ResourceLimit("sample: " + std::to_string(shots) + " shots need " + bytes_text(need) + " (" +
+                        std::to_string(kSampleBytesPerShot) + " bytes per shot), only " + bytes_text(avail) +
+                        " available");
+}
+
+}  // namespace
 
 std::vector<double> probabilities(const StateVector& s, const Parallel& par) {
   std::vector<double> p(s.size());
@@ -37,7 +69,12 @@ std::vector<std::uint64_t> sample(const StateVector& s, std::uint64_t shots, Rng
   if (shots > kMaxShots)
     throw ResourceLimit("sample: " + std::to_string(shots) + " shots requested, allowed at most " +
                         std::to_string(kMaxShots));
+  check_sample_memory(shots);
   const double total = norm_squared(s);
+  if (!std::isfinite(total))
+    throw InvalidArgument(std::string("sample: the state is not finite (the sum of |a_i|^2 is ") +
+                          (std::isnan(total) ? "nan" : "inf") +
+                          "); sampling needs finite amplitudes of non-zero norm");
   if (!(total > 0.0)) throw InvalidArgument("sample: the state has zero norm");
   std::vector<double> u(shots);
   for (auto& x : u) x = uniform01(rng) * total;

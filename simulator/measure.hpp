@@ -18,7 +18,9 @@ double norm_squared(const StateVector& state, const Parallel& par = {});
 // Probability that `qubit` reads 1.
 double probability_one(const StateVector& state, int qubit, const Parallel& par = {});
 // `shots` basis indices drawn from |a_i|^2 (normalised by the state's own norm), in random order.
-// One pass over the state whatever the number of shots. Throws ResourceLimit past kMaxShots.
+// One pass over the state whatever the number of shots. Throws ResourceLimit past kMaxShots or when
+// the draws (24 bytes per shot) do not fit in the memory available now (checked before allocating),
+// InvalidArgument for a state of zero or non-finite norm.
 inline constexpr std::uint64_t kMaxShots = std::uint64_t{1} << 30;
 std::vector<std::uint64_t> sample(const StateVector& state, std::uint64_t shots, Rng& rng);
 // The unnormalised probabilities {p0, p1} that `qubit` reads 0 and 1 (their sum is the squared

@@ -42,7 +42,7 @@ def learn(
     epsilon: Optional[float] = None,
     max_phase: Optional[float] = None,
     gamma: float = 0.99,
-    actions: int = 4,
+    actions: Optional[int] = None,
     measure: str = "probabilities",
     reading: str = "paper",
     max_steps: int = 10000,
@@ -58,13 +58,17 @@ def learn(
     about ten times a second with finished episodes. The GIL is released while the workers run;
     Ctrl-C (or an exception in `progress`) stops the run at the next episode boundary and is raised.
     Results do not depend on `threads`.
+
+    `map` is a built-in name, a map file, or a Gridworld, whose own cells and action count are
+    learned on (summary["map"] is its name); `actions` (4 or 8, default 4) is for names and files,
+    and for a Gridworld must be unset or equal to its num_actions.
     """
-    if isinstance(map, Gridworld):
-        map = map.name
+    if not isinstance(map, Gridworld):
+        map = os.fspath(map)
     if isinstance(agents, str):
         agents = [agents]
     cols, summary = _q._learn(
-        os.fspath(map), list(agents), episodes, seeds, seed, k, alpha, epsilon, max_phase, gamma, actions,
+        map, list(agents), episodes, seeds, seed, k, alpha, epsilon, max_phase, gamma, actions,
         measure, reading, max_steps, threads, progress,
     )
     records = np.empty(len(cols["steps"]), dtype=RECORD_DTYPE)

@@ -9,7 +9,7 @@ from ._core import Circuit
 RECORD_DTYPE: np.dtype
 
 class Gridworld:
-    def __init__(self, map: str, actions: int = 4) -> None: ...
+    def __init__(self, map: Union[str, os.PathLike], actions: int = 4) -> None: ...
     @staticmethod
     def parse(text: str, source: str = "<map>", actions: int = 4) -> Gridworld: ...
     @staticmethod
@@ -47,6 +47,6 @@ def agent_names() -> list[str]: ...
 def learn(map: Union[str, os.PathLike, Gridworld] = "paper13", agents: Union[str, Iterable[str]] = ("qla", "td"),
           episodes: int = 3000, seeds: int = 20, seed: int = 1, *, k: Optional[float] = None,
           alpha: Optional[float] = None, epsilon: Optional[float] = None, max_phase: Optional[float] = None,
-          gamma: float = 0.99, actions: int = 4, measure: str = "probabilities",
+          gamma: float = 0.99, actions: Optional[int] = None, measure: str = "probabilities",
           reading: str = "paper", max_steps: int = 10000,
           threads: int = 0, progress: Optional[Callable[[int, int], None]] = None) -> Tuple[np.ndarray, dict]: ...

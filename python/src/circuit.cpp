@@ -3,6 +3,8 @@
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
+#include <climits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,27 +20,53 @@ namespace {
 using Cls = py::class_<Circuit>;
 constexpr auto kSelf = py::return_value_policy::reference_internal;
 
+std::string range_of(int n) { return n == 0 ? std::string("none (the circuit has none)") : "0.." + std::to_string(n - 1); }
+
+// A qubit (or classical bit) argument of gate `gate`: any integral (NumPy integers too). A value
+// that fits an int goes on to the circuit's own check (its message); one past int's range, which
+// that check cannot see, is refused here the same way, naming the argument and the allowed range.
+int bit_arg(int count, py::handle v, const char* gate, const char* arg, const char* noun = "qubit") {
+  const std::optional<long long> q = index_value(v, arg);
+  if (q && *q >= INT_MIN && *q <= INT_MAX) return static_cast<int>(*q);
+  throw InvalidArgument(std::string("append: gate '") + gate + "' " + arg + ": " + noun + " " +
+                        int_text(to_index(v, arg)) + " is out of range, allowed " + range_of(count));
+}
+Qubit qubit_arg(const Circuit& c, py::handle v, const char* gate, const char* arg) {
+  return bit_arg(c.num_qubits(), v, gate, arg);
+}
+std::vector<Qubit> qubits_arg(const Circuit& c, const std::vector<py::object>& vs, const char* gate, const char* arg) {
+  std::vector<Qubit> out;
+  out.reserve(vs.size());
+  for (const py::object& v : vs) out.push_back(qubit_arg(c, v, gate, arg));
+  return out;
+}
+
 // c.name(q), c.name(theta, q), ... appending one gate and returning the circuit (for chaining).
 
 void q1(Cls& cls, const char* name, Gate (*make)(Qubit), const char* doc) {
-  cls.def(name, [make](Circuit& c, Qubit q) -> Circuit& { return c.append(make(q)); }, py::arg("qubit"), doc, kSelf);
-}
-void q1p(Cls& cls, const char* name, Gate (*make)(double, Qubit), const char* param, const char* doc) {
-  cls.def(name, [make](Circuit& c, double a, Qubit q) -> Circuit& { return c.append(make(a, q)); }, py::arg(param),
+  cls.def(name, [make, name](Circuit& c, IntArg q) -> Circuit& { return c.append(make(qubit_arg(c, q, name, "qubit"))); },
           py::arg("qubit"), doc, kSelf);
 }
+void q1p(Cls& cls, const char* name, Gate (*make)(double, Qubit), const char* param, const char* doc) {
+  cls.def(name, [make, name](Circuit& c, double a, IntArg q) -> Circuit& {
+    return c.append(make(a, qubit_arg(c, q, name, "qubit")));
+  }, py::arg(param), py::arg("qubit"), doc, kSelf);
+}
 void q2(Cls& cls, const char* name, Gate (*make)(Qubit, Qubit), const char* a, const char* b, const char* doc) {
-  cls.def(name, [make](Circuit& c, Qubit x, Qubit y) -> Circuit& { return c.append(make(x, y)); }, py::arg(a),
-          py::arg(b), doc, kSelf);
+  cls.def(name, [make, name, a, b](Circuit& c, IntArg x, IntArg y) -> Circuit& {
+    return c.append(make(qubit_arg(c, x, name, a), qubit_arg(c, y, name, b)));
+  }, py::arg(a), py::arg(b), doc, kSelf);
 }
 void q2p(Cls& cls, const char* name, Gate (*make)(double, Qubit, Qubit), const char* param, const char* doc) {
-  cls.def(name, [make](Circuit& c, double v, Qubit x, Qubit y) -> Circuit& { return c.append(make(v, x, y)); },
-          py::arg(param), py::arg("control"), py::arg("target"), doc, kSelf);
+  cls.def(name, [make, name](Circuit& c, double v, IntArg x, IntArg y) -> Circuit& {
+    return c.append(make(v, qubit_arg(c, x, name, "control"), qubit_arg(c, y, name, "target")));
+  }, py::arg(param), py::arg("control"), py::arg("target"), doc, kSelf);
 }
 void q3(Cls& cls, const char* name, Gate (*make)(Qubit, Qubit, Qubit), const char* a, const char* b, const char* c3,
         const char* doc) {
-  cls.def(name, [make](Circuit& c, Qubit x, Qubit y, Qubit z) -> Circuit& { return c.append(make(x, y, z)); },
-          py::arg(a), py::arg(b), py::arg(c3), doc, kSelf);
+  cls.def(name, [make, name, a, b, c3](Circuit& c, IntArg x, IntArg y, IntArg z) -> Circuit& {
+    return c.append(make(qubit_arg(c, x, name, a), qubit_arg(c, y, name, b), qubit_arg(c, z, name, c3)));
+  }, py::arg(a), py::arg(b), py::arg(c3), doc, kSelf);
 }
 
 py::object matrix_of(const Gate& g) {
@@ -102,7 +130,7 @@ void bind_circuit(py::module_& m) {
         "A quantum circuit: a qubit count, a classical bit count, a global phase and ordered operations.\n"
         "Gate methods are named as in OpenQASM, validate their arguments (ValueError) and return the\n"
         "circuit, so calls chain: Circuit(2).h(0).cx(0, 1). Qubit 0 is the least significant bit.");
-  c.def(py::init([](py::handle nq, py::handle nc) {
+  c.def(py::init([](IntArg nq, IntArg nc) {
           return Circuit(to_int(nq, "num_qubits", 0, Circuit::kMaxQubits),
                          to_int(nc, "num_clbits", 0, Circuit::kMaxClbits));
         }),
@@ -115,8 +143,10 @@ void bind_circuit(py::module_& m) {
       .def("__len__", &Circuit::size)
       .def("__iter__", [](const Circuit& self) { return py::iter(py::cast(self.ops(), py::return_value_policy::copy)); },
            "Iterates over copies of the gates as they are now (a snapshot)")
-      .def("__getitem__", [](const Circuit& self, long long i) {
+      .def("__getitem__", [](const Circuit& self, IntArg index) {
         const auto n = static_cast<long long>(self.size());
+        const std::optional<long long> at = index_value(index, "index");
+        long long i = at.value_or(LLONG_MAX);
         if (i < 0) i += n;
         if (i < 0 || i >= n) throw py::index_error("gate index out of range");
         return self.ops()[static_cast<std::size_t>(i)];
@@ -130,13 +160,14 @@ void bind_circuit(py::module_& m) {
                std::to_string(self.num_clbits()) + ", ops=" + std::to_string(self.size()) + ")";
       })
       .def("append", [](Circuit& self, const Gate& g) -> Circuit& { return self.append(g); }, py::arg("gate"), kSelf)
-      .def("compose", [](Circuit& self, const Circuit& other, std::optional<std::vector<Qubit>> qubits) -> Circuit& {
-        return qubits ? self.compose(other, *qubits) : self.compose(other);
+      .def("compose", [](Circuit& self, const Circuit& other, std::optional<std::vector<py::object>> qubits) -> Circuit& {
+        return qubits ? self.compose(other, qubits_arg(self, *qubits, "compose", "qubits")) : self.compose(other);
       }, py::arg("other"), py::arg("qubits") = py::none(), "Appends other's ops, its qubit i on qubits[i] (default i)", kSelf)
       .def_static("from_qasm", [](const std::string& text, const std::string& filename) { return qasm::parse(text, filename); },
                   py::arg("text"), py::arg("filename") = "<input>",
                   "Parses OpenQASM 2.0 or 3.0 text (chosen by its header); ParseError on bad text")
-      .def_static("from_qasm_file", [](const std::string& path) { return qasm::parse_file(path); }, py::arg("path"))
+      .def_static("from_qasm_file", [](py::handle path) { return qasm::parse_file(to_path(path, "path")); }, py::arg("path"),
+                  "Parses an OpenQASM file (a str or os.PathLike path); ParseError on bad text")
       .def("to_qasm2", [](const Circuit& self) { return qasm::to_qasm2(self); },
            "OpenQASM 2.0 with qelib1.inc only (global phase dropped)")
       .def("to_qasm3", [](const Circuit& self) { return qasm::to_qasm3(self); })
@@ -164,11 +195,17 @@ void bind_circuit(py::module_& m) {
   q1p(c, "rz", gates::rz, "theta", "exp(-i theta Z / 2)");
   q1p(c, "p", gates::p, "lam", "diag(1, e^{i lam})");
   q1p(c, "u1", gates::u1, "lam", "Alias of p");
-  c.def("u", [](Circuit& self, double t, double p, double l, Qubit q) -> Circuit& { return self.append(gates::u(t, p, l, q)); },
+  c.def("u", [](Circuit& self, double t, double p, double l, IntArg q) -> Circuit& {
+    return self.append(gates::u(t, p, l, qubit_arg(self, q, "u", "qubit")));
+  },
         py::arg("theta"), py::arg("phi"), py::arg("lam"), py::arg("qubit"), "OpenQASM U(theta, phi, lambda)", kSelf);
-  c.def("u3", [](Circuit& self, double t, double p, double l, Qubit q) -> Circuit& { return self.append(gates::u3(t, p, l, q)); },
+  c.def("u3", [](Circuit& self, double t, double p, double l, IntArg q) -> Circuit& {
+    return self.append(gates::u3(t, p, l, qubit_arg(self, q, "u3", "qubit")));
+  },
         py::arg("theta"), py::arg("phi"), py::arg("lam"), py::arg("qubit"), "Alias of u", kSelf);
-  c.def("u2", [](Circuit& self, double p, double l, Qubit q) -> Circuit& { return self.append(gates::u2(p, l, q)); },
+  c.def("u2", [](Circuit& self, double p, double l, IntArg q) -> Circuit& {
+    return self.append(gates::u2(p, l, qubit_arg(self, q, "u2", "qubit")));
+  },
         py::arg("phi"), py::arg("lam"), py::arg("qubit"), "u(pi/2, phi, lambda)", kSelf);
   q2(c, "cx", gates::cx, "control", "target", "Controlled X");
   q2(c, "cy", gates::cy, "control", "target", "Controlled Y");
@@ -179,15 +216,20 @@ void bind_circuit(py::module_& m) {
   q2p(c, "crx", gates::crx, "theta", "Controlled rx");
   q2p(c, "cry", gates::cry, "theta", "Controlled ry");
   q2p(c, "crz", gates::crz, "theta", "Controlled rz");
-  c.def("cu3", [](Circuit& self, double t, double p, double l, Qubit ctl, Qubit tgt) -> Circuit& {
-    return self.append(gates::cu3(t, p, l, ctl, tgt));
+  c.def("cu3", [](Circuit& self, double t, double p, double l, IntArg ctl, IntArg tgt) -> Circuit& {
+    return self.append(gates::cu3(t, p, l, qubit_arg(self, ctl, "cu3", "control"), qubit_arg(self, tgt, "cu3", "target")));
   }, py::arg("theta"), py::arg("phi"), py::arg("lam"), py::arg("control"), py::arg("target"), "Controlled u3", kSelf);
   q3(c, "ccx", gates::ccx, "control0", "control1", "target", "Toffoli");
   q3(c, "ccz", gates::ccz, "control0", "control1", "target", "Doubly controlled Z");
   q3(c, "cswap", gates::cswap, "control", "a", "b", "Fredkin");
-  c.def("mcx", [](Circuit& self, std::vector<Qubit> ctl, Qubit t) -> Circuit& { return self.append(gates::mcx(std::move(ctl), t)); },
+  c.def("mcx", [](Circuit& self, const std::vector<py::object>& ctl, IntArg t) -> Circuit& {
+    return self.append(gates::mcx(qubits_arg(self, ctl, "mcx", "controls"), qubit_arg(self, t, "mcx", "target")));
+  },
         py::arg("controls"), py::arg("target"), "X controlled on every qubit of controls", kSelf);
-  c.def("mcz", [](Circuit& self, std::vector<Qubit> qubits, std::optional<Qubit> t) -> Circuit& {
+  c.def("mcz", [](Circuit& self, const std::vector<py::object>& qs, py::object target) -> Circuit& {
+    std::vector<Qubit> qubits = qubits_arg(self, qs, "mcz", "qubits");
+    std::optional<Qubit> t;
+    if (!target.is_none()) t = qubit_arg(self, target, "mcz", "target");
     if (!t) {
       if (qubits.empty()) throw InvalidArgument("mcz: no qubits given; allowed one or more");
       t = qubits.back();
@@ -196,19 +238,25 @@ void bind_circuit(py::module_& m) {
     return self.append(gates::mcz(std::move(qubits), *t));
   }, py::arg("qubits"), py::arg("target") = py::none(),
         "Z controlled on the others: mcz([0, 1, 2]) (symmetric: the last is the target) or mcz(controls, target)", kSelf);
-  c.def("mcp", [](Circuit& self, double lam, std::vector<Qubit> ctl, Qubit t) -> Circuit& {
-    return self.append(gates::mcp(lam, std::move(ctl), t));
+  c.def("mcp", [](Circuit& self, double lam, const std::vector<py::object>& ctl, IntArg t) -> Circuit& {
+    return self.append(gates::mcp(lam, qubits_arg(self, ctl, "mcp", "controls"), qubit_arg(self, t, "mcp", "target")));
   }, py::arg("lam"), py::arg("controls"), py::arg("target"), "Multi-controlled phase", kSelf);
   c.def("unitary", [](Circuit& self, const py::array_t<std::complex<double>, py::array::forcecast>& mat,
-                      std::vector<Qubit> targets) -> Circuit& {
-    return self.append(gates::unitary(to_matrix(mat), std::move(targets)));
+                      const std::vector<py::object>& targets) -> Circuit& {
+    return self.append(gates::unitary(to_matrix(mat), qubits_arg(self, targets, "unitary", "targets")));
   }, py::arg("matrix"), py::arg("targets"), "Dense 2^k x 2^k unitary on k targets (targets[0] is the matrix index's low bit)",
         kSelf);
-  c.def("measure", [](Circuit& self, Qubit q, int b) -> Circuit& { return self.append(gates::measure(q, b)); },
+  c.def("measure", [](Circuit& self, IntArg q, IntArg b) -> Circuit& {
+    return self.append(gates::measure(qubit_arg(self, q, "measure", "qubit"),
+                                      bit_arg(self.num_clbits(), b, "measure", "clbit", "classical bit")));
+  },
         py::arg("qubit"), py::arg("clbit"), kSelf);
-  c.def("reset", [](Circuit& self, Qubit q) -> Circuit& { return self.append(gates::reset(q)); }, py::arg("qubit"), kSelf);
-  c.def("barrier", [](Circuit& self, std::vector<Qubit> qubits) -> Circuit& { return self.append(gates::barrier(std::move(qubits))); },
-        py::arg("qubits") = std::vector<Qubit>{}, "Scheduling fence; no qubits means all", kSelf);
+  c.def("reset", [](Circuit& self, IntArg q) -> Circuit& {
+    return self.append(gates::reset(qubit_arg(self, q, "reset", "qubit")));
+  }, py::arg("qubit"), kSelf);
+  c.def("barrier", [](Circuit& self, const std::vector<py::object>& qubits) -> Circuit& {
+    return self.append(gates::barrier(qubits_arg(self, qubits, "barrier", "qubits")));
+  }, py::arg("qubits") = std::vector<py::object>{}, "Scheduling fence; no qubits means all", kSelf);
 }
 
 }  // namespace qlasim::py_bind

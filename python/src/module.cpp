@@ -1,5 +1,6 @@
 // qlasim._core: the extension module behind the `qlasim` package (docs/python.md).
 #include <climits>
+#include <optional>
 #include <string>
 
 #include "bindings.hpp"
@@ -8,38 +9,68 @@
 
 namespace qlasim::py_bind {
 
-std::uint64_t to_u64(py::handle value, const char* what, std::uint64_t lo, std::uint64_t hi) {
-  if (!PyLong_Check(value.ptr()) || PyBool_Check(value.ptr()))
-    throw py::type_error(std::string(what) + " must be an int, got " + std::string(py::str(py::type::of(value).attr("__name__"))));
+namespace {
+
+// The name of value's type, for TypeError messages.
+std::string type_name(py::handle value) { return py::str(py::type::of(value).attr("__name__")); }
+
+// Python bools (and NumPy's) are integers to Python, but never a count, an index or a seed here.
+bool is_bool(py::handle value) {
+  if (PyBool_Check(value.ptr())) return true;
+  const py::handle t = py::type::of(value);
+  return type_name(value).rfind("bool", 0) == 0 && py::hasattr(t, "__module__") &&
+         py::str(t.attr("__module__")).cast<std::string>() == "numpy";
+}
+
+}  // namespace
+
+py::int_ to_index(py::handle value, const char* what) {
+  if (is_bool(value) || !PyIndex_Check(value.ptr()))
+    throw py::type_error(std::string(what) + " must be an int, got " + type_name(value));
+  PyObject* i = PyNumber_Index(value.ptr());
+  if (!i) throw py::error_already_set();
+  return py::reinterpret_steal<py::int_>(i);
+}
+
+std::optional<long long> index_value(py::handle value, const char* what) {
+  const py::int_ i = to_index(value, what);
   int overflow = 0;
-  const long long v = PyLong_AsLongLongAndOverflow(value.ptr(), &overflow);
+  const long long v = PyLong_AsLongLongAndOverflow(i.ptr(), &overflow);
+  if (overflow != 0) return std::nullopt;
+  return v;
+}
+
+std::uint64_t to_u64(py::handle value, const char* what, std::uint64_t lo, std::uint64_t hi) {
+  const py::int_ i = to_index(value, what);
   std::uint64_t u = 0;
-  bool ok = overflow == 0 && v >= 0;
-  if (ok) {
-    u = static_cast<std::uint64_t>(v);
-  } else if (overflow > 0) {
-    u = PyLong_AsUnsignedLongLong(value.ptr());
+  bool ok = false;
+  if (PyObject_RichCompareBool(i.ptr(), py::int_(0).ptr(), Py_GE) == 1) {
+    u = PyLong_AsUnsignedLongLong(i.ptr());
     if (PyErr_Occurred()) {
-      PyErr_Clear();
+      PyErr_Clear();  // past 2^64 - 1
     } else {
       ok = true;
     }
   }
   if (!ok || u < lo || u > hi)
-    throw py::value_error(std::string(what) + " is " + std::string(py::str(value)) + ", allowed " + std::to_string(lo) +
+    throw py::value_error(std::string(what) + " is " + int_text(i) + ", allowed " + std::to_string(lo) +
                           ".." + std::to_string(hi));
   return u;
 }
 
 int to_int(py::handle value, const char* what, long long lo, long long hi) {
-  if (!PyLong_Check(value.ptr()) || PyBool_Check(value.ptr()))
-    throw py::type_error(std::string(what) + " must be an int, got " + std::string(py::str(py::type::of(value).attr("__name__"))));
-  int overflow = 0;
-  const long long v = PyLong_AsLongLongAndOverflow(value.ptr(), &overflow);
-  if (overflow != 0 || v < lo || v > hi)
-    throw py::value_error(std::string(what) + " is " + std::string(py::str(value)) + ", allowed " + std::to_string(lo) +
-                          ".." + std::to_string(hi));
-  return static_cast<int>(v);
+  const std::optional<long long> v = index_value(value, what);
+  if (!v || *v < lo || *v > hi)
+    throw py::value_error(std::string(what) + " is " + int_text(to_index(value, what)) + ", allowed " +
+                          std::to_string(lo) + ".." + std::to_string(hi));
+  return static_cast<int>(*v);
+}
+
+std::string to_path(py::handle value, const char* what) {
+  if (!py::isinstance<py::str>(value) && !py::isinstance<py::bytes>(value) && !py::hasattr(value, "__fspath__"))
+    throw py::type_error(std::string(what) + " must be a str or an os.PathLike, got " + type_name(value));
+  const py::module_ os = py::module_::import("os");
+  return os.attr("fsdecode")(os.attr("fspath")(value)).cast<std::string>();
 }
 
 void bind_errors(py::module_& m) {
@@ -64,6 +95,9 @@ void bind_errors(py::module_& m) {
       PyErr_SetString(PyExc_ValueError, e.what());
     } catch (const Error& e) {
       PyErr_SetString(PyExc_RuntimeError, e.what());
+    } catch (const py::cast_error& e) {
+      // A value pybind11 could not convert is an argument of the wrong type (docs/python.md).
+      PyErr_SetString(PyExc_TypeError, e.what());
     }
   });
 }

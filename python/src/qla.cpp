@@ -3,7 +3,9 @@
 #include <pybind11/stl.h>
 
 #include <atomic>
+#include <climits>
 #include <csignal>
+#include <cstdlib>
 #include <optional>
 #include <string>
 
@@ -16,10 +18,16 @@ namespace qlasim::py_bind {
 namespace {
 
 // An angle given as a number (radians) or as text ("pi/2", "2pi/3", "0.3").
-std::optional<double> angle_from(const py::object& v) {
+std::optional<double> angle_from(const py::object& v, const char* what) {
   if (v.is_none()) return std::nullopt;
   if (py::isinstance<py::str>(v)) return qla::parse_angle(v.cast<std::string>());
-  return v.cast<double>();
+  PyObject* o = v.ptr();
+  if (PyBool_Check(o) || !(PyFloat_Check(o) || PyLong_Check(o) || PyIndex_Check(o) || py::hasattr(v, "__float__")))
+    throw py::type_error(std::string(what) + " must be a number (radians), text such as 'pi/2' or None, got " +
+                         std::string(py::str(py::type::of(v).attr("__name__"))));
+  const double a = PyFloat_AsDouble(o);
+  if (a == -1.0 && PyErr_Occurred()) throw py::error_already_set();
+  return a;
 }
 
 qla::OracleForm form_from(const std::string& form) {
@@ -28,11 +36,30 @@ qla::OracleForm form_from(const std::string& form) {
   throw InvalidArgument("form is '" + form + "', allowed x or negctrl");
 }
 
+// The register's arguments; values past the integer types the library takes are refused here with
+// the library's own ranges (register_spec checks the rest).
 qla::IterationSpec spec_from(py::handle actions, py::handle mark, py::handle iterations, const py::object& phase,
                              const py::object& varphi, const std::string& form) {
-  return qla::register_spec(to_u64(actions, "actions", 0, UINT64_MAX), to_u64(mark, "mark", 0, UINT64_MAX),
-                            to_int(iterations, "iterations", INT_MIN, INT_MAX), angle_from(phase), angle_from(varphi),
-                            form_from(form));
+  const std::uint64_t a = to_u64(actions, "actions", 2, std::uint64_t{1} << qla::kMaxRegisterQubits);
+  const std::optional<long long> m = index_value(mark, "mark");
+  if (!m || *m < 0)
+    throw InvalidArgument("mark is " + int_text(to_index(mark, "mark")) + ", allowed 0.." +
+                          std::to_string(a - 1) + " for " + std::to_string(a) + " actions");
+  const std::optional<long long> it = index_value(iterations, "iterations");
+  if (!it || *it < INT_MIN || *it > INT_MAX)
+    throw InvalidArgument("iterations is " + int_text(to_index(iterations, "iterations")) + ", allowed 0.." +
+                          std::to_string(INT_MAX));
+  return qla::register_spec(a, static_cast<std::uint64_t>(*m), static_cast<int>(*it), angle_from(phase, "phase"),
+                            angle_from(varphi, "varphi"), form_from(form));
+}
+
+// A map's action count: the library checks 4 or 8 (its message); a value past int's range, which
+// cannot reach it, is refused here alike.
+int actions_from(py::handle actions) {
+  const std::optional<long long> a = index_value(actions, "actions");
+  if (!a || *a < INT_MIN || *a > INT_MAX)
+    throw InvalidArgument("gridworld: actions = " + int_text(to_index(actions, "actions")) + ", allowed 4 or 8");
+  return static_cast<int>(*a);
 }
 
 // The dict `qlasim stats --json` prints for one basis.
@@ -65,7 +92,7 @@ py::array_t<T> column(const qla::ExperimentResult& res, T (*get)(const qla::RunR
 void bind_qla(py::module_& root) {
   py::module_ m = root.def_submodule("qla", "The QLA compiler backend and learner");
 
-  m.def("compile_register", [](py::handle actions, py::handle mark, py::handle iterations, py::object phase,
+  m.def("compile_register", [](IntArg actions, IntArg mark, IntArg iterations, py::object phase,
                                py::object varphi, const std::string& form, const std::string& basis) {
     return qla::compile_register(spec_from(actions, mark, iterations, phase, varphi, form),
                                  to_int(iterations, "iterations", 0, INT_MAX), basis_from_name(basis)).circuit;
@@ -74,7 +101,7 @@ void bind_qla(py::module_& root) {
      "The register circuit `qlasim compile` prints: H on every qubit, then `iterations` Grover iterations\n"
      "marking `mark` (phase-generalised with phase = phi, varphi; radians or text like 'pi/2').");
 
-  m.def("update_stats", [](py::handle actions, py::handle mark, py::handle iterations, py::object phase,
+  m.def("update_stats", [](IntArg actions, IntArg mark, IntArg iterations, py::object phase,
                            py::object varphi, const std::string& form, std::optional<std::string> basis) -> py::object {
     const qla::IterationSpec spec = spec_from(actions, mark, iterations, phase, varphi, form);
     const int count = to_int(iterations, "iterations", 0, INT_MAX);
@@ -88,12 +115,12 @@ void bind_qla(py::module_& root) {
      "(native, cx-u, clifford-t) when basis is None.");
 
   py::class_<qla::Gridworld>(m, "Gridworld", "A gridworld map (docs/qla.md): walls, start, goal, the step rule.")
-      .def(py::init([](const std::string& name_or_path, py::handle actions) {
-             return qla::Gridworld::load(name_or_path, to_int(actions, "actions", 4, 8));
+      .def(py::init([](py::handle name_or_path, IntArg actions) {
+             return qla::Gridworld::load(to_path(name_or_path, "map"), actions_from(actions));
            }),
            py::arg("map"), py::arg("actions") = 4, "A built-in map (paper13, paper20, open13) or a map file")
-      .def_static("parse", [](const std::string& text, const std::string& source, py::handle actions) {
-        return qla::Gridworld::parse(text, source, to_int(actions, "actions", 4, 8));
+      .def_static("parse", [](const std::string& text, const std::string& source, IntArg actions) {
+        return qla::Gridworld::parse(text, source, actions_from(actions));
       }, py::arg("text"), py::arg("source") = "<map>", py::arg("actions") = 4)
       .def_static("builtin_names", &qla::Gridworld::builtin_names)
       .def_property_readonly("name", &qla::Gridworld::name)
@@ -123,29 +150,45 @@ void bind_qla(py::module_& root) {
 
   // learn(): the records as columns and the summary as summary.json's text; qlasim/qla.py makes
   // them a structured array and a dict.
-  m.def("_learn", [](const std::string& map, const std::vector<std::string>& agents, int episodes, int seeds,
-                     py::handle seed, std::optional<double> k, std::optional<double> alpha, std::optional<double> epsilon,
-                     std::optional<double> max_phase, double gamma, int actions, const std::string& measure,
-                     const std::string& reading, int max_steps,
-                     int threads, py::object progress) {
+  // `map` is a name or path (str), or a Gridworld: that map itself, its cells and its action count.
+  m.def("_learn", [](py::object map, const std::vector<std::string>& agents, IntArg episodes, IntArg seeds,
+                     IntArg seed, std::optional<double> k, std::optional<double> alpha, std::optional<double> epsilon,
+                     std::optional<double> max_phase, double gamma, py::object actions, const std::string& measure,
+                     const std::string& reading, IntArg max_steps,
+                     IntArg threads, py::object progress) {
     qla::ExperimentConfig cfg;
-    cfg.map = map;
+    if (py::isinstance<qla::Gridworld>(map)) {
+      const auto& world = map.cast<const qla::Gridworld&>();
+      const std::optional<long long> want = actions.is_none() ? std::nullopt : index_value(actions, "actions");
+      if (!actions.is_none() && (!want || *want != world.num_actions()))
+        throw InvalidArgument("learn: actions is " + std::string(py::str(actions)) + " but the Gridworld has " +
+                              std::to_string(world.num_actions()) +
+                              " actions; leave actions unset (the map's count is used) or make the Gridworld with actions=" +
+                              std::string(py::str(actions)));
+      cfg.world = std::make_shared<const qla::Gridworld>(world);
+      cfg.map = world.name();
+      cfg.actions = world.num_actions();
+    } else {
+      cfg.map = to_path(map, "map");
+      cfg.actions = actions.is_none() ? 4 : actions_from(actions);
+    }
     cfg.agents = agents;
-    cfg.episodes = episodes;
-    cfg.seeds = seeds;
+    // The library's ranges (qla/experiment.cpp, with its messages), checked here too because a
+    // value past int's range cannot reach it.
+    cfg.episodes = to_int(episodes, "learn: episodes", 1, 10000000);
+    cfg.seeds = to_int(seeds, "learn: seeds", 1, 100000);
     cfg.seed = to_u64(seed, "seed", 0, UINT64_MAX);
     cfg.k = k;
     cfg.alpha = alpha;
     cfg.epsilon = epsilon;
     cfg.max_phase = max_phase;
     cfg.gamma = gamma;
-    cfg.actions = actions;
     if (measure != "probabilities" && measure != "shots")
       throw InvalidArgument("measure is '" + measure + "', allowed probabilities or shots");
     cfg.measure = measure == "shots" ? qla::MeasureMode::Shots : qla::MeasureMode::Probabilities;
     cfg.reading = qla::parse_reading(reading);
-    cfg.max_steps = max_steps;
-    cfg.threads = threads;
+    cfg.max_steps = to_int(max_steps, "learn: max-steps", 1, 100000000);
+    cfg.threads = to_int(threads, "learn: threads", 0, 1024);
 
     // The library calls report() from this thread about ten times a second while its workers run;
     // it takes the GIL, runs signal handlers and the user's callback, and stops the run at the next

@@ -3,10 +3,13 @@
 #include <pybind11/stl.h>
 
 #include <climits>
+#include <cmath>
+#include <optional>
 #include <random>
 #include <string>
 
 #include "bindings.hpp"
+#include "circuit/circuit.hpp"
 #include "simulator/measure.hpp"
 #include "simulator/run.hpp"
 
@@ -34,6 +37,39 @@ py::array_t<double> probabilities_of(const StateVector& s) {
   return out;
 }
 
+// shots: 1..kMaxShots; fewer is a bad argument (ValueError), more a resource bound (ResourceLimit,
+// as the library's sample() refuses them; docs/python.md).
+bool is_negative(const py::int_& i) { return PyObject_RichCompareBool(i.ptr(), py::int_(0).ptr(), Py_LT) == 1; }
+
+std::uint64_t shots_from(py::handle shots) {
+  const py::int_ i = to_index(shots, "shots");
+  const std::string text = "shots is " + int_text(i) + ", allowed 1.." + std::to_string(kMaxShots);
+  const std::optional<long long> v = index_value(i, "shots");
+  if (is_negative(i) || (v && *v == 0)) throw InvalidArgument(text);
+  if (!v || static_cast<std::uint64_t>(*v) > kMaxShots) throw ResourceLimit(text);
+  return static_cast<std::uint64_t>(*v);
+}
+
+// num_qubits of StateVector(n): the library refuses n < 0 (InvalidArgument) and n > kMaxQubits
+// (ResourceLimit) itself; a value past int's range gets the same answer here.
+int state_qubits_from(py::handle n) {
+  const py::int_ i = to_index(n, "num_qubits");
+  const std::optional<long long> v = index_value(i, "num_qubits");
+  if (v && *v >= INT_MIN && *v <= INT_MAX) return static_cast<int>(*v);
+  const std::string text = "StateVector: num_qubits is " + int_text(i) + ", allowed 0.." +
+                           std::to_string(StateVector::kMaxQubits);
+  if (is_negative(i)) throw InvalidArgument(text);
+  throw ResourceLimit(text);
+}
+
+// A vector's values as a NumPy array that owns them (no copy: sampling's memory is bounded by the
+// library's check alone).
+py::array_t<std::uint64_t> to_array(std::vector<std::uint64_t>&& values) {
+  auto* owned = new std::vector<std::uint64_t>(std::move(values));
+  py::capsule free(owned, [](void* p) { delete static_cast<std::vector<std::uint64_t>*>(p); });
+  return py::array_t<std::uint64_t>({static_cast<py::ssize_t>(owned->size())}, {sizeof(std::uint64_t)}, owned->data(), free);
+}
+
 std::uint64_t seed_from(const py::object& seed) {
   if (seed.is_none()) return (static_cast<std::uint64_t>(std::random_device{}()) << 32) ^ std::random_device{}();
   return to_u64(seed, "seed", 0, UINT64_MAX);
@@ -53,7 +89,7 @@ struct SimResult {
 void bind_simulator(py::module_& m) {
   py::class_<StateVector, StatePtr>(m, "StateVector",
                                     "2^n complex amplitudes; qubit 0 is the least significant bit of a basis index.")
-      .def(py::init([](py::handle n) { return std::make_shared<StateVector>(to_int(n, "num_qubits", INT_MIN, INT_MAX)); }),
+      .def(py::init([](IntArg n) { return std::make_shared<StateVector>(state_qubits_from(n)); }),
            py::arg("num_qubits"), "|0...0> on n qubits; ResourceLimit if it does not fit in memory")
       .def_property_readonly("num_qubits", &StateVector::num_qubits)
       .def("__len__", &StateVector::size)
@@ -66,16 +102,17 @@ void bind_simulator(py::module_& m) {
            "alive), or a copy with copy=True")
       .def("probabilities", [](const StateVector& s) { return probabilities_of(s); }, "|a_i|^2 by basis index")
       .def("norm", [](const StateVector& s) { return std::sqrt(norm_squared(s)); })
-      .def("set_basis_state", [](StateVector& s, py::handle i) { s.set_basis_state(to_u64(i, "index", 0, s.size() - 1)); },
+      .def("set_basis_state", [](StateVector& s, IntArg i) { s.set_basis_state(to_u64(i, "index", 0, s.size() - 1)); },
            py::arg("index"))
-      .def("sample", [](const StateVector& s, py::handle shots, py::object seed) {
+      .def("sample", [](const StateVector& s, IntArg shots, py::object seed) {
+        const std::uint64_t n = shots_from(shots);
         Rng rng(seed_from(seed));
-        const std::vector<std::uint64_t> draws = sample(s, to_u64(shots, "shots", 1, kMaxShots), rng);
-        py::array_t<std::uint64_t> out(static_cast<py::ssize_t>(draws.size()));
-        std::copy(draws.begin(), draws.end(), out.mutable_data());
-        return out;
+        return to_array(sample(s, n, rng));
       }, py::arg("shots"), py::arg("seed") = py::none(), "Basis indices drawn from |a_i|^2 (one pass over the state)")
       .def("apply", [](StateVector& s, const Circuit& c) {
+        if (!c.is_unitary())
+          throw InvalidArgument("StateVector.apply: the circuit measures, resets or is classically conditioned; apply "
+                                "runs unitary circuits only: use qlasim.simulate(circuit, shots=...) for measurements");
         call_interruptible(is_long(s.num_qubits(), c.size()), [&](const CancelCheck& cancel) {
           Executor({}, cancel).run(c, s);
           return 0;
@@ -104,7 +141,7 @@ void bind_simulator(py::module_& m) {
       });
 
   m.def("simulate", [](const Circuit& c, py::object shots, py::object seed) {
-    const std::uint64_t n_shots = shots.is_none() ? 0 : to_u64(shots, "shots", 1, kMaxShots);
+    const std::uint64_t n_shots = shots.is_none() ? 0 : shots_from(shots);
     const bool dynamic = is_dynamic(c);
     const std::uint64_t reruns = dynamic ? (n_shots ? n_shots : kDefaultDynamicShots) : 1;
     // A unitary run without shots draws nothing: skip seeding a generator (most of a tiny call's cost).

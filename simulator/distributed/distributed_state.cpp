@@ -4,6 +4,7 @@
 #include <bit>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <numeric>
@@ -63,6 +64,48 @@ Circuit carry_x_gates(const Circuit& c) {
   return out;
 }
 
+std::string bytes_text(std::uint64_t b) {
+  const char* units[] = {"B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB"};
+  double v = static_cast<double>(b);
+  int u = 0;
+  while (v >= 1024.0 && u < 6) {
+    v /= 1024.0;
+    ++u;
+  }
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.1f %s", v, units[u]);
+  return std::to_string(b) + " bytes (" + buf + ")";
+}
+
+std::uint64_t saturating_mul(std::uint64_t a, std::uint64_t b) {
+  return b != 0 && a > std::numeric_limits<std::uint64_t>::max() / b ? std::numeric_limits<std::uint64_t>::max() : a * b;
+}
+
+// What the ranks of one node need together (`per_rank` bytes each, plus `extra` once), against the
+// memory available there. Collective: every rank gets the same answer, the values of the node (or
+// nodes) that fall short.
+struct NodeMemory {
+  bool short_of = false;
+  std::uint64_t ranks = 1, need = 0, available = 0;
+};
+
+NodeMemory node_memory(const Comm& comm, std::uint64_t per_rank, std::uint64_t extra,
+                       std::optional<std::uint64_t> available) {
+  NodeMemory m;
+  const auto ranks = static_cast<std::uint64_t>(comm.node_size());
+  const std::uint64_t avail = available ? *available : StateVector::bytes_available();
+  const std::uint64_t need = saturating_mul(per_rank, ranks) + extra;
+  const bool bad = avail != 0 && need > avail;
+  if (comm.allreduce_max(bad ? 1 : 0) == 0) return m;
+  m.short_of = true;
+  m.ranks = comm.allreduce_max(bad ? ranks : 0);
+  m.need = comm.allreduce_max(bad ? need : 0);
+  m.available = comm.allreduce_min(bad ? avail : std::numeric_limits<std::uint64_t>::max());
+  return m;
+}
+
+constexpr std::uint64_t kCheckFrom = std::uint64_t{1} << 26;  // as StateVector: smaller states are not checked
+
 std::uint64_t insert_zero(std::uint64_t i, int pos) {
   const std::uint64_t low = (std::uint64_t{1} << pos) - 1;
   return (i & low) | ((i & ~low) << 1);
@@ -99,12 +142,34 @@ int global_qubits_for(int n, int ranks, int max_targets) {
   return g;
 }
 
+void check_state_memory(const Comm& comm, int n, int g, std::optional<std::uint64_t> available) {
+  const int l = n - g;
+  if (l < 0 || l > StateVector::kMaxQubits) return;  // refused by StateVector itself
+  const std::uint64_t slice = StateVector::bytes_needed(l);
+  const std::uint64_t ranks = std::uint64_t{1} << g;
+  const std::uint64_t whole = saturating_mul(slice, ranks);
+  if (!available && whole < kCheckFrom) return;  // the same decision on every rank
+  const NodeMemory m = node_memory(comm, slice, 0, available);
+  if (!m.short_of) return;
+  throw ResourceLimit("distributed: " + std::to_string(n) + " qubits need " + bytes_text(whole) + " over " +
+                      std::to_string(ranks) + " ranks, " + bytes_text(slice) + " per rank; the " +
+                      std::to_string(m.ranks) + (m.ranks == 1 ? " rank" : " ranks") + " on one node need " +
+                      bytes_text(m.need) + ", only " + bytes_text(m.available) + " available there");
+}
+
+namespace {
+int checked_local(const Comm& comm, int n, int g) {
+  check_state_memory(comm, n, g);
+  return n - g;
+}
+}  // namespace
+
 DistributedState::DistributedState(const Comm& comm, int n, DistributedOptions options, int max_targets)
     : comm_(&comm),
       opt_(options),
       n_(n),
       g_(global_qubits_for(n, comm.size(), max_targets)),
-      l_(n - g_),
+      l_(checked_local(comm, n, g_)),
       slice_(l_, opt_.parallel),
       pending_(l_) {
   if (!std::has_single_bit(opt_.chunk_amplitudes) || opt_.chunk_amplitudes > Comm::kMaxMessage)
@@ -173,6 +238,7 @@ void DistributedState::add_qubits(int count) {
                           std::to_string(n_) + " (" + std::to_string(l_) + " local per rank), allowed up to " +
                           std::to_string(StateVector::kMaxQubits) + " local per rank");
   if (count == 0) return;
+  check_state_memory(*comm_, n_ + count, g_);
   flush();
   StateVector bigger(l_ + count, opt_.parallel);  // the new local bits read 0: indices kept
   std::copy_n(slice_.data(), slice_.size(), bigger.data());
@@ -795,6 +861,16 @@ std::vector<std::uint64_t> DistributedState::sample(std::uint64_t shots, Rng& rn
   if (shots > kMaxShots)
     throw ResourceLimit("sample: " + std::to_string(shots) + " shots requested, allowed at most " +
                         std::to_string(kMaxShots));
+  // Every rank holds the uniforms and their order (16 bytes per shot) and its own (draw, index)
+  // pairs (up to 16); the root gathers all pairs (16) and the draws (8). Refused alike on every
+  // rank before anything is allocated (shots is the same on every rank).
+  if (shots * 56 >= kCheckFrom) {
+    const NodeMemory m = node_memory(*comm_, shots * 32, shots * 24, std::nullopt);
+    if (m.short_of)
+      throw ResourceLimit("sample: " + std::to_string(shots) + " shots need " + bytes_text(m.need) + " on the " +
+                          std::to_string(m.ranks) + (m.ranks == 1 ? " rank" : " ranks") + " of one node, only " +
+                          bytes_text(m.available) + " available there");
+  }
   canonicalize();
   const Amp* a = slice_.data();
   const std::uint64_t size = slice_.size();
@@ -811,6 +887,10 @@ std::vector<std::uint64_t> DistributedState::sample(std::uint64_t shots, Rng& rn
     total += s;
     if (s > 0.0) last = k;
   }
+  if (!std::isfinite(total))
+    throw InvalidArgument(std::string("sample: the state is not finite (the sum of |a_i|^2 is ") +
+                          (std::isnan(total) ? "nan" : "inf") +
+                          "); sampling needs finite amplitudes of non-zero norm");
   if (!(total > 0.0)) throw InvalidArgument("sample: the state has zero norm");
   // The draws of measure.hpp's sample(): the same generator calls on every rank.
   std::vector<double> u(shots);

@@ -18,6 +18,7 @@
 // generator state and the same circuit.
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <utility>
 #include <vector>
@@ -58,6 +59,14 @@ struct ExchangeStats {
 int global_qubits_for(int num_qubits, int ranks, int max_targets = 1);
 // The largest number of non-diagonal targets of one gate of `circuit` (what must be local at once).
 int max_local_targets(const Circuit& circuit);
+// The memory check of a state of n qubits over comm.size() ranks, g of them global (the
+// constructor's, before anything is allocated): the ranks sharing a node (Comm::node_size()) hold
+// one slice of 2^(n-g) amplitudes each, so together they must fit in that node's available memory
+// (MemAvailable, or `available` bytes if given: for tests). Collective; every rank throws the same
+// ResourceLimit, naming the whole state's qubits and bytes, if some node falls short. Without
+// `available`, states under 64 MiB in all are not checked (as StateVector).
+void check_state_memory(const Comm& comm, int num_qubits, int global_qubits,
+                        std::optional<std::uint64_t> available = std::nullopt);
 
 // Where a few logical qubits sit on one rank (DistributedState::local_part): the matrix index of
 // an operator on them splits into the bits of the local ones and the bits the rank's global bits fix.
@@ -77,7 +86,7 @@ struct LocalPart {
 class DistributedState {
  public:
   // |0...0> on n qubits over comm.size() ranks. Throws as global_qubits_for, and ResourceLimit if
-  // a rank's slice does not fit in its memory.
+  // the slices of the ranks on one node do not fit in its memory (check_state_memory).
   DistributedState(const Comm& comm, int num_qubits, DistributedOptions options = {}, int max_targets = 1);
 
   int num_qubits() const noexcept { return n_; }

@@ -91,6 +91,35 @@ TEST(DistributedLayout, GlobalQubitsForRankCounts) {
                               "circuit needs 3 local, so at most 2 ranks are allowed");
 }
 
+// The memory check counts every rank of a node: a slice that fits alone is refused when the node's
+// ranks together need more than it has (CI runs every rank on one node). The message names the
+// whole state. `available` stands in for MemAvailable: nothing is allocated.
+TEST(DistributedLayout, MemoryCheckCountsTheRanksOfANode) {
+  const int r = ranks();
+  const int g = global_qubits_for(30, r);
+  const std::uint64_t slice = StateVector::bytes_needed(30 - g);
+  const int on_node = comm().node_size();
+  EXPECT_EQ(on_node, r);
+  // Room for every slice of the node: accepted.
+  EXPECT_NO_THROW(check_state_memory(comm(), 30, g, slice * static_cast<std::uint64_t>(on_node)));
+  // Room for one slice and a half: refused with more than one rank on the node.
+  const std::uint64_t some = slice + slice / 2;
+  if (on_node == 1) {
+    EXPECT_NO_THROW(check_state_memory(comm(), 30, g, some));
+    return;
+  }
+  try {
+    check_state_memory(comm(), 30, g, some);
+    FAIL() << "refused on no rank";
+  } catch (const ResourceLimit& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("distributed: 30 qubits need 17179869184 bytes (16.0 GiB) over " + std::to_string(r) + " ranks"),
+              std::string::npos) << what;
+    EXPECT_NE(what.find("the " + std::to_string(r) + " ranks on one node need 17179869184 bytes"), std::string::npos) << what;
+    EXPECT_NE(what.find("only " + std::to_string(some) + " bytes"), std::string::npos) << what;
+  }
+}
+
 // Every kind on every placement of its targets and of up to two controls (global and local, both
 // control values) on 6 qubits, from a random state.
 TEST(DistributedGates, EveryKindOnEveryPlacement) {

@@ -79,3 +79,30 @@ def test_learn_bad_input():
         qla.learn("open13", "td", episodes=0, seeds=1)
     with pytest.raises(ValueError, match="unknown agent|agent"):
         qla.learn("open13", "nope", episodes=1, seeds=1)
+
+
+def test_learn_takes_the_gridworld_itself(tmp_path):
+    # A parsed map (no file, no built-in name) is learned on as it is.
+    w = qla.Gridworld.parse("S..\n.#.\n..G\n")
+    records, summary = qla.learn(w, "td", episodes=5, seeds=1)
+    assert summary["map"] == "<map>" and summary["optimal_steps"] == w.shortest_path == 4
+    # Labelled with a built-in name, it is still this map, equal to the same text read from a file.
+    w2 = qla.Gridworld.parse("S..\n...\n..G\n", source="paper13")
+    f = tmp_path / "three.map"
+    f.write_text(w2.to_text())
+    a, sa = qla.learn(w2, "td", episodes=3, seeds=1)
+    b, sb = qla.learn(f, "td", episodes=3, seeds=1)
+    assert sa["map"] == "paper13" and sa["optimal_steps"] == sb["optimal_steps"] == 4
+    assert (a == b).all()
+    # Its action count is used: Gridworld(actions=8) learns as learn(actions=8).
+    w8 = qla.Gridworld("paper13", actions=8)
+    a8, _ = qla.learn(w8, "td", episodes=20, seeds=1)
+    assert (a8 == qla.learn("paper13", "td", episodes=20, seeds=1, actions=8)[0]).all()
+    assert not (a8["steps"] == qla.learn("paper13", "td", episodes=20, seeds=1, actions=4)[0]["steps"]).all()
+    assert (qla.learn(w8, "td", episodes=20, seeds=1, actions=8)[0] == a8).all()
+    with pytest.raises(ValueError, match="learn: actions is 4 but the Gridworld has 8 actions"):
+        qla.learn(w8, "td", episodes=1, seeds=1, actions=4)
+    # A built-in Gridworld learns as its name.
+    x, sx = qla.learn(qla.Gridworld("open13"), "td", episodes=5, seeds=2)
+    y, sy = qla.learn("open13", "td", episodes=5, seeds=2)
+    assert (x == y).all() and sx["map"] == sy["map"] == "open13"
