@@ -7,7 +7,9 @@
 // only for the bodies of gate definitions.
 #include <algorithm>
 #include <charconv>
+#include <cerrno>
 #include <cstdint>
+#include <cstring>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -1219,6 +1221,10 @@ std::string read_source(const std::string& path, std::size_t max_bytes) {
         throw ResourceLimit((path == "-" ? std::string("<stdin>") : path) + ": input is larger than " +
                             std::to_string(max_bytes) + " bytes, the limit for one file");
     }
+    // A read that failed (EIO on /proc/self/mem, a vanished network file) is no end of file: the
+    // text so far is not the program.
+    if (in.bad())
+      throw IoError("cannot read '" + (path == "-" ? std::string("<stdin>") : path) + "': " + std::strerror(errno));
   };
   if (path == "-") {
     read_all(std::cin);

@@ -173,6 +173,7 @@ class Writer2 {
         for (Qubit t : g.targets) line("reset " + qubit(t));
         return;
       case GateKind::Barrier: {
+        if (g.targets.empty()) return;  // a barrier on no qubit (a circuit without qubits) orders nothing
         std::string s = "barrier ";
         for (std::size_t i = 0; i < g.targets.size(); ++i) s += (i ? "," : "") + qubit(g.targets[i]);
         line(s);
@@ -343,6 +344,7 @@ class Writer3 {
         for (Qubit t : g.targets) line("reset " + qubit(t));
         return;
       case GateKind::Barrier: {
+        if (g.targets.empty()) return;  // a barrier on no qubit (a circuit without qubits) orders nothing
         if (static_cast<int>(g.targets.size()) == c_.num_qubits()) {
           bool all = true;
           for (std::size_t i = 0; i < g.targets.size(); ++i) all = all && g.targets[i] == static_cast<Qubit>(i);

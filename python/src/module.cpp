@@ -75,7 +75,7 @@ std::string to_path(py::handle value, const char* what) {
 
 void bind_errors(py::module_& m) {
   // ParseError(ValueError) with file/line/column; ResourceLimit(MemoryError); InvalidArgument is
-  // ValueError; any other qlasim error RuntimeError. The message is the library's, as the CLI prints it.
+  // ValueError; IoError OSError; any other qlasim error RuntimeError. The message is the library's, as the CLI prints it.
   static py::exception<ParseError> parse_error(m, "ParseError", PyExc_ValueError);
   static py::exception<ResourceLimit> resource_limit(m, "ResourceLimit", PyExc_MemoryError);
   parse_error.doc() = "Malformed OpenQASM or map text; carries file, line and column of the first error.";
@@ -93,6 +93,8 @@ void bind_errors(py::module_& m) {
       resource_limit(e.what());
     } catch (const InvalidArgument& e) {
       PyErr_SetString(PyExc_ValueError, e.what());
+    } catch (const IoError& e) {
+      PyErr_SetString(PyExc_OSError, e.what());
     } catch (const Error& e) {
       PyErr_SetString(PyExc_RuntimeError, e.what());
     } catch (const py::cast_error& e) {

@@ -139,3 +139,9 @@ def test_sampling_memory_is_checked_before_allocating(tmp_path):
     want = ("refused: sample: 4194304 shots need 100663296 bytes (96.0 MiB) (24 bytes per shot), only 33554432 bytes "
             "(32.0 MiB) available")
     assert out == [want, want, "1048576"], p.stdout
+
+
+def test_a_read_that_fails_is_an_os_error():
+    # /proc/self/mem opens, but reading it fails (EIO): an OSError naming the file, not an empty circuit.
+    with pytest.raises(OSError, match="/proc/self/mem"):
+        qlasim.Circuit.from_qasm_file("/proc/self/mem")

@@ -162,3 +162,24 @@ TEST(QasmRoundTrip, ManyControlsAndDenseUnitariesBecomeQelib1Gates) {
   const Circuit back3 = qasm::parse(qasm::to_qasm3(c));
   EXPECT_LT(diff(restricted(back3, 5), ref::circuit_operator(c)), 1e-9);
 }
+
+TEST(QasmRoundTrip, ABarrierOnACircuitWithoutQubitsReadsBack) {
+  // A barrier over "all qubits" of a circuit with none has no operand: writing `barrier ;` or
+  // `barrier q;` (no q declared) would give text the readers refuse. It orders nothing, so it is
+  // left out, and both texts read back as the same empty circuit.
+  Circuit c(0, 1);
+  c.append(gates::barrier({}));
+  for (const std::string& text : {qasm::to_qasm2(c), qasm::to_qasm3(c)}) {
+    SCOPED_TRACE(text);
+    const Circuit back = qasm::parse(text);
+    EXPECT_EQ(back.num_qubits(), 0);
+    EXPECT_EQ(back.num_clbits(), 1);
+    EXPECT_EQ(text.find("barrier"), std::string::npos);
+  }
+}
+
+TEST(QasmRoundTrip, AReadThatFailsIsAnErrorNotAnEmptyProgram) {
+  // /proc/self/mem opens but reading it fails (EIO): the reader must not take the empty text it
+  // got so far as the program.
+  EXPECT_THROW(qasm::parse_file("/proc/self/mem"), IoError);
+}
