@@ -141,17 +141,15 @@ void write_file_atomic(const std::string& path, std::string_view content, bool d
   write_files_atomic({{path, content}}, durable);
 }
 
-std::string non_regular_kind(const std::string& path) {
+std::string unreadable_kind(const std::string& path) {
   namespace fs = std::filesystem;
   std::error_code ec;
   const fs::file_status st = fs::status(path, ec);
-  if (ec || !fs::exists(st) || fs::is_regular_file(st)) return "";
+  if (ec || !fs::exists(st)) return "";
   if (fs::is_directory(st)) return "a directory";
-  if (fs::is_fifo(st)) return "a FIFO";
-  if (fs::is_character_file(st)) return "a character device";
   if (fs::is_block_file(st)) return "a block device";
   if (fs::is_socket(st)) return "a socket";
-  return "not a regular file";
+  return "";
 }
 
 void check_folder_writable(const std::string& dir) {

@@ -29,10 +29,11 @@ void check_folder_writable(const std::string& dir);
 // temporaries and before any rename. Throws IoError naming the path that failed.
 void write_files_atomic(const std::vector<std::pair<std::string, std::string_view>>& files, bool durable = true);
 
-// What a path that is not a regular file is, for messages: "a directory", "a FIFO", "a character
-// device", "a block device", "a socket", "not a regular file"; "" for a regular file or a path
-// that does not exist.
-std::string non_regular_kind(const std::string& path);
+// What a path that cannot be read as a text file is, for messages: "a directory", "a block
+// device", "a socket"; "" for anything else (a regular file, a FIFO such as a shell's process
+// substitution or /dev/stdin on a pipe, a character device, a path that does not exist). Readers
+// bound their reads by size, so a device that never ends is refused at the size limit.
+std::string unreadable_kind(const std::string& path);
 
 // A stream buffer over a file descriptor that remembers the first failed write. main() puts it
 // under std::cout so that every command's standard output is checked.

@@ -142,10 +142,10 @@ Gridworld Gridworld::load(const std::string& name_or_path, int actions) {
     Gridworld g = parse(builtin, name_or_path, actions);
     return g;
   }
-  // Only regular files: opening a FIFO would block until a writer comes, a directory gives a bare
-  // read error, a device may never end.
-  if (const std::string kind = non_regular_kind(name_or_path); !kind.empty())
-    throw InvalidArgument("map file '" + name_or_path + "' is " + kind + "; allowed: a built-in map or a regular file");
+  // A directory would give a bare read error; a FIFO (--map <(gen), /dev/stdin) is read like a
+  // file, and a device that never ends is refused at the size limit below.
+  if (const std::string kind = unreadable_kind(name_or_path); !kind.empty())
+    throw InvalidArgument("map file '" + name_or_path + "' is " + kind + "; allowed: a built-in map or a file");
   std::ifstream in(name_or_path, std::ios::binary);
   if (!in) {
     std::string names;

@@ -11,19 +11,6 @@
 namespace qlasim {
 namespace {
 
-std::string bytes_text(std::uint64_t b) {
-  const char* units[] = {"B", "KiB", "MiB", "GiB", "TiB", "PiB"};
-  double v = static_cast<double>(b);
-  int u = 0;
-  while (v >= 1024.0 && u < 5) {
-    v /= 1024.0;
-    ++u;
-  }
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.1f %s", v, units[u]);
-  return std::to_string(b) + " bytes (" + buf + ")";
-}
-
 // sample() holds three words per shot at once (the uniforms, their order, the draws). Like the
 // state's own check (state_vector.cpp), a request past the memory available now is refused before
 // anything is allocated; below 64 MiB the check is skipped (reading /proc/meminfo costs more).
@@ -34,8 +21,8 @@ void check_sample_memory(std::uint64_t shots) {
   if (need < (std::uint64_t{1} << 26)) return;
   const std::uint64_t avail = StateVector::bytes_available();
   if (avail != 0 && need > avail)
-    throw ResourceLimit("sample: " + std::to_string(shots) + " shots need " + bytes_text(need) + " (" +
-                        std::to_string(kSampleBytesPerShot) + " bytes per shot), only " + bytes_text(avail) +
+    throw ResourceLimit("sample: " + std::to_string(shots) + " shots need " + StateVector::bytes_text(need) + " (" +
+                        std::to_string(kSampleBytesPerShot) + " bytes per shot), only " + StateVector::bytes_text(avail) +
                         " available");
 }
 

@@ -1,5 +1,6 @@
 #include "simulator/state_vector.hpp"
 
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -14,22 +15,9 @@
 namespace qlasim {
 namespace {
 
-std::string human_bytes(std::uint64_t b) {
-  const char* units[] = {"B", "KiB", "MiB", "GiB", "TiB", "PiB"};
-  double v = static_cast<double>(b);
-  int u = 0;
-  while (v >= 1024.0 && u < 5) {
-    v /= 1024.0;
-    ++u;
-  }
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.1f %s", v, units[u]);
-  return std::to_string(b) + " bytes (" + buf + ")";
-}
-
 // The bytes n qubits need, also past what a 64-bit count can hold (2^(n+4) from 59 qubits on).
-std::string bytes_text(int n) {
-  if (n < 59) return human_bytes(StateVector::bytes_needed(n));
+std::string state_bytes_text(int n) {
+  if (n < 59) return StateVector::bytes_text(StateVector::bytes_needed(n));
   return "2^" + std::to_string(n + 4) + " bytes";
 }
 
@@ -42,12 +30,12 @@ Amp* allocate(int n, const Parallel& parallel) {
   constexpr std::uint64_t kCheckFrom = std::uint64_t{1} << 26;
   const std::uint64_t avail = (need >= kCheckFrom || n > StateVector::kMaxQubits) ? StateVector::bytes_available() : 0;
   if (n > StateVector::kMaxQubits)
-    throw ResourceLimit("StateVector: " + std::to_string(n) + " qubits need " + bytes_text(n) + ", " +
-                        (avail != 0 ? human_bytes(avail) : std::string("an unknown amount")) +
+    throw ResourceLimit("StateVector: " + std::to_string(n) + " qubits need " + state_bytes_text(n) + ", " +
+                        (avail != 0 ? StateVector::bytes_text(avail) : std::string("an unknown amount")) +
                         " available; allowed at most " + std::to_string(StateVector::kMaxQubits) + " qubits");
   if (avail != 0 && need > avail)
-    throw ResourceLimit("StateVector: " + std::to_string(n) + " qubits need " + human_bytes(need) + ", only " +
-                        human_bytes(avail) + " available");
+    throw ResourceLimit("StateVector: " + std::to_string(n) + " qubits need " + StateVector::bytes_text(need) + ", only " +
+                        StateVector::bytes_text(avail) + " available");
   // Vectors of 2 MiB and more are aligned to (and padded to) 2 MiB, so that the kernel can back
   // them with transparent huge pages (madvise needs page-aligned ranges; a 64-byte aligned block
   // got none). Kernels on high qubits and the tiled stages of Plan touch runs far apart; with 4 KiB
@@ -58,7 +46,7 @@ Amp* allocate(int n, const Parallel& parallel) {
   const std::size_t bytes = huge ? (need + kHuge - 1) / kHuge * kHuge : std::max<std::size_t>(need, align);
   void* p = std::aligned_alloc(align, bytes);
   if (!p)
-    throw ResourceLimit("StateVector: allocating " + human_bytes(need) + " for " + std::to_string(n) +
+    throw ResourceLimit("StateVector: allocating " + StateVector::bytes_text(need) + " for " + std::to_string(n) +
                         " qubits failed");
   if (huge) madvise(p, bytes, MADV_HUGEPAGE);
   auto* amps = static_cast<Amp*>(p);
@@ -70,6 +58,19 @@ Amp* allocate(int n, const Parallel& parallel) {
 }  // namespace
 
 void StateVector::Free::operator()(Amp* p) const noexcept { std::free(p); }
+
+std::string StateVector::bytes_text(std::uint64_t b) {
+  const char* units[] = {"B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB"};
+  double v = static_cast<double>(b);
+  int u = 0;
+  while (v >= 1024.0 && u < 6) {
+    v /= 1024.0;
+    ++u;
+  }
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.1f %s", v, units[u]);
+  return std::to_string(b) + " bytes (" + buf + ")";
+}
 
 std::uint64_t StateVector::bytes_needed(int n) noexcept {
   if (n < 0) return 0;

@@ -8,6 +8,7 @@
 // a StateVector; a distributed state type slots in behind those same calls.
 #include <complex>
 #include <cstdint>
+#include <string>
 #include <memory>
 #include <span>
 
@@ -33,6 +34,8 @@ class StateVector {
   static std::uint64_t bytes_needed(int num_qubits) noexcept;
   // Bytes the operating system reports as available (MemAvailable), 0 if unknown.
   static std::uint64_t bytes_available() noexcept;
+  // "268435456 bytes (256.0 MiB)": a byte count as the memory messages print it.
+  static std::string bytes_text(std::uint64_t bytes);
 
   int num_qubits() const noexcept { return num_qubits_; }
   std::uint64_t size() const noexcept { return std::uint64_t{1} << num_qubits_; }

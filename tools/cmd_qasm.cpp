@@ -288,20 +288,7 @@ void add_qasm_commands(CLI::App& app) {
       ->check(CLI::Range(std::uint64_t{1}, kMaxShots));
   auto* seed = run->add_option("--seed", opts->seed, "Seed of the random generator (default: random)")
                    ->check(not_negative("0..18446744073709551615"))
-                   ->check(CLI::Validator(
-                       [](std::string& value) -> std::string {
-                         // CLI11 reads a number past 2^64-1 through strtoull, which saturates to 2^64-1.
-                         const auto first = value.find_first_not_of(" \t");
-                         const auto last = value.find_last_not_of(" \t");
-                         const std::string digits = first == std::string::npos ? "" : value.substr(first, last - first + 1);
-                         const std::string max = "18446744073709551615";
-                         const bool plain = !digits.empty() && digits.find_first_not_of("0123456789") == std::string::npos;
-                         std::string d = plain ? digits.substr(std::min(digits.find_first_not_of('0'), digits.size() - 1)) : "";
-                         if (plain && (d.size() > max.size() || (d.size() == max.size() && d > max)))
-                           return "is " + value + ", out of range; allowed 0..18446744073709551615";
-                         return "";
-                       },
-                       ""));
+                   ->check(fits_u64());
   run->add_flag("--statevector", opts->statevector, "Also print the amplitudes of the final state");
   run->add_flag("--json", opts->json,
                 "Print JSON: num_qubits, probabilities (by basis index), counts (with --shots), amplitudes");

@@ -114,6 +114,9 @@ void run_learn(const LearnOptions& o, const CLI::App& cmd) {
     cfg.noise = std::make_shared<const noise::NoiseModel>(noise::read_noise_model_file(o.noise));
     cfg.noise_source = o.noise;
   }
+  // Read once: the run, its checkpoints and its summary all take this map (a FIFO such as
+  // --map <(gen) can be read only once).
+  cfg.world = std::make_shared<const qla::Gridworld>(qla::Gridworld::load(cfg.map, cfg.actions));
   qla::CheckpointOptions ck;
   ck.dir = o.resume.empty() ? o.checkpoint : o.resume;
   ck.resume = !o.resume.empty();
@@ -169,7 +172,8 @@ void add_qla_commands(CLI::App& app) {
       ->check(CLI::Range(1, 100'000));
   cmd->add_option("--seed", opts->cfg.seed, "First seed; runs use SEED, SEED+1, ...")
       ->capture_default_str()
-      ->check(not_negative("0..18446744073709551615"));
+      ->check(not_negative("0..18446744073709551615"))
+      ->check(fits_u64());
   cmd->add_option("--k", opts->k,
                   "qla: L = int(k (r + V(s'))) (default 0.01); qla-phase/qla-parallel: phase = k * TD error "
                   "radians (default qla-phase 0.01, qla-parallel 0.015); qla-q: not used");

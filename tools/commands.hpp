@@ -4,6 +4,7 @@
 // exit code.
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <string>
 
 namespace qlasim::cli {
@@ -15,6 +16,23 @@ inline CLI::Validator not_negative(const std::string& allowed) {
       [allowed](std::string& value) -> std::string {
         const auto first = value.find_first_not_of(" \t");
         if (first != std::string::npos && value[first] == '-') return "is " + value + ", negative; allowed " + allowed;
+        return "";
+      },
+      "");
+}
+
+// Refuses a number past 2^64-1 (CLI11 reads it through strtoull, which saturates to 2^64-1).
+inline CLI::Validator fits_u64() {
+  return CLI::Validator(
+      [](std::string& value) -> std::string {
+        const auto first = value.find_first_not_of(" \t");
+        const auto last = value.find_last_not_of(" \t");
+        const std::string digits = first == std::string::npos ? "" : value.substr(first, last - first + 1);
+        const std::string max = "18446744073709551615";
+        const bool plain = !digits.empty() && digits.find_first_not_of("0123456789") == std::string::npos;
+        const std::string d = plain ? digits.substr(std::min(digits.find_first_not_of('0'), digits.size() - 1)) : "";
+        if (plain && (d.size() > max.size() || (d.size() == max.size() && d > max)))
+          return "is " + value + ", out of range; allowed 0..18446744073709551615";
         return "";
       },
       "");

@@ -1,6 +1,7 @@
 // OpenQASM 3 semantics: quantum operations. Gate definitions and calls, modifiers (ctrl, inv,
 // pow), gphase, reset, barrier and measure, and emitting the operations into the circuit.
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <sstream>
 
@@ -297,9 +298,10 @@ Eigen::MatrixXcd integer_power(const Eigen::MatrixXcd& u, double n) {
 
 }  // namespace
 
-// pow(k) @: an integer k repeats the gates (the inverse for k < 0) up to 10^6 times and 10^5
-// operations; beyond, the k-th power of the gate's matrix by repeated squaring, as one dense
-// unitary. Any other k is the principal power of the gate's matrix, as one dense unitary. A gate
+// pow(k) @: an integer k repeats the gates (the inverse for k < 0) up to 10^6 times (within the
+// operation limit); beyond, the k-th power of the gate's matrix by repeated squaring, as one
+// dense unitary (refused when its products would pass kMaxPowerWork). Any other k is the
+// principal power of the gate's matrix, as one dense unitary. A gate
 // on no qubits (gphase, a gate without qubit arguments) is a phase: its principal power.
 Sequence Interpreter::power(Sequence seq, double k, const std::vector<Qubit>& qs, const ast::Pos& pos) {
   std::vector<Qubit> local;
@@ -315,8 +317,8 @@ Sequence Interpreter::power(Sequence seq, double k, const std::vector<Qubit>& qs
   }
   const bool integer = k == std::round(k);
   const bool dense_ok = static_cast<int>(local.size()) <= Circuit::kMaxUnitaryQubits;
-  if (integer && std::abs(k) <= 1e6 &&
-      (!dense_ok || std::abs(k) * static_cast<double>(std::max<std::size_t>(seq.gates.size(), 1)) <= 1e5)) {
+  // Repeated gates stay gates (a noise model charges each), as far as the operation limit allows.
+  if (integer && std::abs(k) <= 1e6) {
     if (k < 0) invert(seq);
     const auto n = static_cast<std::size_t>(std::abs(k));
     count(seq.gates.size() * n, pos);
@@ -350,6 +352,19 @@ Sequence Interpreter::power(Sequence seq, double k, const std::vector<Qubit>& qs
     m = Eigen::MatrixXcd::Zero(u.rows(), u.cols());
     for (Eigen::Index i = 0; i < u.rows(); ++i) m(i, i) = std::polar(1.0, phase_power(std::arg(u(i, i)), k));
   } else if (integer) {
+    // Each squaring or product is three d x d matrix products (with the re-unitarising step): a
+    // power whose products would pass kMaxPowerWork (d^3 per product; some 10^11 flops, tens of
+    // seconds) is refused rather than left to run for minutes (k near 1e308 on 10 qubits).
+    const IntegerPower p = split_integer(std::abs(k));
+    const double products = 3.0 * (2.0 * static_cast<double>(std::bit_width(p.mantissa)) + p.shift);
+    const double d = static_cast<double>(u.rows());
+    constexpr double kMaxPowerWork = 2e10;
+    if (products * d * d * d > kMaxPowerWork)
+      fail(pos, "pow(" + format_angle(k) + ") @ on " + std::to_string(local.size()) + " qubits needs " +
+                    std::to_string(static_cast<long long>(products)) + " products of " + std::to_string(u.rows()) +
+                    "x" + std::to_string(u.rows()) + " matrices, more than allowed (" +
+                    std::to_string(static_cast<long long>(kMaxPowerWork)) +
+                    " multiply-adds); use a smaller power or fewer qubits");
     m = k == 0 ? Eigen::MatrixXcd::Identity(u.rows(), u.cols())
                : integer_power(k < 0 ? Eigen::MatrixXcd(u.adjoint()) : u, std::abs(k));
   } else {

@@ -64,19 +64,6 @@ Circuit carry_x_gates(const Circuit& c) {
   return out;
 }
 
-std::string bytes_text(std::uint64_t b) {
-  const char* units[] = {"B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB"};
-  double v = static_cast<double>(b);
-  int u = 0;
-  while (v >= 1024.0 && u < 6) {
-    v /= 1024.0;
-    ++u;
-  }
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.1f %s", v, units[u]);
-  return std::to_string(b) + " bytes (" + buf + ")";
-}
-
 std::uint64_t saturating_mul(std::uint64_t a, std::uint64_t b) {
   return b != 0 && a > std::numeric_limits<std::uint64_t>::max() / b ? std::numeric_limits<std::uint64_t>::max() : a * b;
 }
@@ -151,10 +138,10 @@ void check_state_memory(const Comm& comm, int n, int g, std::optional<std::uint6
   if (!available && whole < kCheckFrom) return;  // the same decision on every rank
   const NodeMemory m = node_memory(comm, slice, 0, available);
   if (!m.short_of) return;
-  throw ResourceLimit("distributed: " + std::to_string(n) + " qubits need " + bytes_text(whole) + " over " +
-                      std::to_string(ranks) + " ranks, " + bytes_text(slice) + " per rank; the " +
+  throw ResourceLimit("distributed: " + std::to_string(n) + " qubits need " + StateVector::bytes_text(whole) + " over " +
+                      std::to_string(ranks) + " ranks, " + StateVector::bytes_text(slice) + " per rank; the " +
                       std::to_string(m.ranks) + (m.ranks == 1 ? " rank" : " ranks") + " on one node need " +
-                      bytes_text(m.need) + ", only " + bytes_text(m.available) + " available there");
+                      StateVector::bytes_text(m.need) + ", only " + StateVector::bytes_text(m.available) + " available there");
 }
 
 namespace {
@@ -867,9 +854,9 @@ std::vector<std::uint64_t> DistributedState::sample(std::uint64_t shots, Rng& rn
   if (shots * 56 >= kCheckFrom) {
     const NodeMemory m = node_memory(*comm_, shots * 32, shots * 24, std::nullopt);
     if (m.short_of)
-      throw ResourceLimit("sample: " + std::to_string(shots) + " shots need " + bytes_text(m.need) + " on the " +
+      throw ResourceLimit("sample: " + std::to_string(shots) + " shots need " + StateVector::bytes_text(m.need) + " on the " +
                           std::to_string(m.ranks) + (m.ranks == 1 ? " rank" : " ranks") + " of one node, only " +
-                          bytes_text(m.available) + " available there");
+                          StateVector::bytes_text(m.available) + " available there");
   }
   canonicalize();
   const Amp* a = slice_.data();

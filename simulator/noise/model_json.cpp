@@ -111,13 +111,22 @@ const std::set<std::string>& gate_names() {
   return names;
 }
 
+// Names of Qiskit instructions that no gate of a read circuit carries: the non-unitary ones (a
+// qerror acts after unitary gates only; readout errors are roerrors) and gates the reader expands
+// into others. Qiskit's own models name them (errors on "measure" and "reset" in its tutorials),
+// so they are accepted and attach nothing (docs/noise.md), where another unknown name is refused.
+const std::set<std::string>& uncharged_names() {
+  static const std::set<std::string> names = {"measure", "reset", "barrier", "delay", "initialize", "ecr", "rzx",
+                                              "rzz", "rxx", "ryy", "cu", "rccx", "rc3x"};
+  return names;
+}
+
 // The gate `name` stands for (an alias folded as the reader folds it); refuses a name that is no
-// unitary gate, since it would attach nothing.
+// gate at all, since it would attach nothing (a misspelt name).
 std::string gate_name(const std::string& name, const std::string& path) {
   if (name == "*" || gate_names().count(name)) return name;
   if (const auto it = gate_aliases().find(name); it != gate_aliases().end()) return it->second;
-  if (name == "measure" || name == "reset" || name == "barrier")
-    fail(path, "is '" + name + "': a qerror acts after unitary gates only (a readout error is a roerror)");
+  if (uncharged_names().count(name)) return name;
   std::string list;
   for (auto k = static_cast<int>(GateKind::I); k <= static_cast<int>(GateKind::Unitary); ++k)
     list += (list.empty() ? "" : ", ") + std::string(kind_name(static_cast<GateKind>(k)));
@@ -517,9 +526,9 @@ NoiseModel read_noise_model(const std::string& text, const std::string& source) 
 }
 
 NoiseModel read_noise_model_file(const std::string& path) {
-  // Only regular files (and "-", standard input): a FIFO would block until a writer comes.
-  if (const std::string kind = path == "-" ? "" : non_regular_kind(path); !kind.empty())
-    throw InvalidArgument("noise model '" + path + "' is " + kind + "; allowed: a regular file");
+  // Files, FIFOs (--noise <(gen)) and "-" (standard input); the read is bounded (64 MiB).
+  if (const std::string kind = path == "-" ? "" : unreadable_kind(path); !kind.empty())
+    throw InvalidArgument("noise model '" + path + "' is " + kind + "; allowed: a file, a FIFO or - (standard input)");
   return read_noise_model(qasm::read_source(path, std::size_t{64} << 20), path);
 }
 

@@ -179,10 +179,15 @@ TEST(NoiseModelJson, GateAliasesAttachAndUnknownNamesAreRefused) {
             std::string::npos)
       << typo;
   EXPECT_NE(typo.find("u3 (u)"), std::string::npos) << typo;
-  const std::string measure =
-      message_of(R"({"errors": [{"type": "qerror", "operations": ["measure"], "channel": {"name": "bit_flip", "p": 0.1}}]})");
-  EXPECT_NE(measure.find("errors[0].operations[0]: is 'measure': a qerror acts after unitary gates only"), std::string::npos)
-      << measure;
+  // Qiskit instructions no read circuit carries (its tutorials put errors on measure and reset)
+  // load and attach nothing; the model's other errors still attach.
+  const NoiseModel q = read_noise_model(
+      R"({"errors": [{"type": "qerror", "operations": ["measure", "reset", "delay", "ecr", "rzz"], "channel": {"name": "bit_flip", "p": 0.1}},
+                     {"type": "qerror", "operations": ["x"], "channel": {"name": "bit_flip", "p": 0.1}}]})",
+      "m.json");
+  EXPECT_EQ(q.after(gates::x(0)).size(), 1u);
+  EXPECT_TRUE(q.after(gates::h(0)).empty());
+  EXPECT_TRUE(q.after(gates::cx(0, 1)).empty());
 }
 
 // A kraus instruction acts on its "qubits", the error's own qubits as for gate instructions: on

@@ -217,21 +217,30 @@ TEST(CliMessages, HelpTextsStateTheRealRangesAndDefaults) {
   EXPECT_NE(learn.find("(default 2.6)"), std::string::npos) << learn;
 }
 
-TEST(CliInputs, AMapThatIsNotARegularFileIsRefusedWithoutOpeningIt) {
+TEST(CliInputs, MapsAndNoiseModelsReadFromFifosAndRefuseDirectories) {
+  // A FIFO with a writer (what a shell's <(gen) gives) and /dev/stdin on a pipe are read like
+  // files; a directory is refused before it is opened, naming it.
   fs::create_directories(kTmp);
   const fs::path fifo = kTmp / "fifo.map";
   fs::remove(fifo);
   ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  const std::string map = file("line.map", "S..G\n");
   const std::string learn = "learn --agent td --episodes 1 --seeds 1 --quiet --out " + q((kTmp / "fifo-out").string());
-  Outcome r = sh(learn + " --map " + q(fifo.string()), "", "timeout 20");  // a regression would block on open
-  EXPECT_EQ(r.status, 1);
-  EXPECT_EQ(r.err, "qlasim: error: map file '" + fifo.string() + "' is a FIFO; allowed: a built-in map or a regular file\n");
+  Outcome r = sh(learn + " --map " + q(fifo.string()), "", "(cat " + q(map) + " > " + q(fifo.string()) + " &); timeout 20");
+  EXPECT_EQ(r.status, 0) << r.err;
+  r = sh(learn + " --map /dev/stdin", "", "cat " + q(map) + " | timeout 20");
+  EXPECT_EQ(r.status, 0) << r.err;
   r = sh(learn + " --map " + q(kTmp.string()));
   EXPECT_EQ(r.status, 1);
-  EXPECT_EQ(r.err, "qlasim: error: map file '" + kTmp.string() + "' is a directory; allowed: a built-in map or a regular file\n");
-  r = sh("run " + q(file("bell.qasm", kBell)) + " --noise " + q(fifo.string()), "", "timeout 20");
+  EXPECT_EQ(r.err, "qlasim: error: map file '" + kTmp.string() + "' is a directory; allowed: a built-in map or a file\n");
+  const std::string model = file("flip.json", R"({"errors": [{"type": "qerror", "operations": ["x"], "channel": {"name": "bit_flip", "p": 1.0}}]})");
+  const std::string x = file("x.qasm", "OPENQASM 2.0;\ninclude \"qelib1.inc\";\nqreg q[1];\nx q[0];\n");
+  r = sh("run " + q(x) + " --noise " + q(fifo.string()), "", "(cat " + q(model) + " > " + q(fifo.string()) + " &); timeout 20");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("\n0          1\n"), std::string::npos) << r.out;  // the flip undoes the x: P(0) = 1
+  r = sh("run " + q(x) + " --noise " + q(kTmp.string()));
   EXPECT_EQ(r.status, 1);
-  EXPECT_EQ(r.err, "qlasim: error: noise model '" + fifo.string() + "' is a FIFO; allowed: a regular file\n");
+  EXPECT_EQ(r.err, "qlasim: error: noise model '" + kTmp.string() + "' is a directory; allowed: a file, a FIFO or - (standard input)\n");
   fs::remove(fifo);
 }
 

@@ -618,6 +618,18 @@ TEST(Qasm3, HugeIntegerPowersSquareTheMatrix) {
   // A big power is one dense gate, not 2^62 repetitions; a small one still repeats.
   EXPECT_EQ(qasm::parse(S + "qubit q;\npow(2**62) @ x q;\n").size(), 1U);
   EXPECT_EQ(qasm::parse(S + "qubit q;\npow(3) @ x q;\n").size(), 3U);
+  // Up to 10^6 repetitions stay gates (a noise model charges each one), within the operation limit.
+  EXPECT_EQ(qasm::parse(S + "qubit q;\npow(200000) @ x q;\n").size(), 200000U);
+  // A power whose repeated squaring would take minutes (k near 1e308 on 10 qubits) is refused.
+  try {
+    (void)qasm::parse(S + "qubit[10] q;\ngate layer a, b, c, d, e, f, g, h0, i, j { h a; h b; h c; h d; h e; h f; "
+                          "h g; h h0; h i; h j; }\npow(1e308) @ layer q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7], "
+                          "q[8], q[9];\n");
+    ADD_FAILURE() << "pow(1e308) on 10 qubits was accepted";
+  } catch (const ParseError& e) {
+    EXPECT_NE(std::string(e.what()).find("products of 1024x1024 matrices, more than allowed"), std::string::npos)
+        << e.what();
+  }
   // A phase to a huge integer power: e^{i pi (2^52 + 1)} = -1 (2**62 + 1 would round to the even 2^62).
   EXPECT_LT(diff(unitary_of(S + "qubit q;\npow(2**52 + 1) @ gphase(pi);\n"), -Id()), 1e-12);
   // rx(0.3)^(2^20) agrees with rx(0.3 * 2^20) to the rounding a million-fold power amplifies.

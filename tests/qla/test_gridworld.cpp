@@ -168,16 +168,15 @@ TEST(GridworldMaps, OversizedFilesAndEndlessDevicesAreRefused) {
   };
   expect_refused(path.string());
   std::filesystem::remove(path);
-  // Devices, FIFOs and directories are refused before they are opened (a FIFO would block).
-  for (const auto& [file, kind] : {std::pair<std::string, std::string>{"/dev/zero", "a character device"},
-                                   {std::filesystem::temp_directory_path().string(), "a directory"}}) {
-    if (!std::filesystem::exists(file)) continue;
-    try {
-      (void)Gridworld::load(file);
-      ADD_FAILURE() << file << " was accepted";
-    } catch (const InvalidArgument& e) {
-      EXPECT_EQ(std::string(e.what()), "map file '" + file + "' is " + kind + "; allowed: a built-in map or a regular file");
-    }
+  // A device that never ends is read up to the limit and refused there; a directory is refused
+  // before it is opened.
+  if (std::filesystem::exists("/dev/zero")) expect_refused("/dev/zero");
+  const std::string dir = std::filesystem::temp_directory_path().string();
+  try {
+    (void)Gridworld::load(dir);
+    ADD_FAILURE() << dir << " was accepted";
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(std::string(e.what()), "map file '" + dir + "' is a directory; allowed: a built-in map or a file");
   }
 }
 
