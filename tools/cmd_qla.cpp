@@ -138,7 +138,8 @@ void run_learn(const LearnOptions& o, const CLI::App& cmd) {
   const std::string json = qla::to_json(res);
   const std::string table = qla::to_table(res);
   // All three or none: each goes to a temporary file first, and they replace the old outputs only
-  // once every one is written (a failed write leaves the previous run's files as they were; only a failed rename, rare within one folder, could leave some replaced).
+  // once every one is written. A failed write leaves the previous run's files as they were (only a
+  // failed rename, rare within one folder, could leave some of them replaced).
   const std::string rows = qla::to_csv(res);
   write_files_atomic({{csv, rows}, {o.out + "/summary.json", json}, {o.out + "/summary.txt", table}});
   if (o.json) {
