@@ -130,12 +130,12 @@ std::string gate_name(const std::string& name, const std::string& path) {
   std::string list;
   for (auto k = static_cast<int>(GateKind::I); k <= static_cast<int>(GateKind::Unitary); ++k)
     list += (list.empty() ? "" : ", ") + std::string(kind_name(static_cast<GateKind>(k)));
-  std::string aliases;
+  std::string aliases, uncharged;
   for (const auto& [from, to] : gate_aliases()) aliases += (aliases.empty() ? "" : ", ") + from + " (" + to + ")";
+  for (const std::string& u : uncharged_names()) uncharged += (uncharged.empty() ? "" : ", ") + u;
   fail(path, "is '" + name + "', which is no gate of the simulator, so it would attach nothing; allowed: \"*\", " + list +
                  "; each with one control as c<name> (cu3 for u), with two as ccx, ccz or mc<name>, with more as "
-                 "mc<name>; the aliases " + aliases +
-                 "; gates the reader expands into others (rzz, rxx, rccx, rc3x, cu) are charged as those gates");
+                 "mc<name>; the aliases " + aliases + "; and, attaching nothing, " + uncharged);
 }
 
 // The operations of an error. For a qerror every name is a gate (aliases folded); a roerror's
