@@ -3,7 +3,11 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <map>
 #include <numbers>
+#include <numeric>
+
+#include "circuit/qasm/standard_gates.hpp"
 
 namespace qlasim::qasm::detail {
 namespace {
@@ -214,3 +218,49 @@ std::span<const LibraryGate> standard_library(int version) {
 }
 
 }  // namespace qlasim::qasm::detail
+
+namespace qlasim::qasm {
+namespace {
+
+// Gate::name() of the gates one call of `g` becomes, called on qubits 0, 1, ... with the angles
+// 1, 2, ... (which gates a call becomes does not depend on its angles; tests/qasm checks each
+// gate against a parsed call with other angles).
+std::vector<std::string> gates_of(const detail::LibraryGate& g) {
+  std::vector<Qubit> qubits(static_cast<std::size_t>(g.num_qubits));
+  std::iota(qubits.begin(), qubits.end(), 0);
+  std::vector<double> angles(static_cast<std::size_t>(g.num_params));
+  std::iota(angles.begin(), angles.end(), 1.0);
+  detail::Sequence seq;
+  g.build(angles, qubits, seq);
+  std::vector<std::string> names;
+  for (const Gate& gate : seq.gates) names.push_back(gate.name());
+  return names;
+}
+
+}  // namespace
+
+std::span<const StandardGate> standard_gates() {
+  static const std::vector<StandardGate> all = [] {
+    std::map<std::string_view, StandardGate> by_name;  // sorted by name
+    for (const int version : {2, 3})
+      for (const auto library : {detail::builtin_gates(version), detail::standard_library(version)})
+        for (const detail::LibraryGate& g : library) {
+          StandardGate& s = by_name[g.name];
+          if (s.name.empty()) s = {g.name, g.num_params, g.num_qubits, false, false, gates_of(g)};
+          (version == 2 ? s.in_qasm2 : s.in_qasm3) = true;
+        }
+    std::vector<StandardGate> out;
+    for (auto& [name, s] : by_name) out.push_back(std::move(s));
+    return out;
+  }();
+  return all;
+}
+
+const StandardGate* find_standard_gate(std::string_view name) {
+  const auto all = standard_gates();
+  const auto it = std::lower_bound(all.begin(), all.end(), name,
+                                   [](const StandardGate& s, std::string_view n) { return s.name < n; });
+  return it != all.end() && it->name == name ? &*it : nullptr;
+}
+
+}  // namespace qlasim::qasm

@@ -8,6 +8,7 @@
 #include "circuit/error.hpp"
 #include "circuit/io.hpp"
 #include "circuit/qasm/qasm.hpp"
+#include "circuit/qasm/standard_gates.hpp"
 #include "simulator/noise/model.hpp"
 
 namespace qlasim::noise {
@@ -85,17 +86,8 @@ Eigen::MatrixXcd matrix(const json& j, const std::string& path) {
   return m;
 }
 
-// The gate names a qerror may name: every name Gate::name() gives a unitary gate, plus the
-// OpenQASM / Qiskit names the circuit reader folds into one of them (circuit/qasm/library.cpp).
-const std::map<std::string, std::string>& gate_aliases() {
-  static const std::map<std::string, std::string> a = {
-      {"U", "u"},      {"u3", "u"},      {"u1", "p"},   {"phase", "p"},  {"u0", "id"},
-      {"CX", "cx"},    {"cu1", "cp"},    {"cphase", "cp"}, {"c3x", "mcx"}, {"c4x", "mcx"},
-      {"c3sqrtx", "mcsx"},
-  };
-  return a;
-}
-
+// The names Gate::name() gives a unitary gate; a qerror may name them as they are, and the
+// standard gates of the OpenQASM readers (circuit/qasm/standard_gates.hpp) as gate_name folds them.
 const std::set<std::string>& gate_names() {
   static const std::set<std::string> names = [] {
     std::set<std::string> n = {"ccx", "ccz"};
@@ -111,28 +103,33 @@ const std::set<std::string>& gate_names() {
   return names;
 }
 
-// Names of Qiskit instructions that no gate of a read circuit carries: the non-unitary ones (a
-// qerror acts after unitary gates only; readout errors are roerrors) and gates the reader expands
-// into others. Qiskit's own models name them (errors on "measure" and "reset" in its tutorials),
-// so they are accepted and attach nothing (docs/noise.md), where another unknown name is refused.
-const std::set<std::string>& uncharged_names() {
-  static const std::set<std::string> names = {"measure", "reset", "barrier", "delay", "initialize", "ecr", "rzx",
-                                              "rzz", "rxx", "ryy", "cu", "rccx", "rc3x"};
+// Names of Qiskit instructions that no gate of a read circuit carries and no standard gate
+// defines: the non-unitary ones (a qerror acts after unitary gates only; readout errors are
+// roerrors) and Qiskit gates a program must define itself, whose definitions the reader expands.
+// Qiskit's own models name them (errors on "measure" and "reset" in its tutorials), so they are
+// accepted and attach nothing (docs/noise.md), where another unknown name is refused.
+const std::set<std::string>& qiskit_uncharged_names() {
+  static const std::set<std::string> names = {"measure", "reset", "barrier", "delay", "initialize", "ecr", "rzx", "ryy"};
   return names;
 }
 
-// The gate `name` stands for (an alias folded as the reader folds it); refuses a name that is no
-// gate at all, since it would attach nothing (a misspelt name).
+// The gate `name` stands for: a standard gate read as one gate is that gate (u3 -> u), one the
+// reader expands into several keeps its name and so attaches nothing (its gates are charged as
+// what they are). Refuses a name that is no gate at all, since it would attach nothing (a
+// misspelt name).
 std::string gate_name(const std::string& name, const std::string& path) {
-  if (name == "*" || gate_names().count(name)) return name;
-  if (const auto it = gate_aliases().find(name); it != gate_aliases().end()) return it->second;
-  if (uncharged_names().count(name)) return name;
+  if (const qasm::StandardGate* g = qasm::find_standard_gate(name)) return g->gates.size() == 1 ? g->gates[0] : name;
+  if (name == "*" || gate_names().count(name) || qiskit_uncharged_names().count(name)) return name;
   std::string list;
   for (auto k = static_cast<int>(GateKind::I); k <= static_cast<int>(GateKind::Unitary); ++k)
     list += (list.empty() ? "" : ", ") + std::string(kind_name(static_cast<GateKind>(k)));
   std::string aliases, uncharged;
-  for (const auto& [from, to] : gate_aliases()) aliases += (aliases.empty() ? "" : ", ") + from + " (" + to + ")";
-  for (const std::string& u : uncharged_names()) uncharged += (uncharged.empty() ? "" : ", ") + u;
+  std::set<std::string> uncharged_names = qiskit_uncharged_names();
+  for (const qasm::StandardGate& g : qasm::standard_gates()) {
+    if (g.gates.size() != 1) uncharged_names.insert(std::string(g.name));
+    else if (g.gates[0] != g.name) aliases += (aliases.empty() ? "" : ", ") + std::string(g.name) + " (" + g.gates[0] + ")";
+  }
+  for (const std::string& u : uncharged_names) uncharged += (uncharged.empty() ? "" : ", ") + u;
   fail(path, "is '" + name + "', which is no gate of the simulator, so it would attach nothing; allowed: \"*\", " + list +
                  "; each with one control as c<name> (cu3 for u), with two as ccx, ccz or mc<name>, with more as "
                  "mc<name>; the aliases " + aliases + "; and, attaching nothing, " + uncharged);

@@ -5,6 +5,9 @@
 #include <numbers>
 
 #include "circuit/error.hpp"
+#include "circuit/qasm/qasm.hpp"
+#include "circuit/qasm/standard_gates.hpp"
+#include "qasm/test_helpers.hpp"
 #include "simulator/noise/density_matrix.hpp"
 #include "simulator/noise/model.hpp"
 #include "simulator/noise/trajectory.hpp"
@@ -188,6 +191,39 @@ TEST(NoiseModelJson, GateAliasesAttachAndUnknownNamesAreRefused) {
   EXPECT_EQ(q.after(gates::x(0)).size(), 1u);
   EXPECT_TRUE(q.after(gates::h(0)).empty());
   EXPECT_TRUE(q.after(gates::cx(0, 1)).empty());
+}
+
+// Every standard gate name of the OpenQASM readers (circuit/qasm/standard_gates.hpp) means what a
+// call of it becomes: one gate charges that gate (u3 charges u), a name the reader expands into
+// several gates loads and attaches nothing to them.
+TEST(NoiseModelJson, EveryStandardGateNameMeansWhatTheReaderMakesOfIt) {
+  for (const qasm::StandardGate& g : qasm::standard_gates()) {
+    const std::string name(g.name);
+    const NoiseModel m = read_noise_model(R"({"errors": [{"type": "qerror", "operations": [")" + name +
+                                              R"("], "channel": {"name": "bit_flip", "p": 0.1}}]})",
+                                          "m.json");
+    const Circuit c = qasm::parse(qasm_test::standard_call(g, g.in_qasm2 ? 2 : 3));
+    if (g.gates.size() == 1) {
+      EXPECT_EQ(m.errors()[0].operations, std::vector<std::string>{g.gates[0]}) << name;
+      for (const Gate& gate : c.ops()) EXPECT_FALSE(m.after(gate).empty()) << name;
+    } else {
+      EXPECT_EQ(m.errors()[0].operations, std::vector<std::string>{name}) << name;
+      EXPECT_TRUE(m.is_noiseless_for(c)) << name;
+    }
+  }
+}
+
+// A standard gate the reader expands (rzz: cx, rz, cx) is charged as the gates it becomes, not by
+// its own name (docs/noise.md).
+TEST(NoiseModelJson, AnExpandedStandardGateIsChargedAsItsGates) {
+  ASSERT_GT(qasm::find_standard_gate("rzz")->gates.size(), 1u);
+  const Circuit c = qasm::parse(qasm_test::header2() + "qreg q[2];\nx q[0];\nx q[1];\nrzz(0.3) q[0],q[1];\n");
+  auto damped_after = [&](const std::string& name) {
+    return exact(c, R"({"errors": [{"type": "qerror", "operations": [")" + name +
+                        R"("], "channel": {"name": "amplitude_damping", "gamma": 1}}]})");
+  };
+  EXPECT_NEAR(damped_after("rzz")[3], 1.0, 1e-12);  // nothing attached: rzz only turns |11>'s phase
+  EXPECT_NEAR(damped_after("cx")[0], 1.0, 1e-12);   // both qubits relax after the first cx, rz and cx keep |00>
 }
 
 // A kraus instruction acts on its "qubits", the error's own qubits as for gate instructions: on

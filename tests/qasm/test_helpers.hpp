@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "circuit/qasm/standard_gates.hpp"
+
 namespace qasm_test {
 
 using cplx = std::complex<double>;
@@ -71,5 +73,16 @@ inline double diff(const Mat& a, const Mat& b) { return (a - b).cwiseAbs().maxCo
 
 inline std::string header2() { return "OPENQASM 2.0;\ninclude \"qelib1.inc\";\n"; }
 inline std::string header3() { return "OPENQASM 3.0;\ninclude \"stdgates.inc\";\n"; }
+
+// A program calling the standard gate `g` once in OpenQASM `version` (2 or 3), on the qubits
+// n-1, ..., 0 with the angles 0.3, 0.7, 1.1, ...
+inline std::string standard_call(const qlasim::qasm::StandardGate& g, int version) {
+  const std::string n = std::to_string(g.num_qubits);
+  std::string call(g.name);
+  for (int i = 0; i < g.num_params; ++i) call += (i ? "," : "(") + std::to_string(0.3 + 0.4 * i);
+  if (g.num_params > 0) call += ")";
+  for (int q = g.num_qubits - 1; q >= 0; --q) call += (q + 1 == g.num_qubits ? " q[" : ",q[") + std::to_string(q) + "]";
+  return (version == 2 ? header2() + "qreg q[" + n + "];\n" : header3() + "qubit[" + n + "] q;\n") + call + ";\n";
+}
 
 }  // namespace qasm_test

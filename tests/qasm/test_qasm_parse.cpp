@@ -7,6 +7,7 @@
 
 #include "circuit/error.hpp"
 #include "circuit/qasm/qasm.hpp"
+#include "circuit/qasm/standard_gates.hpp"
 #include "reference/dense_reference.hpp"
 #include "simulator/executor.hpp"
 #include "simulator/measure.hpp"
@@ -212,6 +213,36 @@ TEST(QasmParse, EveryQelib1GateMatchesItsDefinition) {
   double spread = 0.0;
   for (int i = 1; i < 16; ++i) spread = std::max(spread, std::abs(rel(i, i) - rel(0, 0)));
   EXPECT_GT(spread, 0.5);
+}
+
+// The standard gate table (circuit/qasm/standard_gates.hpp) says what the readers do: a call of
+// each name becomes the gates it lists in each version that defines the name, and is refused by
+// the other.
+TEST(QasmParse, StandardGatesListWhatACallOfThemBecomes) {
+  int in2 = 0, in3 = 0;
+  std::string_view previous;
+  for (const qasm::StandardGate& g : qasm::standard_gates()) {
+    EXPECT_LT(previous, g.name);  // sorted, each name once
+    previous = g.name;
+    EXPECT_EQ(qasm::find_standard_gate(g.name), &g);
+    for (const int version : {2, 3}) {
+      const std::string text = standard_call(g, version);
+      if (!(version == 2 ? g.in_qasm2 : g.in_qasm3)) {
+        EXPECT_THROW(qasm::parse(text), ParseError) << text;
+        continue;
+      }
+      ++(version == 2 ? in2 : in3);
+      const Circuit c = qasm::parse(text);
+      std::vector<std::string> names;
+      for (const Gate& gate : c.ops()) names.push_back(gate.name());
+      EXPECT_EQ(names, g.gates) << text;
+    }
+  }
+  EXPECT_EQ(in2, 43 + 2);  // qelib1.inc and the built-in U and CX
+  EXPECT_EQ(in3, 32 + 1);  // stdgates.inc and the built-in U
+  EXPECT_EQ(qasm::find_standard_gate("hadamard"), nullptr);
+  EXPECT_EQ(qasm::find_standard_gate("u3")->gates, std::vector<std::string>{"u"});
+  EXPECT_EQ(qasm::find_standard_gate("rzz")->gates, (std::vector<std::string>{"cx", "rz", "cx"}));
 }
 
 TEST(QasmParse, ThreeQubitLibraryGatesStayOneOperation) {
