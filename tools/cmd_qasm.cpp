@@ -69,8 +69,11 @@ void add_limit_options(CLI::App* cmd, qasm::Limits& limits) {
                   "Refuse circuits with more operations than N (default " + std::to_string(defaults.max_operations) + ")")
       ->check(CLI::Range(std::size_t{1}, std::size_t{1} << 32));
   cmd->add_option_function<std::size_t>(
-         "--max-file-mib", [&limits](std::size_t mib) { limits.max_file_bytes = mib << 20; },
-         "Refuse input files larger than N MiB (default " + std::to_string(defaults.max_file_bytes >> 20) + ")")
+         "--max-file-mib",
+         [&limits](std::size_t mib) { limits.max_file_bytes_qasm2 = limits.max_file_bytes_qasm3 = mib << 20; },
+         "Refuse input files larger than N MiB, OpenQASM 2.0 and 3 alike (default " +
+             std::to_string(defaults.max_file_bytes_qasm2 >> 20) + " for 2.0, " +
+             std::to_string(defaults.max_file_bytes_qasm3 >> 20) + " for 3 and files without a header)")
       ->check(CLI::Range(std::size_t{1}, std::size_t{1} << 14));
   cmd->add_option("--max-loop-iterations", limits.max_loop_iterations,
                   "OpenQASM 3: refuse programs whose loops run more than N iterations in one run (all loops, per "
@@ -129,7 +132,7 @@ void print_sweep_probe(StateVector& state) {
 
 void run_command(const RunOptions& o) {
   const qasm::Limits& limits = o.limits;
-  const std::string text = cli_read_source(o.file, limits.max_file_bytes);
+  const std::string text = cli_read_source(o.file, limits);
   const qasm::Program program =
       qasm::load(text, o.file == "-" ? std::string("<stdin>") : o.file, limits, parse_params(o.params));
   if (!program.is_static()) {

@@ -46,8 +46,8 @@ std::string on_rank0(const std::function<std::string()>& make) {
 }
 }  // namespace
 
-std::string cli_read_source(const std::string& path, std::size_t max_bytes) {
-  return on_rank0([&] { return qasm::read_source(path, max_bytes); });
+std::string cli_read_source(const std::string& path, const qasm::Limits& limits) {
+  return on_rank0([&] { return qasm::read_program(path, limits); });
 }
 
 std::uint64_t cli_fresh_seed() {

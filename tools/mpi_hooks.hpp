@@ -74,7 +74,7 @@ qla::ExperimentResult cli_run_experiment(const qla::ExperimentConfig& config, co
                                          const std::string& dump_dir, const qla::CheckpointOptions& checkpoint);
 // The text of `run`'s input file (`-`: standard input, which only rank 0 of mpirun receives), read
 // on rank 0 and shared under mpirun.
-std::string cli_read_source(const std::string& path, std::size_t max_bytes);
+std::string cli_read_source(const std::string& path, const qasm::Limits& limits);
 // A seed for a run without --seed: one draw of std::random_device, rank 0's under mpirun (every
 // rank must hold the same generator: the ranks draw together, and a collective run whose ranks
 // drew differently would take different branches and wait for each other for ever).

@@ -144,9 +144,7 @@ class Parser : detail::TokenCursor<Parser> {
   // Files and statements.
 
   void run_file(std::string_view text, const std::string& file, bool main) {
-    if (text.size() > limits_.max_file_bytes)
-      throw ResourceLimit(file + ": file is " + std::to_string(text.size()) + " bytes, allowed at most " +
-                          std::to_string(limits_.max_file_bytes));
+    detail::check_file_size(file, text.size(), true, limits_, 2);
     std::vector<Token> tokens = detail::tokenize(text);
     std::swap(tokens_, tokens);
     std::size_t saved_pos = pos_;
@@ -337,7 +335,7 @@ class Parser : detail::TokenCursor<Parser> {
                      (fs::exists(path, ec) ? "not a regular file" : "no such file"));
     std::ifstream in(path, std::ios::binary);
     if (!in) fail(name, "cannot open include file '" + path.string() + "'");
-    const std::string text = read_source(path.string(), limits_.max_file_bytes);
+    const std::string text = detail::read_file(path.string(), limits_, 2);
     ++include_depth_;
     run_file(text, path.string(), false);
     --include_depth_;
@@ -1210,16 +1208,16 @@ ParseErrors::ParseErrors(std::vector<ParseError> errors)
     : ParseError(errors.at(0).file(), errors.at(0).line(), errors.at(0).column(), first_message(errors) + join(errors)),
       errors_(std::move(errors)) {}
 
-std::string read_source(const std::string& path, std::size_t max_bytes) {
+namespace {
+
+// The text of `path` ("-": standard input), read up to max_bytes + 1 bytes: more means too large.
+std::string read_up_to(const std::string& path, std::size_t max_bytes) {
   std::string text;
   auto read_all = [&](std::istream& in) {
     char buf[1 << 16];
-    while (in) {
-      in.read(buf, sizeof buf);
+    while (in && text.size() <= max_bytes) {
+      in.read(buf, static_cast<std::streamsize>(std::min(sizeof buf - 1, max_bytes - text.size()) + 1));
       text.append(buf, static_cast<std::size_t>(in.gcount()));
-      if (text.size() > max_bytes)
-        throw ResourceLimit((path == "-" ? std::string("<stdin>") : path) + ": input is larger than " +
-                            std::to_string(max_bytes) + " bytes, the limit for one file");
     }
     // A read that failed (EIO on /proc/self/mem, a vanished network file) is no end of file: the
     // text so far is not the program.
@@ -1238,10 +1236,55 @@ std::string read_source(const std::string& path, std::size_t max_bytes) {
   return text;
 }
 
+}  // namespace
+
+std::string read_source(const std::string& path, std::size_t max_bytes) {
+  std::string text = read_up_to(path, max_bytes);
+  if (text.size() > max_bytes)
+    throw ResourceLimit((path == "-" ? std::string("<stdin>") : path) + ": input is larger than " +
+                        std::to_string(max_bytes) + " bytes, the limit for one file");
+  return text;
+}
+
+std::string read_program(const std::string& path, const Limits& limits) { return detail::read_file(path, limits, 0); }
+
+namespace detail {
+
+std::string read_file(const std::string& path, const Limits& limits, int version) {
+  // A program's version is in its header, at the start: read up to the larger limit, then hold the
+  // text to its own version's.
+  const std::size_t most = version == 2   ? limits.max_file_bytes_qasm2
+                           : version == 3 ? limits.max_file_bytes_qasm3
+                                          : std::max(limits.max_file_bytes_qasm2, limits.max_file_bytes_qasm3);
+  std::string text = read_up_to(path, most);
+  std::uint64_t size = text.size();
+  bool exact = size <= most;
+  std::error_code ec;
+  if (!exact && path != "-" && std::filesystem::is_regular_file(path, ec)) {
+    size = std::filesystem::file_size(path, ec);
+    exact = !ec;
+    if (ec) size = text.size();
+  }
+  check_file_size(path == "-" ? std::string("<stdin>") : path, size, exact, limits,
+                  version != 0 ? version : reader_version(text));
+  return text;
+}
+
+void check_file_size(const std::string& file, std::uint64_t size, bool exact, const Limits& limits, int version) {
+  const bool v2 = version == 2;
+  const std::size_t limit = v2 ? limits.max_file_bytes_qasm2 : limits.max_file_bytes_qasm3;
+  if (size <= limit) return;
+  throw ResourceLimit(file + ": the file is " + (exact ? "" : "at least ") + std::to_string(size) +
+                      " bytes, more than the limit of " + std::to_string(limit) + " bytes for an OpenQASM " +
+                      (v2 ? "2.0" : "3") + " file (Limits::max_file_bytes_qasm" + (v2 ? "2" : "3") +
+                      "; qlasim run and convert: --max-file-mib)");
+}
+
+}  // namespace detail
+
 Circuit parse(std::string_view text, const std::string& filename, const Limits& limits) {
   // OpenQASM 2.0 has its own reader; 3.0 (also a file without a header) goes to the 3.0 front end.
-  const std::string version = detail::declared_version(text);
-  if (version == "2.0" || version == "2") {
+  if (detail::reader_version(text) == 2) {
     Parser p(limits, filename);
     return p.run(text);
   }
@@ -1249,7 +1292,7 @@ Circuit parse(std::string_view text, const std::string& filename, const Limits& 
 }
 
 Circuit parse_file(const std::string& path, const Limits& limits) {
-  const std::string text = read_source(path, limits.max_file_bytes);
+  const std::string text = read_program(path, limits);
   return parse(text, path == "-" ? std::string("<stdin>") : path, limits);
 }
 

@@ -917,4 +917,9 @@ std::string declared_version(std::string_view text) {
   return std::string(text.substr(i, j - i));
 }
 
+int reader_version(std::string_view text) {
+  const std::string v = declared_version(text);
+  return v == "2.0" || v == "2" ? 2 : 3;
+}
+
 }  // namespace qlasim::qasm::detail

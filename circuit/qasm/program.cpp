@@ -26,8 +26,7 @@ void Program::run_shot(Machine& machine, std::vector<std::uint8_t>& clbits) cons
 
 Program load(std::string_view text, const std::string& filename, const Limits& limits, const Inputs& inputs) {
   Program p;
-  const std::string version = detail::declared_version(text);
-  if (version == "2.0" || version == "2") {
+  if (detail::reader_version(text) == 2) {
     if (!inputs.empty())
       throw InvalidArgument("--param " + inputs.begin()->first + ": '" + filename + "' is OpenQASM 2.0, which has no inputs");
     auto loaded = std::make_shared<detail::Loaded>();
@@ -41,7 +40,7 @@ Program load(std::string_view text, const std::string& filename, const Limits& l
 }
 
 Program load_file(const std::string& path, const Limits& limits, const Inputs& inputs) {
-  const std::string text = read_source(path, limits.max_file_bytes);
+  const std::string text = read_program(path, limits);
   return load(text, path == "-" ? std::string("<stdin>") : path, limits, inputs);
 }
 

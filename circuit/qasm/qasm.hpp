@@ -23,7 +23,12 @@
 namespace qlasim::qasm {
 
 struct Limits {
-  std::size_t max_file_bytes = std::size_t{16} << 20;   // per file (main file and each include); see docs/openqasm.md, Limits
+  // Bytes per file (main file and each include; an include is bounded like the program including
+  // it), by the program's version: the 3.0 reader holds about 250 bytes of syntax tree per input
+  // byte, the 2.0 reader far less (docs/openqasm.md, Limits). A file without a header is read as
+  // 3.0. `qlasim run/convert --max-file-mib` sets both.
+  std::size_t max_file_bytes_qasm2 = std::size_t{64} << 20;
+  std::size_t max_file_bytes_qasm3 = std::size_t{16} << 20;
   int max_include_depth = 16;                           // nested include files
   int max_expression_depth = 500;                       // nesting of parentheses / unary operators
   int max_gate_call_depth = 100;                        // gate definitions calling gate definitions
@@ -50,12 +55,16 @@ std::string to_qasm3(const Circuit& circuit);
 // `filename` names the text in messages; include files other than qelib1.inc / stdgates.inc are
 // resolved relative to its directory.
 Circuit parse(std::string_view text, const std::string& filename = "<input>", const Limits& limits = {});
-// Reads the file (ParseError "cannot open" / ResourceLimit past max_file_bytes) and parses it.
+// Reads the file (read_program) and parses it.
 Circuit parse_file(const std::string& path, const Limits& limits = {});
 
 // Text of a file or of standard input ("-"), refusing more than max_bytes (ResourceLimit) and
-// reporting a file that cannot be read as InvalidArgument. Used by parse_file and the CLI.
+// reporting a file that cannot be read as InvalidArgument.
 std::string read_source(const std::string& path, std::size_t max_bytes);
+// Text of an OpenQASM program file or of standard input ("-"): read_source, the size bounded by
+// the limit of the version its header declares (Limits::max_file_bytes_qasm2 / _qasm3; a larger
+// file is read only up to the larger of the two). Used by parse_file, load_file and the CLI.
+std::string read_program(const std::string& path, const Limits& limits = {});
 
 // Shortest text that reads back as exactly `value`: a pi fraction ("pi/4", "-3*pi/2") when the
 // value is one, else the shortest round-trip decimal.

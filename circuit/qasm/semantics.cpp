@@ -448,9 +448,7 @@ Val Interpreter::call_subroutine(const Symbol& sub, const Expr& call) {
 
 std::shared_ptr<Loaded> load_program(std::string_view text, const std::string& filename, const Limits& limits,
                                      const Inputs& inputs) {
-  if (text.size() > limits.max_file_bytes)
-    throw ResourceLimit(filename + ": file is " + std::to_string(text.size()) + " bytes, allowed at most " +
-                        std::to_string(limits.max_file_bytes));
+  check_file_size(filename, text.size(), true, limits, 3);
   auto p = std::make_shared<Loaded>();
   p->limits = limits;
   p->inputs = inputs;
@@ -478,7 +476,7 @@ std::shared_ptr<Loaded> load_program(std::string_view text, const std::string& f
       }
       std::string body;
       try {
-        body = read_source(path.string(), limits.max_file_bytes);
+        body = read_file(path.string(), limits, 3);
       } catch (const InvalidArgument& e) {
         err(e.what());
         continue;

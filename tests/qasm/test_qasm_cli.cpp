@@ -276,3 +276,23 @@ TEST(QasmCli, SubroutineCallLimitIsAnOption) {
   EXPECT_EQ(run_qlasim("convert '" + path + "' --to qasm3 --max-subroutine-calls 30", true).status, 3);
   EXPECT_EQ(run_qlasim("run '" + path + "' --max-subroutine-calls 0", true).status, 2);
 }
+
+TEST(QasmCli, FileSizeOptionAppliesToBothVersions) {
+  // A 1.5 MiB OpenQASM 2.0 file (a long comment): refused under --max-file-mib 1 (exit 3, naming the
+  // file, its size, the 2.0 limit and the option), read under 2, as a 3.0 file of that size is.
+  for (const std::string& header : {std::string("OPENQASM 2.0;\ninclude \"qelib1.inc\";\nqreg q[1];\n"),
+                                    std::string("OPENQASM 3.0;\nqubit q;\n")}) {
+    const bool v2 = header.find("2.0") != std::string::npos;
+    const std::string text = header + "// " + std::string((std::size_t{3} << 19) - header.size() - 4, 'x') + "\n";
+    const std::string path = write(v2 ? "big2.qasm" : "big3.qasm", text);
+    const Result low = run_qlasim("run '" + path + "' --max-file-mib 1", true);
+    EXPECT_EQ(low.status, 3) << low.out;
+    EXPECT_NE(low.out.find(path + ": the file is 1572864 bytes, more than the limit of 1048576 bytes for an OpenQASM " +
+                           (v2 ? "2.0 file (Limits::max_file_bytes_qasm2" : "3 file (Limits::max_file_bytes_qasm3") +
+                           "; qlasim run and convert: --max-file-mib)"),
+              std::string::npos)
+        << low.out;
+    EXPECT_EQ(run_qlasim("convert '" + path + "' --to qasm3 --max-file-mib 1", true).status, 3);
+    EXPECT_EQ(run_qlasim("run '" + path + "' --max-file-mib 2").status, 0);
+  }
+}

@@ -1,9 +1,15 @@
 // Malformed OpenQASM: each input with the exact message (file:line:col: expected ..., found ...).
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+#include <functional>
 #include <random>
 
+#include <unistd.h>
+
 #include "circuit/error.hpp"
+#include "circuit/qasm/program.hpp"
 #include "circuit/qasm/qasm.hpp"
 #include "test_helpers.hpp"
 
@@ -180,10 +186,73 @@ TEST(QasmErrors, ExponentialGateExpansionHitsTheOperationLimit) {
   }
 }
 
-TEST(QasmErrors, FileSizeIsBounded) {
+namespace {
+
+// `text` and a comment line, `size` bytes in all.
+std::string padded(std::string text, std::size_t size) {
+  text += "//";
+  text.append(size - text.size() - 1, 'x');
+  return text + '\n';
+}
+
+std::string resource_error(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const ResourceLimit& e) {
+    return e.what();
+  }
+  return "";
+}
+
+std::string too_large(const std::string& file, std::size_t size, std::size_t limit, bool v2) {
+  return file + ": the file is " + std::to_string(size) + " bytes, more than the limit of " + std::to_string(limit) +
+         " bytes for an OpenQASM " + (v2 ? "2.0" : "3") + " file (Limits::max_file_bytes_qasm" + (v2 ? "2" : "3") +
+         "; qlasim run and convert: --max-file-mib)";
+}
+
+}  // namespace
+
+// Each version has its own file-size limit (the 3.0 reader's syntax tree is the larger): texts of
+// the same size, 2.0 allowed 400 bytes, 3 allowed 200; a text without header goes to the 3.0
+// reader; an include is held to the limit of the program including it.
+TEST(QasmErrors, FileSizeLimitIsPerVersion) {
+  EXPECT_EQ(qasm::Limits{}.max_file_bytes_qasm2, std::size_t{64} << 20);
+  EXPECT_EQ(qasm::Limits{}.max_file_bytes_qasm3, std::size_t{16} << 20);
   qasm::Limits limits;
-  limits.max_file_bytes = 100;
-  EXPECT_THROW(qasm::parse(std::string(200, ' '), "t.qasm", limits), ResourceLimit);
+  limits.max_file_bytes_qasm2 = 400;
+  limits.max_file_bytes_qasm3 = 200;
+  const std::string v2 = padded(header2() + "qreg q[1];\nh q[0];\n", 300);
+  const std::string v3 = padded(header3() + "qubit[1] q;\nh q[0];\n", 300);
+  const std::string bare = padded("include \"stdgates.inc\";\nqubit[1] q;\nh q[0];\n", 300);
+  EXPECT_EQ(qasm::parse(v2, "t.qasm", limits).size(), 1u);
+  EXPECT_EQ(qasm::parse(padded(header3() + "qubit[1] q;\nh q[0];\n", 200), "t.qasm", limits).size(), 1u);
+  EXPECT_EQ(resource_error([&] { qasm::parse(v3, "t.qasm", limits); }), too_large("t.qasm", 300, 200, false));
+  EXPECT_EQ(resource_error([&] { qasm::load(bare, "t.qasm", limits); }), too_large("t.qasm", 300, 200, false));
+  qasm::Limits both = limits;  // --max-file-mib sets both
+  both.max_file_bytes_qasm2 = both.max_file_bytes_qasm3 = 250;
+  EXPECT_EQ(resource_error([&] { qasm::load(v2, "t.qasm", both); }), too_large("t.qasm", 300, 250, true));
+
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("qlasim_file_limits_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  auto file = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir / name, std::ios::binary) << text;
+    return (dir / name).string();
+  };
+  // Files: read up to the larger limit, then held to their own version's; past both, the size is the file's.
+  EXPECT_EQ(qasm::parse_file(file("v2.qasm", v2), limits).size(), 1u);
+  const std::string f3 = file("v3.qasm", v3);
+  EXPECT_EQ(resource_error([&] { qasm::parse_file(f3, limits); }), too_large(f3, 300, 200, false));
+  const std::string big2 = file("big2.qasm", padded(header2() + "qreg q[1];\n", 500));
+  EXPECT_EQ(resource_error([&] { qasm::load_file(big2, limits); }), too_large(big2, 500, 400, true));
+  const std::string big3 = file("big3.qasm", padded(header3() + "qubit[1] q;\n", 500));
+  EXPECT_EQ(resource_error([&] { qasm::read_program(big3, limits); }), too_large(big3, 500, 200, false));
+  // A 300-byte include: read by a 2.0 program, refused by a 3.0 one.
+  const std::string inc = file("g.inc", padded("gate g a { h a; }\n", 300));
+  EXPECT_EQ(qasm::parse_file(file("inc2.qasm", header2() + "include \"g.inc\";\nqreg q[1];\ng q[0];\n"), limits).size(), 1u);
+  const std::string inc3 = file("inc3.qasm", header3() + "include \"g.inc\";\nqubit[1] q;\ng q[0];\n");
+  EXPECT_EQ(resource_error([&] { qasm::parse_file(inc3, limits); }), too_large(inc, 300, 200, false));
+  fs::remove_all(dir);
 }
 
 TEST(QasmErrors, GarbageNeverCrashes) {
