@@ -703,7 +703,8 @@ std::string to_json(const ExperimentResult& res) {
       x["register_purity"].push_back({lo, sum.first / static_cast<double>(sum.second), sum.second});
     j["agents"][a.agent] = x;
   }
-  return j.dump(2) + "\n";
+  // The map's name is its path, whose bytes need not be UTF-8: those become U+FFFD, not an exception.
+  return j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
 }
 
 std::string to_table(const ExperimentResult& res) {

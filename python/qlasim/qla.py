@@ -31,7 +31,7 @@ __all__ = ["Gridworld", "compile_register", "update_stats", "agent_names", "lear
 
 
 def learn(
-    map: Union[str, os.PathLike, Gridworld] = "paper13",
+    map: Union[str, bytes, os.PathLike, Gridworld] = "paper13",
     agents: Union[str, Iterable[str]] = ("qla", "td"),
     episodes: int = 3000,
     seeds: int = 20,
@@ -63,8 +63,6 @@ def learn(
     learned on (summary["map"] is its name); `actions` (4 or 8, default 4) is for names and files,
     and for a Gridworld must be unset or equal to its num_actions.
     """
-    if not isinstance(map, Gridworld):
-        map = os.fspath(map)
     if isinstance(agents, str):
         agents = [agents]
     cols, summary = _q._learn(

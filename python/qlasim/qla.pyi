@@ -9,7 +9,7 @@ from ._core import Circuit
 RECORD_DTYPE: np.dtype
 
 class Gridworld:
-    def __init__(self, map: Union[str, os.PathLike], actions: int = 4) -> None: ...
+    def __init__(self, map: Union[str, bytes, os.PathLike], actions: int = 4) -> None: ...
     @staticmethod
     def parse(text: str, source: str = "<map>", actions: int = 4) -> Gridworld: ...
     @staticmethod
@@ -44,7 +44,7 @@ def compile_register(actions: int, mark: int, iterations: int, phase: Angle = No
 def update_stats(actions: int, mark: int, iterations: int = 1, phase: Angle = None, varphi: Angle = None,
                  form: str = "x", basis: Optional[str] = None) -> Union[dict, list[dict]]: ...
 def agent_names() -> list[str]: ...
-def learn(map: Union[str, os.PathLike, Gridworld] = "paper13", agents: Union[str, Iterable[str]] = ("qla", "td"),
+def learn(map: Union[str, bytes, os.PathLike, Gridworld] = "paper13", agents: Union[str, Iterable[str]] = ("qla", "td"),
           episodes: int = 3000, seeds: int = 20, seed: int = 1, *, k: Optional[float] = None,
           alpha: Optional[float] = None, epsilon: Optional[float] = None, max_phase: Optional[float] = None,
           gamma: float = 0.99, actions: Optional[int] = None, measure: str = "probabilities",

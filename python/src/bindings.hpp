@@ -31,8 +31,12 @@ std::optional<long long> index_value(py::handle value, const char* what);
 // An integer argument in [lo, hi], else ValueError "<what> is <value>, allowed lo..hi".
 std::uint64_t to_u64(py::handle value, const char* what, std::uint64_t lo, std::uint64_t hi);
 int to_int(py::handle value, const char* what, long long lo, long long hi);
-// A path argument: str, bytes or os.PathLike (os.fspath), else TypeError.
+// A path argument: str, bytes or os.PathLike, as the file system's bytes (os.fsencode; ValueError
+// for a null byte), else TypeError.
 std::string to_path(py::handle value, const char* what);
+// Library text that may hold such a path (messages, file names) as a str, as os.fsdecode makes it:
+// bytes that are not UTF-8 become surrogate escapes (os.fsencode gives them back).
+py::str fs_text(const std::string& text);
 
 // A cancel check for library calls that run with the GIL released: at most every 20 ms it takes
 // the GIL and runs Python's signal handlers (PyErr_CheckSignals); once one raised (Ctrl-C:

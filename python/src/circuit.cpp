@@ -163,11 +163,13 @@ void bind_circuit(py::module_& m) {
       .def("compose", [](Circuit& self, const Circuit& other, std::optional<std::vector<py::object>> qubits) -> Circuit& {
         return qubits ? self.compose(other, qubits_arg(self, *qubits, "compose", "qubits")) : self.compose(other);
       }, py::arg("other"), py::arg("qubits") = py::none(), "Appends other's ops, its qubit i on qubits[i] (default i)", kSelf)
-      .def_static("from_qasm", [](const std::string& text, const std::string& filename) { return qasm::parse(text, filename); },
-                  py::arg("text"), py::arg("filename") = "<input>",
-                  "Parses OpenQASM 2.0 or 3.0 text (chosen by its header); ParseError on bad text")
+      .def_static("from_qasm", [](const std::string& text, py::handle filename) {
+        return qasm::parse(text, to_path(filename, "filename"));
+      }, py::arg("text"), py::arg("filename") = "<input>",
+         "Parses OpenQASM 2.0 or 3.0 text (chosen by its header; includes relative to filename's folder); "
+         "ParseError on bad text")
       .def_static("from_qasm_file", [](py::handle path) { return qasm::parse_file(to_path(path, "path")); }, py::arg("path"),
-                  "Parses an OpenQASM file (a str or os.PathLike path); ParseError on bad text")
+                  "Parses an OpenQASM file (a str, bytes or os.PathLike path); ParseError on bad text")
       .def("to_qasm2", [](const Circuit& self) { return qasm::to_qasm2(self); },
            "OpenQASM 2.0 with qelib1.inc only (global phase dropped)")
       .def("to_qasm3", [](const Circuit& self) { return qasm::to_qasm3(self); })

@@ -68,9 +68,17 @@ int to_int(py::handle value, const char* what, long long lo, long long hi) {
 
 std::string to_path(py::handle value, const char* what) {
   if (!py::isinstance<py::str>(value) && !py::isinstance<py::bytes>(value) && !py::hasattr(value, "__fspath__"))
-    throw py::type_error(std::string(what) + " must be a str or an os.PathLike, got " + type_name(value));
-  const py::module_ os = py::module_::import("os");
-  return os.attr("fsdecode")(os.attr("fspath")(value)).cast<std::string>();
+    throw py::type_error(std::string(what) + " must be a str, bytes or an os.PathLike, got " + type_name(value));
+  // The file system's bytes, unchanged: a name need not be UTF-8 (b'\xff.qasm'), and os.fsencode
+  // turns the surrogate escapes of a str made by os.fsdecode back into its bytes.
+  const std::string path = py::bytes(py::module_::import("os").attr("fsencode")(value));
+  if (path.find('\0') != std::string::npos)
+    throw py::value_error(std::string(what) + " contains a null byte: " + std::string(py::repr(value)));
+  return path;
+}
+
+py::str fs_text(const std::string& text) {
+  return py::reinterpret_steal<py::str>(PyUnicode_DecodeFSDefaultAndSize(text.data(), static_cast<Py_ssize_t>(text.size())));
 }
 
 void bind_errors(py::module_& m) {
@@ -84,19 +92,19 @@ void bind_errors(py::module_& m) {
     try {
       if (p) std::rethrow_exception(p);
     } catch (const ParseError& e) {
-      py::object exc = py::handle(parse_error.ptr())(e.what());
-      exc.attr("file") = e.file();
+      py::object exc = py::handle(parse_error.ptr())(fs_text(e.what()));
+      exc.attr("file") = fs_text(e.file());
       exc.attr("line") = e.line();
       exc.attr("column") = e.column();
       PyErr_SetObject(parse_error.ptr(), exc.ptr());
     } catch (const ResourceLimit& e) {
-      resource_limit(e.what());
+      PyErr_SetObject(resource_limit.ptr(), fs_text(e.what()).ptr());
     } catch (const InvalidArgument& e) {
-      PyErr_SetString(PyExc_ValueError, e.what());
+      PyErr_SetObject(PyExc_ValueError, fs_text(e.what()).ptr());
     } catch (const IoError& e) {
-      PyErr_SetString(PyExc_OSError, e.what());
+      PyErr_SetObject(PyExc_OSError, fs_text(e.what()).ptr());
     } catch (const Error& e) {
-      PyErr_SetString(PyExc_RuntimeError, e.what());
+      PyErr_SetObject(PyExc_RuntimeError, fs_text(e.what()).ptr());
     } catch (const py::cast_error& e) {
       // A value pybind11 could not convert is an argument of the wrong type (docs/python.md).
       PyErr_SetString(PyExc_TypeError, e.what());

@@ -123,7 +123,7 @@ void bind_qla(py::module_& root) {
         return qla::Gridworld::parse(text, source, actions_from(actions));
       }, py::arg("text"), py::arg("source") = "<map>", py::arg("actions") = 4)
       .def_static("builtin_names", &qla::Gridworld::builtin_names)
-      .def_property_readonly("name", &qla::Gridworld::name)
+      .def_property_readonly("name", [](const qla::Gridworld& g) { return fs_text(g.name()); })
       .def_property_readonly("rows", &qla::Gridworld::rows)
       .def_property_readonly("cols", &qla::Gridworld::cols)
       .def_property_readonly("num_states", &qla::Gridworld::num_states)

@@ -2,7 +2,7 @@
 # examples/python scripts, run as a user runs them. Debian's interpreter (Python3_EXECUTABLE).
 set(py_env "PYTHONPATH=${QLASIM_PYTHON_DIR}" "QLASIM_EXE=$<TARGET_FILE:qlasim>" "PYTHONDONTWRITEBYTECODE=1"
            "MPLBACKEND=Agg")
-foreach(name circuit simulate errors qla runtime types docs)
+foreach(name circuit simulate errors qla runtime types docs paths)
   add_test(NAME python_${name}
            COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_${name}.py)
   set_tests_properties(python_${name} PROPERTIES ENVIRONMENT "${py_env}" TIMEOUT 300)

@@ -89,7 +89,7 @@ def test_paths_may_be_path_like():
     c = qlasim.Circuit.from_qasm_file(EXAMPLES / "bell.qasm")
     assert c == qlasim.Circuit.from_qasm_file(str(EXAMPLES / "bell.qasm"))
     assert c == qlasim.Circuit.from_qasm_file(os.fsencode(EXAMPLES / "bell.qasm"))
-    with pytest.raises(TypeError, match="path must be a str or an os.PathLike"):
+    with pytest.raises(TypeError, match="path must be a str, bytes or an os.PathLike"):
         qlasim.Circuit.from_qasm_file(3)
 
 
