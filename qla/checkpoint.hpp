@@ -12,7 +12,8 @@
 
 namespace qlasim::qla {
 
-inline constexpr std::uint64_t kCheckpointVersion = 2;  // 2: qla readings (reading, iteration table, frozen flags)
+// 2: qla readings (reading, iteration table, frozen flags); 3: the noise model by its contents
+inline constexpr std::uint64_t kCheckpointVersion = 3;
 
 std::uint64_t fnv1a64(std::string_view bytes) noexcept;
 

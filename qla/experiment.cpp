@@ -36,12 +36,6 @@ std::uint64_t splitmix64(std::uint64_t x) noexcept {
   return x ^ (x >> 31);
 }
 
-std::uint64_t fnv1a(std::string_view s) noexcept {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  for (unsigned char c : s) h = (h ^ c) * 0x100000001b3ULL;
-  return h;
-}
-
 AgentSettings settings_for(const std::string& name, const ExperimentConfig& cfg) {
   AgentSettings st = default_settings(name);
   if (cfg.alpha) st.alpha = *cfg.alpha;
@@ -88,17 +82,30 @@ std::string g17(double v) {
   return std::string(b, r.ptr);
 }
 
+std::string hex64(std::uint64_t v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(v));
+  return b;
+}
+
+constexpr const char* kNoiseKey = "noise model (FNV-1a 64 of the parsed model)";
+const std::string kLabel = " (file ";  // on the noise line, the file name: shown, not compared
+
 // The configuration of a run as key=value lines: everything the results depend on.
 std::string describe_run(const ExperimentConfig& cfg, const Gridworld& world, const std::vector<AgentSettings>& settings) {
   std::ostringstream d;
-  char hash[32];
-  std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(fnv1a64(world.to_text())));
-  d << "map=" << world.name() << "\nmap contents (FNV-1a 64)=" << hash << "\nmap size=" << world.rows() << "x"
+  d << "map=" << world.name() << "\nmap contents (FNV-1a 64)=" << hex64(fnv1a64(world.to_text())) << "\nmap size=" << world.rows() << "x"
     << world.cols() << "\nactions=" << world.num_actions() << "\nagents=";
   for (std::size_t i = 0; i < cfg.agents.size(); ++i) d << (i ? "," : "") << cfg.agents[i];
   d << "\nepisodes=" << cfg.episodes << "\nseeds=" << cfg.seeds << "\nseed=" << cfg.seed << "\nmax-steps=" << cfg.max_steps
     << "\n";
-  if (cfg.noise) d << "noise=" << cfg.noise_source << "\n";
+  // The noise model by its contents, as the map; the file name is a label (after " (file "), not
+  // compared: a copy under another name resumes, changed contents are refused.
+  d << kNoiseKey << "=";
+  if (cfg.noise)
+    d << hex64(noise_model_hash(*cfg.noise)) << (cfg.noise_source.empty() ? "" : kLabel + cfg.noise_source + ")") << "\n";
+  else
+    d << "none\n";
   for (std::size_t i = 0; i < cfg.agents.size(); ++i) {
     const AgentSettings& st = settings[i];
     const std::string a = cfg.agents[i] + " ";
@@ -122,9 +129,12 @@ void check_same_run(const std::string& saved, const std::string& now, const std:
     return v;
   };
   const auto a = lines(saved), b = lines(now);
+  const auto unlabelled = [](const std::string& l) {
+    return l.starts_with(kNoiseKey) ? l.substr(0, l.find(kLabel)) : l;
+  };
   for (std::size_t i = 0; i < std::max(a.size(), b.size()); ++i) {
     const std::string x = i < a.size() ? a[i] : "(nothing)", y = i < b.size() ? b[i] : "(nothing)";
-    if (x == y) continue;
+    if (unlabelled(x) == unlabelled(y)) continue;
     const auto key = y.substr(0, y.find('='));
     const auto value = [](const std::string& l) { return l.find('=') == std::string::npos ? l : l.substr(l.find('=') + 1); };
     if (x.substr(0, x.find('=')) == key)
@@ -206,7 +216,7 @@ bool run_one(RunResult& r, const std::string& agent_name, const AgentSettings& s
   r = RunResult{};
   r.agent = agent_name;
   r.seed = seed;
-  Rng rng(splitmix64(seed) ^ fnv1a(agent_name));
+  Rng rng(splitmix64(seed) ^ fnv1a64(agent_name));
   auto agent = make_agent(agent_name, world, st);
   r.episodes.reserve(static_cast<std::size_t>(cfg.episodes));
   RunState state;

@@ -8,6 +8,37 @@
 #include "simulator/noise/trajectory.hpp"
 
 namespace qlasim::qla {
+
+std::uint64_t noise_model_hash(const noise::NoiseModel& model) {
+  StateWriter w;
+  w.str(basis_name(model.basis()));
+  auto qubits = [&w](const std::vector<Qubit>& qs) {
+    w.u64(qs.size());
+    for (const Qubit q : qs) w.i64(q);
+  };
+  w.u64(model.errors().size());
+  for (const noise::QuantumError& e : model.errors()) {
+    w.u64(e.operations.size());
+    for (const std::string& op : e.operations) w.str(op);
+    w.u64(e.gate_qubits.size());
+    for (const auto& qs : e.gate_qubits) qubits(qs);
+    w.u64(e.channel.operators().size());
+    for (const Eigen::MatrixXcd& k : e.channel.operators()) {
+      w.u64(static_cast<std::uint64_t>(k.rows()));
+      for (Eigen::Index i = 0; i < k.size(); ++i) {
+        w.f64(k.data()[i].real());
+        w.f64(k.data()[i].imag());
+      }
+    }
+  }
+  w.u64(model.readout_errors().size());
+  for (const noise::ReadoutAttachment& r : model.readout_errors()) {
+    qubits(r.qubits);
+    for (const auto& row : r.error.p)
+      for (const double p : row) w.f64(p);
+  }
+  return fnv1a64(w.bytes());
+}
 NoisyRegisters::NoisyRegisters(std::shared_ptr<const noise::NoiseModel> model, int num_states, int num_qubits,
                                const Circuit& prep)
     : model_(model ? std::move(model) : throw InvalidArgument("NoisyRegisters: no noise model")),

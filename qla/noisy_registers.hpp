@@ -23,6 +23,12 @@ namespace qlasim::qla {
 class StateWriter;
 class StateReader;
 
+// FNV-1a 64 (checkpoint.hpp's fnv1a64) of everything in `model` that the learner's results depend
+// on: the basis, and per error its gate names, placements and Kraus operators (exact bits), per
+// readout error its qubits and probabilities. Not the file name nor the JSON's spelling: a copy
+// of a model file, or the same model written differently, hashes the same. Checkpoints record it.
+std::uint64_t noise_model_hash(const noise::NoiseModel& model);
+
 class NoisyRegisters {
  public:
   using Amp = std::complex<double>;

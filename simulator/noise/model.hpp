@@ -47,6 +47,7 @@ class NoiseModel {
   void add(QuantumError e) { errors_.push_back(std::move(e)); }
   void add(ReadoutAttachment r) { readout_.push_back(std::move(r)); }
   const std::vector<QuantumError>& errors() const noexcept { return errors_; }
+  const std::vector<ReadoutAttachment>& readout_errors() const noexcept { return readout_; }
   // The input the model was read from ("model.json"), named by the errors found when a circuit
   // meets the model; empty for a model built in code.
   const std::string& source() const noexcept { return source_; }

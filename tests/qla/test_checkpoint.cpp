@@ -12,6 +12,8 @@
 #include "qla/checkpoint.hpp"
 #include "circuit/io.hpp"
 #include "qla/experiment.hpp"
+#include "qla/noisy_registers.hpp"
+#include "simulator/noise/model.hpp"
 
 using namespace qlasim;
 using namespace qlasim::qla;
@@ -276,6 +278,46 @@ TEST(Checkpoint, OtherMapOrOptionsAreRefusedNamingTheDifference) {
   ExperimentConfig threads = cfg;
   threads.threads = 1;
   EXPECT_EQ(refusal(threads, dir), "");
+  fs::remove_all(dir);
+}
+
+// The noise model is part of the run by its contents, as the map: the same file name with other
+// contents is refused naming the model, a copy under another name (or the same model written
+// otherwise) resumes, and a run without a model and one with it are told apart by name.
+TEST(Checkpoint, NoiseModelIsCheckedByItsContentsNotItsFileName) {
+  const auto model = [](const std::string& text, const std::string& file) {
+    return std::make_shared<const noise::NoiseModel>(noise::read_noise_model(text, file));
+  };
+  const std::string dep = R"({"errors": [{"type": "qerror", "operations": ["*"],
+                               "channel": {"name": "depolarizing", "p": 0.01}}]})";
+  ExperimentConfig cfg = config({"qla-phase"}, 2);
+  cfg.seeds = 1;
+  cfg.noise = model(dep, "mod.json");
+  cfg.noise_source = "mod.json";
+  const fs::path dir = finished_checkpoint("noise", cfg);
+  ExperimentConfig edited = cfg;
+  edited.noise = model(R"({"errors": [{"type": "qerror", "operations": ["*"],
+                           "channel": {"name": "depolarizing", "p": 0.2}}]})", "mod.json");
+  const std::string msg = refusal(edited, dir);
+  EXPECT_NE(msg.find("noise model (FNV-1a 64 of the parsed model) is "), std::string::npos) << msg;
+  EXPECT_NE(msg.find("(file mod.json) there"), std::string::npos) << msg;
+  ExperimentConfig copy = cfg;
+  copy.noise = model(" {\"errors\":[{\"channel\":{\"p\":0.01,\"name\":\"depolarizing\"},\"operations\":[\"*\"],"
+                     "\"type\":\"qerror\"}]}", "copy.json");
+  copy.noise_source = "copy.json";
+  EXPECT_EQ(refusal(copy, dir), "");
+  EXPECT_EQ(noise_model_hash(*copy.noise), noise_model_hash(*cfg.noise));
+  ExperimentConfig readout = cfg;
+  readout.noise = model(R"({"errors": [{"type": "qerror", "operations": ["*"],
+                            "channel": {"name": "depolarizing", "p": 0.01}},
+                           {"type": "roerror", "operations": ["measure"], "probabilities": [[0.9, 0.1], [0, 1]]}]})",
+                        "mod.json");
+  EXPECT_NE(noise_model_hash(*readout.noise), noise_model_hash(*cfg.noise));
+  EXPECT_NE(refusal(readout, dir), "");
+  ExperimentConfig noiseless = cfg;
+  noiseless.noise.reset();
+  EXPECT_NE(refusal(noiseless, dir).find("(file mod.json) there, none in this run"), std::string::npos)
+      << refusal(noiseless, dir);
   fs::remove_all(dir);
 }
 
