@@ -79,7 +79,7 @@ std::vector<double> Interpreter::gate_params(const Stmt& s) {
 std::vector<Interpreter::Mod> Interpreter::modifiers(const std::vector<ast::Modifier>& ms) {
   std::vector<Mod> out;
   for (const auto& m : ms) {
-    Mod x{m.kind};
+    Mod x{m.kind, 1, {}};
     if ((m.kind == ast::Modifier::Ctrl || m.kind == ast::Modifier::NegCtrl) && m.arg) {
       const long long k = const_int(*m.arg, "the number of controls");
       if (k < 1 || k > Circuit::kMaxQubits)
@@ -89,8 +89,8 @@ std::vector<Interpreter::Mod> Interpreter::modifiers(const std::vector<ast::Modi
     if (m.kind == ast::Modifier::Pow) {
       const Val v = eval(*m.arg);
       if (!v.known) dynamic(m.arg->pos, "a pow exponent");
-      x.power = as_float(v);
-      if (!std::isfinite(x.power)) fail(m.arg->pos, "the pow exponent must be finite");
+      x.power = Power::of(v);
+      if (!std::isfinite(x.power.value)) fail(m.arg->pos, "the pow exponent must be finite");
     }
     out.push_back(x);
   }
@@ -238,34 +238,20 @@ Sequence Interpreter::expand(const Symbol& g, const std::string& name, const std
 
 namespace {
 
-// An integer power n = mantissa * 2^shift with mantissa < 2^53 (every double from 2^53 up is an
-// even integer, so any integer-valued double splits exactly).
-struct IntegerPower {
-  std::uint64_t mantissa;
-  int shift;
-};
-IntegerPower split_integer(double n) {
-  int e = 0;
-  const double m = std::frexp(n, &e);  // n = m * 2^e, m in [0.5, 1)
-  if (e <= 53) return {static_cast<std::uint64_t>(n), 0};
-  return {static_cast<std::uint64_t>(std::ldexp(m, 53)), e - 53};
-}
-
 // The principal k-th power of e^{i phi}: e^{i k a}, a = phi reduced to (-pi, pi]. For an integer k
 // the angle is multiplied by binary doubling modulo 2 pi, so a huge k never overflows and
 // pow(2^62) @ gphase(pi) is exactly 1.
-double phase_power(double phi, double k) {
+double phase_power(double phi, const Power& k) {
   double a = reduce_angle(phi);
   if (a < -std::numbers::pi + 1e-12) a += kTwoPi;  // the principal branch: (-pi, pi], as for matrices
-  if (k != std::round(k) || std::abs(k) * std::abs(a) <= 1024) return k * a;
-  const IntegerPower n = split_integer(std::abs(k));
+  if (!k.integer || std::abs(k.value) * std::abs(a) <= 1024) return k.value * a;
   double result = 0.0, base = a;
-  for (std::uint64_t m = n.mantissa; m != 0; m >>= 1) {
+  for (std::uint64_t m = k.magnitude; m != 0; m >>= 1) {
     if (m & 1) result = reduce_angle(result + base);
     base = reduce_angle(2 * base);
   }
-  for (int i = 0; i < n.shift; ++i) result = reduce_angle(2 * result);
-  return k < 0 ? -result : result;
+  for (int i = 0; i < k.shift; ++i) result = reduce_angle(2 * result);
+  return k.negative ? -result : result;
 }
 
 // One Newton-Schulz step towards the nearest unitary, M (3 - M^dagger M) / 2: keeps the rounding
@@ -275,11 +261,10 @@ void reunitarise(Eigen::MatrixXcd& m) {
   m = 0.5 * m * (3.0 * Eigen::MatrixXcd::Identity(d, d) - m.adjoint() * m);
 }
 
-// u^n for an integer n >= 1 by repeated squaring: O(log n) products.
-Eigen::MatrixXcd integer_power(const Eigen::MatrixXcd& u, double n) {
-  const IntegerPower p = split_integer(n);
+// u^|k| for an integer k by repeated squaring: O(log |k|) products.
+Eigen::MatrixXcd integer_power(const Eigen::MatrixXcd& u, const Power& k) {
   Eigen::MatrixXcd result = Eigen::MatrixXcd::Identity(u.rows(), u.cols()), base = u;
-  for (std::uint64_t m = p.mantissa; m != 0; m >>= 1) {
+  for (std::uint64_t m = k.magnitude; m != 0; m >>= 1) {
     if (m & 1) {
       result = result * base;
       reunitarise(result);
@@ -289,7 +274,7 @@ Eigen::MatrixXcd integer_power(const Eigen::MatrixXcd& u, double n) {
       reunitarise(base);
     }
   }
-  for (int i = 0; i < p.shift; ++i) {
+  for (int i = 0; i < k.shift; ++i) {
     result = result * result;
     reunitarise(result);
   }
@@ -303,7 +288,41 @@ Eigen::MatrixXcd integer_power(const Eigen::MatrixXcd& u, double n) {
 // dense unitary (refused when its products would pass kMaxPowerWork). Any other k is the
 // principal power of the gate's matrix, as one dense unitary. A gate
 // on no qubits (gphase, a gate without qubit arguments) is a phase: its principal power.
-Sequence Interpreter::power(Sequence seq, double k, const std::vector<Qubit>& qs, const ast::Pos& pos) {
+Power Power::of(const Val& v) {
+  Power p;
+  p.value = as_float(v);
+  if (v.t.b == B::Int) {
+    const std::int64_t i = as_int(v);
+    p.negative = i < 0;
+    p.magnitude = p.negative ? ~static_cast<std::uint64_t>(i) + 1 : static_cast<std::uint64_t>(i);  // |INT64_MIN| too
+  } else if (is_integer(v.t.b)) {
+    p.magnitude = v.u;
+  } else if (p.value == std::round(p.value) && std::isfinite(p.value)) {
+    // Every double from 2^53 up is an even integer: |k| = m * 2^shift exactly, m < 2^53.
+    p.negative = p.value < 0;
+    int e = 0;
+    const double m = std::frexp(std::abs(p.value), &e);  // |k| = m * 2^e, m in [0.5, 1)
+    p.magnitude = e <= 53 ? static_cast<std::uint64_t>(std::abs(p.value)) : static_cast<std::uint64_t>(std::ldexp(m, 53));
+    p.shift = e <= 53 ? 0 : e - 53;
+  } else {
+    p.integer = false;
+  }
+  return p;
+}
+
+Power Power::abs() const {
+  Power p = *this;
+  p.value = std::abs(value);
+  p.negative = false;
+  return p;
+}
+
+std::string Power::text() const {
+  if (integer && shift == 0) return (negative ? "-" : "") + std::to_string(magnitude);
+  return format_angle(value);
+}
+
+Sequence Interpreter::power(Sequence seq, const Power& k, const std::vector<Qubit>& qs, const ast::Pos& pos) {
   std::vector<Qubit> local;
   for (const auto& g : seq.gates)
     for (Qubit q : g.qubits())
@@ -315,21 +334,21 @@ Sequence Interpreter::power(Sequence seq, double k, const std::vector<Qubit>& qs
     out.phase = phase_power(seq.phase, k);
     return out;
   }
-  const bool integer = k == std::round(k);
+  const bool integer = k.integer;
   const bool dense_ok = static_cast<int>(local.size()) <= Circuit::kMaxUnitaryQubits;
   // Repeated gates stay gates (a noise model charges each), as far as the operation limit allows.
-  if (integer && std::abs(k) <= 1e6) {
-    if (k < 0) invert(seq);
-    const auto n = static_cast<std::size_t>(std::abs(k));
+  if (integer && k.shift == 0 && k.magnitude <= 1000000) {
+    if (k.negative) invert(seq);
+    const auto n = static_cast<std::size_t>(k.magnitude);
     count(seq.gates.size() * n, pos);
     Sequence out;
     out.gates.reserve(seq.gates.size() * n);
     for (std::size_t i = 0; i < n; ++i) out.gates.insert(out.gates.end(), seq.gates.begin(), seq.gates.end());
-    out.phase = phase_power(seq.phase, static_cast<double>(n));
+    out.phase = phase_power(seq.phase, k.abs());
     return out;
   }
   if (!dense_ok)
-    fail(pos, "pow(" + format_angle(k) + ") @ on " + std::to_string(local.size()) + " qubits: " +
+    fail(pos, "pow(" + k.text() + ") @ on " + std::to_string(local.size()) + " qubits: " +
                   (integer ? "a power beyond 10^6 repetitions" : "a non-integer power") +
                   " is computed as a dense matrix, allowed at most " + std::to_string(Circuit::kMaxUnitaryQubits) + " qubits");
   Circuit c(static_cast<int>(local.size()));
@@ -355,31 +374,30 @@ Sequence Interpreter::power(Sequence seq, double k, const std::vector<Qubit>& qs
     // Each squaring or product is three d x d matrix products (with the re-unitarising step): a
     // power whose products would pass kMaxPowerWork (d^3 per product; some 10^11 flops, tens of
     // seconds) is refused rather than left to run for minutes (k near 1e308 on 10 qubits).
-    const IntegerPower p = split_integer(std::abs(k));
-    const double products = 3.0 * (2.0 * static_cast<double>(std::bit_width(p.mantissa)) + p.shift);
+    const double products = 3.0 * (2.0 * static_cast<double>(std::bit_width(k.magnitude)) + k.shift);
     const double d = static_cast<double>(u.rows());
     constexpr double kMaxPowerWork = 2e10;
     if (products * d * d * d > kMaxPowerWork)
-      fail(pos, "pow(" + format_angle(k) + ") @ on " + std::to_string(local.size()) + " qubits needs " +
+      fail(pos, "pow(" + k.text() + ") @ on " + std::to_string(local.size()) + " qubits needs " +
                     std::to_string(static_cast<long long>(products)) + " products of " + std::to_string(u.rows()) +
                     "x" + std::to_string(u.rows()) + " matrices, more than allowed (" +
                     std::to_string(static_cast<long long>(kMaxPowerWork)) +
                     " multiply-adds); use a smaller power or fewer qubits");
-    m = k == 0 ? Eigen::MatrixXcd::Identity(u.rows(), u.cols())
-               : integer_power(k < 0 ? Eigen::MatrixXcd(u.adjoint()) : u, std::abs(k));
+    m = integer_power(k.negative ? Eigen::MatrixXcd(u.adjoint()) : u, k);
   } else {
-    Eigen::ComplexEigenSolver<Eigen::MatrixXcd> es(u);
-    Eigen::VectorXcd d = es.eigenvalues();
-    for (Eigen::Index i = 0; i < d.size(); ++i) {
-      double a = std::arg(d[i]);
+    // A unitary is normal, so its Schur form U = Q T Q^H has T diagonal (to rounding) and Q unitary:
+    // U^k = Q diag(t_ii^k) Q^H is unitary by construction and exact for degenerate eigenvalues (a
+    // layer of h, a swap), where an eigenvector matrix need not be orthogonal or even invertible.
+    // On 10 qubits (1024 x 1024) it takes tens of seconds, the order of the largest integer power
+    // that kMaxPowerWork lets through.
+    const Eigen::ComplexSchur<Eigen::MatrixXcd> schur(u);
+    Eigen::VectorXcd phases = schur.matrixT().diagonal();
+    for (Eigen::Index i = 0; i < phases.size(); ++i) {
+      double a = std::arg(phases[i]);
       if (a < -std::numbers::pi + 1e-12) a += kTwoPi;  // principal branch: arguments in (-pi, pi]
-      d[i] = std::exp(cplx(0.0, k * a));
+      phases[i] = std::exp(cplx(0.0, k.value * a));
     }
-    const Eigen::MatrixXcd v = es.eigenvectors();
-    m = v * d.asDiagonal() * v.inverse();
-    // Re-unitarise (the eigenvectors of degenerate eigenvalues need not be orthogonal).
-    Eigen::JacobiSVD<Eigen::MatrixXcd> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    m = svd.matrixU() * svd.matrixV().adjoint();
+    m = schur.matrixU() * phases.asDiagonal() * schur.matrixU().adjoint();
   }
   Sequence out;
   out.gates.push_back(gates::unitary(m, local));

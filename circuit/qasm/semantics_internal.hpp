@@ -64,6 +64,19 @@ inline Val make_bool(bool x, bool known = true) { return make({B::Bool, 1, false
 std::uint64_t angle_bits(double radians, int w);
 std::string type_name(const Ty& t);
 
+// A pow exponent: its value and, when it is an integer, its exact sign and magnitude
+// (magnitude * 2^shift): an integer-typed 2**62 + 1 is odd, its nearest double is not.
+struct Power {
+  double value = 1;
+  bool integer = true;
+  bool negative = false;
+  std::uint64_t magnitude = 1;
+  int shift = 0;  // > 0 only for integer-valued floats from 2^53 up (even, as every such double)
+  static Power of(const Val& v);
+  Power abs() const;
+  std::string text() const;  // the exact integer, else the value as an angle is written
+};
+
 // ---------------------------------------------------------------------------------------------
 // Symbols.
 
@@ -202,7 +215,7 @@ class Interpreter {
   struct Mod {
     ast::Modifier::Kind kind;
     int count = 1;
-    double power = 1;
+    Power power;
   };
   std::vector<Mod> modifiers(const std::vector<ast::Modifier>& ms);
   const Symbol* find_gate(const std::string& name) const;
@@ -213,7 +226,7 @@ class Interpreter {
   Sequence modified(const std::vector<Mod>& mods, const std::vector<Qubit>& qs, Body body, const ast::Pos& pos);
   Sequence expand(const Symbol& g, const std::string& name, const std::vector<double>& params, const std::vector<Qubit>& qs,
                   const ast::Pos& pos, int depth);
-  Sequence power(Sequence seq, double k, const std::vector<Qubit>& qs, const ast::Pos& pos);
+  Sequence power(Sequence seq, const Power& k, const std::vector<Qubit>& qs, const ast::Pos& pos);
   void gphase(const Stmt& s);
   void reset(const Stmt& s);
   void barrier(const Stmt& s);

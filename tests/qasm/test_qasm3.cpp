@@ -636,6 +636,39 @@ TEST(Qasm3, HugeIntegerPowersSquareTheMatrix) {
   EXPECT_LT(diff(unitary_of(S + "qubit q;\npow(2**20) @ rx(0.3) q;\n"), rx(0.3 * 1048576.0)), 1e-8);
 }
 
+TEST(Qasm3, IntegerPowersPastTwoToThe53AreExact) {
+  // An integer exponent keeps its exact value: 2^53 + 1 and 2^62 + 1 are odd (their nearest
+  // doubles are even), so z and x to them are z and x, not the identity.
+  EXPECT_LT(diff(unitary_of(S + "qubit q;\npow(9007199254740993) @ z q;\n"), Z()), 1e-12);
+  EXPECT_LT(diff(unitary_of(S + "qubit q;\npow(2**62 + 1) @ x q;\n"), X()), 1e-12);
+  EXPECT_LT(diff(unitary_of(S + "qubit q;\nint[64] k = 2**62 + 1;\npow(k) @ z q;\n"), Z()), 1e-12);
+  // t^-(2^62 + 1) = t^-1 (t^8 = 1); 2^64 - 1 is odd; a phase to an odd power keeps its sign.
+  EXPECT_LT(diff(unitary_of(S + "qubit q;\npow(-(2**62) - 1) @ t q;\n"), phase(-kPi / 4)), 1e-12);
+  EXPECT_LT(diff(unitary_of(S + "qubit q;\nuint[64] k = 18446744073709551615;\npow(k) @ h q;\n"), H()), 1e-12);
+  EXPECT_LT(diff(unitary_of(S + "qubit q;\npow(2**62 + 1) @ gphase(pi);\n"), -Id()), 1e-12);
+  // INT64_MIN is even and its magnitude 2^63 does not fit an int64.
+  EXPECT_LT(diff(unitary_of(S + "qubit q;\nint[64] k = -(2**62) * 2;\npow(k) @ x q;\n"), Id()), 1e-12);
+}
+
+TEST(Qasm3, FractionalPowersOfDegenerateGatesArePrincipalRoots) {
+  // The principal square root of an involution U (eigenvalues 1 and -1, each many times) is
+  // (1 + U)/2 + i (1 - U)/2: here for a layer of h on 4 qubits and for swap.
+  const Mat h4 = op(4, {}, {0}, H()) * op(4, {}, {1}, H()) * op(4, {}, {2}, H()) * op(4, {}, {3}, H());
+  const Mat one4 = Mat::Identity(16, 16);
+  const Mat root4 = (one4 + h4) / 2.0 + kI * (one4 - h4) / 2.0;
+  const std::string layer = S + "qubit[4] q;\ngate layer a, b, c, d { h a; h b; h c; h d; }\n";
+  const Mat got = unitary_of(layer + "pow(0.5) @ layer q[0], q[1], q[2], q[3];\n");
+  EXPECT_LT(diff(got, root4), 1e-12);
+  EXPECT_LT(diff(got.adjoint() * got, one4), 1e-12);
+  Mat swap = Mat::Zero(4, 4);
+  swap(0, 0) = swap(1, 2) = swap(2, 1) = swap(3, 3) = 1;
+  const Mat one2 = Mat::Identity(4, 4);
+  EXPECT_LT(diff(unitary_of(S + "qubit[2] q;\npow(0.5) @ swap q[0], q[1];\n"), (one2 + swap) / 2.0 + kI * (one2 - swap) / 2.0),
+            1e-12);
+  // A fourth root, four times, is the layer again.
+  EXPECT_LT(diff(unitary_of(layer + "for int i in [1:4] { pow(0.25) @ layer q[0], q[1], q[2], q[3]; }\n"), h4), 1e-12);
+}
+
 TEST(Qasm3, PowersOfPhasesArePrincipalPowers) {
   // pow(0.5) @ gphase(4): 4 > pi is the angle 4 - 2 pi, so the principal root is e^{i(2 - pi)}.
   EXPECT_LT(diff(unitary_of(S + "qubit q;\npow(0.5) @ gphase(4);\n"), -std::exp(2.0 * kI) * Id()), 1e-12);
