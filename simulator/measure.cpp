@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <utility>
 
 #include "circuit/error.hpp"
 #include "simulator/kernels.hpp"
@@ -11,20 +12,22 @@
 namespace qlasim {
 namespace {
 
-// sample() holds three words per shot at once (the uniforms, their order, the draws). Like the
-// state's own check (state_vector.cpp), a request past the memory available now is refused before
-// anything is allocated; below 64 MiB the check is skipped (reading /proc/meminfo costs more).
-constexpr std::uint64_t kSampleBytesPerShot = sizeof(double) + 2 * sizeof(std::uint64_t);
-
-void check_sample_memory(std::uint64_t shots) {
-  const std::uint64_t need = shots * kSampleBytesPerShot;  // shots <= kMaxShots: no overflow
+// Refuses "<what> need <need> (<how>), only <available> available" when `need` bytes are more than
+// the memory available now. Like the state's own check (state_vector.cpp), a request is refused
+// before anything is allocated; below 64 MiB the check is skipped (reading /proc/meminfo costs more).
+void check_memory(const std::string& what, std::uint64_t need, const std::string& how) {
   if (need < (std::uint64_t{1} << 26)) return;
   const std::uint64_t avail = StateVector::bytes_available();
   if (avail != 0 && need > avail)
-    throw ResourceLimit("sample: " + std::to_string(shots) + " shots need " + StateVector::bytes_text(need) + " (" +
-                        std::to_string(kSampleBytesPerShot) + " bytes per shot), only " + StateVector::bytes_text(avail) +
-                        " available");
+    throw ResourceLimit(what + " need " + StateVector::bytes_text(need) + " (" + how + "), only " +
+                        StateVector::bytes_text(avail) + " available");
 }
+
+// sample() holds three words per shot at once (the uniforms, their order, the draws).
+constexpr std::uint64_t kSampleBytesPerShot = sizeof(double) + 2 * sizeof(std::uint64_t);
+
+// The bytes glibc's malloc takes for a request of `bytes`: 8 bytes of header, rounded up to 16, 32 at least.
+constexpr std::uint64_t malloc_chunk(std::uint64_t bytes) { return std::max<std::uint64_t>(32, (bytes + 8 + 15) / 16 * 16); }
 
 }  // namespace
 
@@ -56,7 +59,9 @@ std::vector<std::uint64_t> sample(const StateVector& s, std::uint64_t shots, Rng
   if (shots > kMaxShots)
     throw ResourceLimit("sample: " + std::to_string(shots) + " shots requested, allowed at most " +
                         std::to_string(kMaxShots));
-  check_sample_memory(shots);
+  // shots <= kMaxShots: no overflow
+  check_memory("sample: " + std::to_string(shots) + " shots", shots * kSampleBytesPerShot,
+               std::to_string(kSampleBytesPerShot) + " bytes per shot");
   const double total = norm_squared(s);
   if (!std::isfinite(total))
     throw InvalidArgument(std::string("sample: the state is not finite (the sum of |a_i|^2 is ") +
@@ -85,6 +90,29 @@ std::vector<std::uint64_t> sample(const StateVector& s, std::uint64_t shots, Rng
     out[order[k]] = index < s.size() ? index : last_nonzero;
   }
   return out;
+}
+
+std::uint64_t counts_table_entries(std::uint64_t shots, int bits) noexcept {
+  return bits >= 64 ? shots : std::min(shots, std::uint64_t{1} << std::max(bits, 0));
+}
+
+std::uint64_t counts_entry_bytes(std::size_t key_chars) noexcept {
+  // A red-black tree node: colour and three links (the size of std::_Rb_tree_node_base), then the
+  // pair; a key longer than the string's own buffer (15 characters in libstdc++) is a second block
+  // of its characters and a null.
+  using Entry = std::pair<const std::string, std::uint64_t>;
+  const std::uint64_t node = malloc_chunk(4 * sizeof(void*) + sizeof(Entry));
+  static const std::size_t inline_chars = std::string().capacity();
+  return node + (key_chars > inline_chars ? malloc_chunk(key_chars + 1) : 0);
+}
+
+void check_counts_memory(std::uint64_t shots, int bits, std::size_t key_chars) {
+  const std::uint64_t entries = counts_table_entries(shots, bits);
+  const std::uint64_t each = counts_entry_bytes(key_chars);
+  const std::uint64_t need = entries > UINT64_MAX / each ? UINT64_MAX : entries * each;
+  check_memory("counts: up to " + std::to_string(entries) + " distinct outcomes of " + std::to_string(shots) + " shots",
+               need, std::to_string(each) + " bytes per outcome: a map node and a " + std::to_string(key_chars) +
+                         "-character key");
 }
 
 std::pair<double, double> outcome_probabilities(const StateVector& s, int q, const Parallel& par) {

@@ -9,10 +9,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <string>
+
+#include <malloc.h>
 
 #include "circuit/error.hpp"
 #include "reference/dense_reference.hpp"
 #include "sim_helpers.hpp"
+#include "simulator/classical.hpp"
 #include "simulator/kernels.hpp"
 #include "simulator/measure.hpp"
 
@@ -355,4 +360,35 @@ TEST(MeasureCollapse, SeveralQubitsAtOnceFollowTheJointDistribution) {
   }
   StateVector s(n);
   EXPECT_THROW(measure_qubits(s, std::vector<int>{0, 4}, gen), InvalidArgument);
+}
+
+// The counts table's estimate (check_counts_memory) against the heap a real table takes, measured
+// by glibc's mallinfo2 (bytes in use, malloc's headers and rounding included): tables of distinct
+// keys of 12 to 64 characters (4096 of each: a few chunks that malloc reuses are noise), built as
+// run_circuit builds them. The estimate is at least what the
+// table takes and at most 5% more.
+TEST(CountsMemory, EstimateCoversTheHeapOfARealTable) {
+#ifndef __GLIBC__
+  GTEST_SKIP() << "measures the heap with glibc's mallinfo2";
+#else
+  for (const int chars : {12, 15, 16, 22, 30, 64}) {
+    const std::uint64_t entries = counts_table_entries(4096, chars);
+    EXPECT_EQ(entries, 4096u);
+    std::vector<std::string> keys;
+    for (std::uint64_t i = 0; i < entries; ++i) keys.push_back(bitstring(i * 2654435761u, chars));
+    const std::size_t before = mallinfo2().uordblks;
+    std::map<std::string, std::uint64_t> counts;
+    for (const std::string& k : keys) ++counts[k];
+    const double used = static_cast<double>(mallinfo2().uordblks - before);
+    ASSERT_EQ(counts.size(), entries);
+    const double estimate = static_cast<double>(counts_entry_bytes(static_cast<std::size_t>(chars)) * entries);
+    EXPECT_GE(estimate, used) << chars << " characters";
+    EXPECT_LE(estimate, 1.05 * used) << chars << " characters";
+  }
+  EXPECT_EQ(counts_table_entries(1000, 3), 8u);
+  EXPECT_EQ(counts_table_entries(1000, 10), 1000u);
+  EXPECT_EQ(counts_table_entries(1000, 0), 1u);
+  EXPECT_EQ(counts_table_entries(5, 64), 5u);
+  EXPECT_EQ(counts_table_entries(kMaxShots, 200), kMaxShots);
+#endif
 }
