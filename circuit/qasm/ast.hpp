@@ -48,6 +48,7 @@ struct Expr {
     Cast,       // type; args[0]
     Measure,    // args[0]: the qubit operand
     Concat,     // args[0] ++ args[1]
+    In,         // args[0] in args[1]: membership of an integer in an index set (a Set or a Range)
   } kind = Int;
   Pos pos;
   std::string text;

@@ -80,6 +80,10 @@ class Printer {
       case Expr::Cast: return type(*e.cast) + "(" + expr(*e.args[0]) + ")";
       case Expr::Measure: return "measure " + expr(*e.args[0]);
       case Expr::Concat: return expr(*e.args[0]) + " ++ " + expr(*e.args[1]);
+      case Expr::In: {
+        const Expr& set = *e.args[1];
+        return "(" + expr(*e.args[0]) + " in " + (set.kind == Expr::Range ? "[" + expr(set) + "]" : expr(set)) + ")";
+      }
     }
     return "";
   }

@@ -171,6 +171,11 @@ class Parser3 : TokenCursor<Parser3> {
     if (w == "break" || w == "continue" || w == "end") {
       next();
       expect(";");
+      // classical.rst: break and continue act on the closest enclosing for or while loop (a
+      // switch is not one), and outside a loop they are errors, also where they never run.
+      if (w != "end" && loop_depth_ == 0)
+        fail(t, "'" + w + "' is only allowed inside a 'for' or 'while' loop" +
+                    (def_ ? " (subroutine '" + def_->name + "' has none around it)" : std::string()));
       return make(w == "break" ? Stmt::Break : w == "continue" ? Stmt::Continue : Stmt::End, t);
     }
     if (w == "return") {
@@ -178,8 +183,15 @@ class Parser3 : TokenCursor<Parser3> {
       auto s = make(Stmt::Return, t);
       if (!is_symbol(";")) s->value = is_word("measure") ? measure_expression() : expression();
       expect(";");
+      if (def_ && s->value && def_->return_type.base == ast::Type::None)
+        fail(s->value->pos, "subroutine '" + def_->name + "' has no return type, so 'return' takes no value");
+      if (def_ && !s->value && def_->return_type.base != ast::Type::None)
+        fail(t, "subroutine '" + def_->name + "' has a return type, so 'return' needs a value");
       return s;
     }
+    if (w == "else") fail(t, "'else' without an 'if' before it");
+    if ((w == "case" || w == "default") && !(peek(1).kind == Tok::Symbol && is_assign_op(peek(1).text)))
+      fail(t, "'" + w + "' is only allowed inside a 'switch'");
     if (w == "box") {
       next();
       auto s = make(Stmt::Box, t);
@@ -496,6 +508,7 @@ class Parser3 : TokenCursor<Parser3> {
         s->qubit_args.push_back({{}, q.text, pos_of(q)});
       } while (accept(","));
     }
+    BodyOf body(*this, nullptr);
     s->body = block();
     return s;
   }
@@ -544,6 +557,7 @@ class Parser3 : TokenCursor<Parser3> {
     s->pos = pos_of(name);
     s->def_params = typed_params(true);
     if (accept("->")) s->return_type = type();
+    BodyOf body(*this, s.get());
     s->body = block();
     return s;
   }
@@ -598,7 +612,7 @@ class Parser3 : TokenCursor<Parser3> {
     expect("(");
     s->value = expression();
     expect(")");
-    s->body = body_or_statement();
+    s->body = loop_body();
     return s;
   }
 
@@ -608,17 +622,8 @@ class Parser3 : TokenCursor<Parser3> {
     if (peek().kind == Tok::Identifier && kTypeWords.count(peek().text)) s->type = type();
     s->name = expect_identifier("a loop variable").text;
     if (!accept_word("in")) fail(peek(), "expected 'in' after the loop variable, found " + describe(peek()));
-    if (is_symbol("[")) {
-      const Token open = next();
-      s->value = range_or_expression(open);
-      if (s->value->kind != Expr::Range) fail(open, "expected a range [start:stop] or [start:step:stop] after 'in'");
-      expect("]");
-    } else if (is_symbol("{")) {
-      s->value = set();
-    } else {
-      s->value = postfix();
-    }
-    s->body = body_or_statement();
+    s->value = is_symbol("[") || is_symbol("{") ? index_set("'in'") : postfix();
+    s->body = loop_body();
     return s;
   }
 
@@ -642,6 +647,8 @@ class Parser3 : TokenCursor<Parser3> {
       k.body = block();
       s->cases.push_back(std::move(k));
     }
+    if (std::none_of(s->cases.begin(), s->cases.end(), [](const ast::Case& k) { return !k.labels.empty(); }))
+      record(Failure{error_at(kw, "'switch' needs at least one 'case'")});
     return s;
   }
 
@@ -657,6 +664,7 @@ class Parser3 : TokenCursor<Parser3> {
 
   // ** is not taken here: it binds tighter than unary minus (unary()).
   static int precedence(const Token& t) {
+    if (t.kind == Tok::Identifier && t.text == "in") return ast::binary_precedence("<");
     if (t.kind != Tok::Symbol || t.text == "**") return -1;
     return ast::binary_precedence(t.text);
   }
@@ -680,6 +688,13 @@ class Parser3 : TokenCursor<Parser3> {
       const int p = precedence(peek());
       if (p < min_prec) break;
       const Token op = next();
+      if (op.kind == Tok::Identifier) {  // `i in {0, 3}`, `i in [0:2:8]`: binds like a comparison
+        auto e = node(Expr::In, op);
+        e->args.push_back(std::move(lhs));
+        e->args.push_back(index_set("'in'"));
+        lhs = std::move(e);
+        continue;
+      }
       ExprPtr rhs = binary(p + 1);
       auto e = node(Expr::Binary, op);
       e->text = op.text;
@@ -762,6 +777,18 @@ class Parser3 : TokenCursor<Parser3> {
       r->args.push_back(nullptr);
       r->args.push_back(std::move(second));
     }
+    return r;
+  }
+
+  // A set {a, b, ...} or a range in brackets [a:b], [a:s:b] (after `what`).
+  ExprPtr index_set(const std::string& what) {
+    if (is_symbol("{")) return set();
+    if (!is_symbol("["))
+      fail(peek(), "expected a set {a, b, ...} or a range [start:stop] after " + what + ", found " + describe(peek()));
+    const Token open = next();
+    ExprPtr r = range_or_expression(open);
+    if (r->kind != Expr::Range) fail(open, "expected a range [start:stop] or [start:step:stop] after " + what);
+    expect("]");
     return r;
   }
 
@@ -876,6 +903,29 @@ class Parser3 : TokenCursor<Parser3> {
     return ParseError(file_, t.line, t.column, t.kind == Tok::Bad ? t.text : message);
   }
   [[noreturn]] void fail(const Token& t, const std::string& message) const { throw Failure{error_at(t, message)}; }
+  [[noreturn]] void fail(const ast::Pos& p, const std::string& message) const {
+    throw Failure{ParseError(file_, p.line, p.column, message)};
+  }
+  // The body being read: loops around the statement (in this subroutine or gate, or at the
+  // top level) and the subroutine it is in, for the checks of break, continue and return.
+  struct BodyOf {
+    Parser3& p;
+    int loops;
+    const Stmt* def;
+    BodyOf(Parser3& in, const Stmt* d) : p(in), loops(in.loop_depth_), def(in.def_) {
+      p.loop_depth_ = 0;
+      p.def_ = d;
+    }
+    ~BodyOf() {
+      p.loop_depth_ = loops;
+      p.def_ = def;
+    }
+  };
+  ast::Block loop_body() {
+    ++loop_depth_;
+    Leave leave{loop_depth_};
+    return body_or_statement();
+  }
 
   int index_;
   std::string file_;
@@ -883,6 +933,8 @@ class Parser3 : TokenCursor<Parser3> {
   std::vector<ParseError>& errors_;
   int depth_ = 0;
   int nesting_ = 0;  // statements inside statements (blocks, if, for, ...)
+  int loop_depth_ = 0;
+  const Stmt* def_ = nullptr;
 };
 
 }  // namespace

@@ -41,7 +41,9 @@ void Interpreter::run(std::vector<std::uint8_t>& clbits) {
 void Interpreter::run_top(const ast::Block& statements, std::vector<ParseError>& errors) {
   for (const auto& s : statements) {
     try {
-      if (exec(*s) == Flow::End) return;
+      exec(*s);
+    } catch (const Ended&) {
+      return;
     } catch (const Suppressed&) {
       note_failed(*s);
     } catch (const Failure& f) {
@@ -128,7 +130,10 @@ Flow Interpreter::exec(const Stmt& s) {
     case Stmt::While: return while_statement(s);
     case Stmt::Break: return Flow::Break;
     case Stmt::Continue: return Flow::Continue;
-    case Stmt::End: return Flow::End;
+    case Stmt::End:
+      // Ends the program from any scope (classical.rst), subroutines included: unwinds to run_top.
+      if (cond_) dynamic(s.pos, "'end' under a condition on measured bits");
+      throw Ended{};
     case Stmt::Return:
       if (call_depth_ == 0) fail(s.pos, "'return' outside a subroutine");
       if (s.value) return_value_ = eval_or_measure(*s.value);
@@ -224,7 +229,7 @@ Flow Interpreter::if_statement(const Stmt& s) {
       ~Clear() { c.reset(); }
     } clear{cond_};
     const Flow f = exec_block(b);
-    if (f != Flow::Normal) dynamic(s.pos, "'break', 'continue', 'return' or 'end' under a condition");
+    if (f != Flow::Normal) dynamic(s.pos, "'break', 'continue' or 'return' under a condition");
   };
   under(*yes, s.body);
   if (no) under(*no, s.else_body);
@@ -294,8 +299,8 @@ Flow Interpreter::for_statement(const Stmt& s) {
       var.value = convert(v, vt, s.pos);
       scopes_.back()[s.name] = var;
     });
-    if (f == Flow::Return || f == Flow::End) result = f;
-    return f != Flow::Break && f != Flow::Return && f != Flow::End;
+    if (f == Flow::Return) result = f;
+    return f != Flow::Break && f != Flow::Return;
   };
   const Expr& it = *s.value;
   if (it.kind == Expr::Range) {
@@ -337,7 +342,7 @@ Flow Interpreter::while_statement(const Stmt& s) {
     step(s.pos);
     const Flow f = exec_block(s.body);
     if (f == Flow::Break) return Flow::Normal;
-    if (f == Flow::Return || f == Flow::End) return f;
+    if (f == Flow::Return) return f;
   }
 }
 
@@ -355,6 +360,8 @@ Flow Interpreter::switch_statement(const Stmt& s) {
       continue;
     }
     for (const auto& l : c.labels) {
+      if (const Expr* x = non_constant(*l))
+        fail(x->pos, "a case label must be a constant expression; it uses " + non_constant_what(*x));
       const long long x = const_int(*l, "a case label");
       if (!seen.insert(x).second) fail(l->pos, "case " + std::to_string(x) + " appears twice in this 'switch'");
       if (!chosen && x == as_int(v)) chosen = &c;
@@ -362,9 +369,7 @@ Flow Interpreter::switch_statement(const Stmt& s) {
   }
   if (!chosen) chosen = fallback;
   if (!chosen) return Flow::Normal;
-  const Flow f = exec_block(chosen->body);
-  if (f == Flow::Break) fail(s.pos, "'break' is not allowed in a 'switch' case");
-  return f;
+  return exec_block(chosen->body);  // break and continue go to the enclosing loop: a switch is not one
 }
 
 // -------------------------------------------------------------------------------------------
@@ -436,8 +441,6 @@ Val Interpreter::call_subroutine(const Symbol& sub, const Expr& call) {
     f = exec(*st);
     if (f != Flow::Normal) break;
   }
-  if (f == Flow::Break || f == Flow::Continue) fail(call.pos, "'break' or 'continue' outside a loop in '" + def.name + "'");
-  if (f == Flow::End) fail(call.pos, "'end' inside subroutine '" + def.name + "' is not supported");
   if (def.return_type.base == ast::Type::None) return make_bool(false);
   if (!return_value_) fail(call.pos, "subroutine '" + def.name + "' ended without returning a value");
   const Ty rt = resolve_type(def.return_type);

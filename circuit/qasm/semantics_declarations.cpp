@@ -234,18 +234,30 @@ Val Interpreter::input_value(const Stmt& s, const Ty& t) {
 
 // A const's value may use only literals, constants and built-in functions.
 void Interpreter::check_constant(const Expr& e, const std::string& name) {
+  const Expr* x = non_constant(e);
+  if (!x) return;
+  if (x->kind == Expr::Name) fail(x->pos, "const '" + name + "' is initialised with " + non_constant_what(*x));
+  fail(x->pos, "const '" + name + "' cannot be initialised by " + non_constant_what(*x));
+}
+
+// The first part of `e` that is not constant (a name of no constant, a measurement, a call of
+// anything but a built-in function), or nullptr.
+const Expr* Interpreter::non_constant(const Expr& e) {
   if (e.kind == Expr::Name) {
-    if (is_builtin_constant(e.text) && !find(e.text)) return;
+    if (is_builtin_constant(e.text) && !find(e.text)) return nullptr;
     const Symbol& s = lookup(e.text, e.pos);
-    if (s.kind != Symbol::Var || !s.is_const)
-      fail(e.pos, "const '" + name + "' is initialised with '" + e.text + "', which is not a constant");
-    return;
+    return s.kind == Symbol::Var && s.is_const ? nullptr : &e;
   }
-  if (e.kind == Expr::Measure) fail(e.pos, "const '" + name + "' cannot be initialised by a measurement");
-  if (e.kind == Expr::Call && !is_builtin_function(e.text))
-    fail(e.pos, "const '" + name + "' cannot be initialised by a call of '" + e.text + "'");
+  if (e.kind == Expr::Measure || (e.kind == Expr::Call && !is_builtin_function(e.text))) return &e;
   for (const auto& a : e.args)
-    if (a) check_constant(*a, name);
+    if (a)
+      if (const Expr* x = non_constant(*a)) return x;
+  return nullptr;
+}
+
+std::string Interpreter::non_constant_what(const Expr& x) {
+  if (x.kind == Expr::Name) return "'" + x.text + "', which is not a constant";
+  return x.kind == Expr::Measure ? "a measurement" : "a call of '" + x.text + "'";
 }
 
 void Interpreter::alias(const Stmt& s) {
@@ -403,6 +415,32 @@ std::vector<long long> Interpreter::indices(const Expr& e, long long n, const st
   if (step == 0) fail(e.args[1]->pos, "a range step cannot be 0");
   for (long long i = start; step > 0 ? i <= stop : i >= stop; i += step) out.push_back(i);
   return out;
+}
+
+// `x in {a, b, ...}`, `x in [a:s:b]`: whether the integer x is in the index set (classical.rst).
+// Compared as 128-bit integers: every int and uint value, and their differences, fit.
+__extension__ using Wide = __int128;
+Val Interpreter::membership(const Expr& e) {
+  bool known = true;
+  auto integer = [&](const Expr& a) -> Wide {
+    const Val v = eval(a);
+    if (!is_integer(v.t.b)) fail(a.pos, "'in' tests integers against integers, found " + type_name(v.t));
+    known = known && v.known;
+    return v.t.b == B::Int ? Wide{as_int(v)} : Wide{v.u};
+  };
+  const Wide x = integer(*e.args[0]);
+  const Expr& set = *e.args[1];
+  bool in = false;
+  if (set.kind == Expr::Set) {
+    for (const auto& a : set.args) in = integer(*a) == x || in;
+    return make_bool(in, known);
+  }
+  if (!set.args[0] || !set.args[2]) fail(set.pos, "a range after 'in' needs a start and a stop");
+  const Wide start = integer(*set.args[0]), step = set.args[1] ? integer(*set.args[1]) : 1, stop = integer(*set.args[2]);
+  if (step == 0) fail(set.args[1]->pos, "a range step cannot be 0");
+  const Wide lo = step > 0 ? start : stop, hi = step > 0 ? stop : start;
+  in = lo <= x && x <= hi && (x - start) % step == 0;
+  return make_bool(in, known);
 }
 
 // -------------------------------------------------------------------------------------------

@@ -28,6 +28,7 @@ struct Failure {
   ParseError error;
 };
 struct Suppressed {};  // follows only from an error already reported
+struct Ended {};       // `end;` ran: the program stops, from whatever scope (caught by run_top)
 struct Dynamic {
   ParseError reason;
 };
@@ -100,7 +101,7 @@ struct Symbol {
 inline constexpr std::uint64_t kHuge = std::uint64_t{1} << 62;
 inline std::uint64_t sat_add(std::uint64_t a, std::uint64_t b) { return a >= kHuge - std::min(b, kHuge) ? kHuge : a + b; }
 
-enum class Flow { Normal, Break, Continue, Return, End };
+enum class Flow { Normal, Break, Continue, Return };
 
 // A qubit operand resolved: its qubits and how to name each in messages.
 struct QubitRef {
@@ -190,6 +191,8 @@ class Interpreter {
   void declare_variable(const Stmt& s, const Ty& t, const std::optional<Val>& init);
   Val input_value(const Stmt& s, const Ty& t);
   void check_constant(const Expr& e, const std::string& name);
+  const Expr* non_constant(const Expr& e);
+  static std::string non_constant_what(const Expr& x);
   void alias(const Stmt& s);
 
   // -------------------------------------------------------------------------------------------
@@ -200,6 +203,7 @@ class Interpreter {
   void assignment(const Stmt& s);
   std::pair<long long, long long> bit_range(const Symbol& sym, const std::string& name, const Expr& ix);
   std::vector<long long> indices(const Expr& e, long long n, const std::string& name);
+  Val membership(const Expr& e);
 
   // -------------------------------------------------------------------------------------------
   // Qubit operands.

@@ -172,6 +172,7 @@ Val Interpreter::eval(const Expr& e) {
     case Expr::Call: return call(e);
     case Expr::Cast: return convert(eval(*e.args[0]), resolve_type(*e.cast), e.pos, true);
     case Expr::Measure: return eval_or_measure(e);
+    case Expr::In: return membership(e);
     case Expr::Range:
     case Expr::Set:
     case Expr::Concat: fail(e.pos, "a range, set or concatenation cannot be used as a value here");

@@ -718,3 +718,76 @@ TEST(Qasm3, SubroutineCallsAreCountedNotOnlyNested) {
   ASSERT_EQ(p.size(), 1U);
   EXPECT_EQ(p[0], 255.0);
 }
+
+TEST(Qasm3, BreakInASwitchLeavesTheEnclosingLoop) {
+  // classical.rst: break and continue act on the closest for or while loop; a switch is not one.
+  // i = 0, 2, 3 reach the rx (1 continues, 4 breaks): three rotations.
+  const std::string text = S + "qubit q;\nfor int i in [0:9] {\n  switch (i) { case 1 { continue; } case 4 { break; } default { } }\n"
+                               "  rx(0.1) q;\n}\n";
+  EXPECT_EQ(params_of(text), (std::vector<double>{0.1, 0.1, 0.1}));
+  // Run time: measure until the qubit reads 1, leaving the loop from a switch on the outcome.
+  // Every shot ends with c = 1 and r = 1; the tries t are geometric, P(t = 1) = 1/2.
+  const std::string rt = S + "qubit q;\nbit c;\nbit[5] t;\nbit r;\nint n = 0;\n"
+                             "while (n < 20) {\n  reset q;\n  h q;\n  c = measure q;\n  n += 1;\n"
+                             "  switch (int(c)) { case 1 { break; } default { } }\n}\nt = n;\nr = measure q;\n";
+  const std::uint64_t shots = 2000;
+  std::uint64_t first = 0;
+  for (const auto& [k, n] : shots_of(rt, shots, 21)) {
+    EXPECT_TRUE(k[0] == '1' && k.back() == '1') << k;
+    if (std::stoi(k.substr(1, 5), nullptr, 2) == 1) first += n;
+  }
+  EXPECT_NEAR(double(first) / shots, 0.5, 5 * std::sqrt(0.25 / shots));
+}
+
+TEST(Qasm3, EndInASubroutineEndsTheProgram) {
+  // classical.rst: `end;` terminates the program from any scope. Statically the circuit ends
+  // at the call: one x.
+  const std::string text = S + "def stop() { for int i in [0:3] { if (i == 1) end; } }\nqubit q;\nx q;\nstop();\nx q;\nh q;\n";
+  EXPECT_LT(diff(unitary_of(text), X()), 1e-12);
+  // Run time: a shot that measures c = 1 ends before x r (keys: r c): "01" or "10", half each.
+  const std::string rt = S + "def stop() { end; }\nqubit q;\nqubit s;\nbit c;\nbit r;\nh q;\nc = measure q;\n"
+                             "if (c == 1) { stop(); }\nx s;\nr = measure s;\n";
+  const std::uint64_t shots = 2000;
+  const auto counts = shots_of(rt, shots, 22);
+  std::uint64_t ended = 0;
+  for (const auto& [k, n] : counts) {
+    EXPECT_TRUE(k == "01" || k == "10") << k;
+    if (k == "01") ended += n;
+  }
+  EXPECT_NEAR(double(ended) / shots, 0.5, 5 * std::sqrt(0.25 / shots));
+}
+
+TEST(Qasm3, InTestsMembershipOfAnIndexSet) {
+  // i = 0..9: {0, 3} twice (q[0] back to 0), 0:2:8 five times, 9:-3:0 = {9, 6, 3, 0} four
+  // times, "not 1 and in 1:2" once (i = 2): x on q[1] and q[3].
+  const std::string text = S + "qubit[4] q;\nfor int i in [0:9] {\n  if (i in {0, 3}) x q[0];\n  if (i in [0:2:8]) x q[1];\n"
+                               "  if (i in [9:-3:0]) x q[2];\n  if (!(i in {1}) && i in [1:2]) x q[3];\n}\n";
+  EXPECT_LT(diff(unitary_of(text), op(4, {}, {3}, X()) * op(4, {}, {1}, X())), 1e-12);
+  // Run time: c is 2 or 3 (half each); r = 1 exactly when int(c) is in [3:5]. Keys r c[1] c[0].
+  const std::string rt = S + "qubit[2] q;\nqubit s;\nbit[2] c;\nbit r;\nh q[0];\nx q[1];\nc = measure q;\n"
+                             "if (int(c) in [3:5]) x s;\nr = measure s;\n";
+  for (const auto& [k, n] : shots_of(rt, 400, 23)) EXPECT_TRUE(k == "010" || k == "111") << k;
+  EXPECT_EQ(error_of(S + "bool b = 1.5 in {1};\n"), "t.qasm:2:10: 'in' tests integers against integers, found float");
+  EXPECT_EQ(error_of(S + "bool b = 1 in 2;\n"), "t.qasm:2:15: expected a set {a, b, ...} or a range [start:stop] after 'in', found number '2'");
+}
+
+TEST(Qasm3, ControlFlowMisuseIsReportedWhereItIsWritten) {
+  // classical.rst: break and continue outside a loop are errors (also in a subroutine that is
+  // never called); a switch needs a case and constant labels; return in a subroutine without a
+  // return type takes no value.
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {S + "break;\n", "t.qasm:2:1: 'break' is only allowed inside a 'for' or 'while' loop"},
+      {S + "def f() { if (true) { continue; } }\n",
+       "t.qasm:2:23: 'continue' is only allowed inside a 'for' or 'while' loop (subroutine 'f' has none around it)"},
+      {S + "for int i in [0:1] { def f() { break; } }\n",
+       "t.qasm:2:32: 'break' is only allowed inside a 'for' or 'while' loop (subroutine 'f' has none around it)"},
+      {S + "int x = 1;\nswitch (x) { default { } }\n", "t.qasm:3:1: 'switch' needs at least one 'case'"},
+      {S + "int x = 1;\nint j = 1;\nswitch (x) { case 0, j + 1 { } }\n",
+       "t.qasm:4:22: a case label must be a constant expression; it uses 'j', which is not a constant"},
+      {S + "def g() { return 3; }\n", "t.qasm:2:18: subroutine 'g' has no return type, so 'return' takes no value"},
+      {S + "def g() -> int { return; }\n", "t.qasm:2:18: subroutine 'g' has a return type, so 'return' needs a value"},
+      {S + "qubit q;\nelse x q;\n", "t.qasm:3:1: 'else' without an 'if' before it"},
+      {S + "qubit q;\ncase 1 { }\nx q;\n", "t.qasm:3:1: 'case' is only allowed inside a 'switch'"},
+  };
+  for (const auto& [text, message] : cases) EXPECT_EQ(error_of(text), message) << text;
+}
