@@ -338,7 +338,14 @@ std::string fixed(double v, int digits) {
   return s.str();
 }
 
-std::string opt(const std::optional<double>& v, int digits = 0) { return v ? fixed(*v, digits) : "never"; }
+// Episode counts and their quantiles as the doc tables write them (tools/experiments' num):
+// one decimal, without a trailing ".0" (23.5, 32), or "never".
+std::string opt(const std::optional<double>& v) {
+  if (!v) return "never";
+  std::string s = fixed(*v, 1);
+  if (s.ends_with(".0")) s.resize(s.size() - 2);
+  return s;
+}
 
 }  // namespace
 

@@ -29,6 +29,31 @@ ExperimentConfig small(std::vector<std::string> agents, int episodes, int seeds)
   return c;
 }
 
+// The summary of td runs that converged at these episodes (nullopt: never), built by hand.
+ExperimentResult summarised(const std::vector<std::optional<int>>& converged) {
+  const ExperimentConfig c = small({"td"}, 1, static_cast<int>(converged.size()));
+  ExperimentResult r;
+  for (std::size_t i = 0; i < converged.size(); ++i) {
+    RunResult run;
+    run.agent = "td";
+    run.seed = c.seed + i;
+    run.episodes.resize(1);
+    run.episodes[0].steps = 20;
+    run.converged = converged[i];
+    r.runs.push_back(run);
+  }
+  summarise_experiment(c, r);
+  return r;
+}
+
+// The table's row of agent `agent`.
+std::string table_row(const ExperimentResult& r, const std::string& agent) {
+  std::istringstream in(to_table(r));
+  for (std::string l; std::getline(in, l);)
+    if (l.starts_with(agent + " ")) return l;
+  return "";
+}
+
 std::vector<std::string> split(const std::string& line) {
   std::vector<std::string> out;
   std::stringstream s(line);
@@ -156,6 +181,18 @@ TEST(Experiment, MedianTreatsNeverAsLast) {
   const ExperimentResult r = run_experiment(c);
   EXPECT_FALSE(r.agents.front().median.has_value());
   EXPECT_EQ(r.agents.front().converged_seeds, 0);
+}
+
+// Quantiles interpolate between seeds: the table shows them to one decimal as summary.json and the
+// doc tables do (23.5, not 23.5 rounded to even 24), and whole numbers without ".0".
+TEST(Experiment, TableShowsQuantilesToOneDecimal) {
+  // per seed 14, 15, 32, 34: median (15 + 32) / 2, q1 14 + 0.75 * 1, q3 32 + 0.25 * 2
+  const std::string row = table_row(summarised({32, 14, 34, 15}), "td");
+  EXPECT_NE(row.find(" 23.5 "), std::string::npos) << row;
+  EXPECT_NE(row.find("[14.8, 32.5]"), std::string::npos) << row;
+  const std::string whole = table_row(summarised({30, 32, 34}), "td");
+  EXPECT_NE(whole.find(" 32 "), std::string::npos) << whole;
+  EXPECT_NE(whole.find("[31, 33]"), std::string::npos) << whole;
 }
 
 TEST(Experiment, RejectsBadConfigurations) {
