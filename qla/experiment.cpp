@@ -326,6 +326,7 @@ AgentSummary summarise(const std::string& name, const AgentSettings& st, const s
     a.gates_per_update = static_cast<double>(update_gates) / static_cast<double>(a.updates);
     a.depth_per_update = static_cast<double>(update_depth) / static_cast<double>(a.updates);
   }
+  if (a.converged_seeds < static_cast<int>(runs.size())) a.max.reset();
   a.median = quantile(a.per_seed, 0.5);
   a.q1 = quantile(a.per_seed, 0.25);
   a.q3 = quantile(a.per_seed, 0.75);
@@ -739,7 +740,7 @@ std::string to_table(const ExperimentResult& res) {
     std::ostringstream conv, iqr, range;
     conv << a.converged_seeds << '/' << a.per_seed.size();
     iqr << '[' << opt(a.q1) << ", " << opt(a.q3) << ']';
-    if (a.min) range << *a.min << ".." << *a.max;
+    if (a.min) range << *a.min << ".." << (a.max ? std::to_string(*a.max) : "never");
     else range << '-';
     o << std::left << std::setw(13) << a.agent << std::right << std::setw(10) << conv.str() << std::setw(9) << opt(a.median)
       << std::setw(17) << iqr.str() << std::setw(15) << range.str() << std::setw(12) << fixed(a.final_steps_mean, 1)

@@ -67,7 +67,9 @@ struct AgentSummary {
   std::vector<std::optional<int>> per_seed;
   int converged_seeds = 0;
   std::optional<double> median, q1, q3;   // nullopt when that quantile never converged
-  std::optional<int> min, max;            // over the converged seeds
+  // The earliest seed's episode (nullopt if none converged) and the latest: nullopt unless every
+  // seed converged (a seed that never did is later than any; a max over the others would hide it).
+  std::optional<int> min, max;
   double final_steps_mean = 0.0;          // mean over seeds of the mean of the last final_window() episodes
   double grover_iterations = 0.0;         // mean per seed (whole run)
   double gates_executed = 0.0;            // mean per seed (whole run)

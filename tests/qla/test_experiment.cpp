@@ -195,6 +195,21 @@ TEST(Experiment, TableShowsQuantilesToOneDecimal) {
   EXPECT_NE(whole.find("[31, 33]"), std::string::npos) << whole;
 }
 
+// A seed that never converged is later than any that did: max is "never" (JSON null), not the
+// latest of the others, which would hide the failure; min is the earliest seed's.
+TEST(Experiment, MaxIsNeverWhenASeedNeverConverged) {
+  const ExperimentResult r = summarised({5, std::nullopt, 3});
+  EXPECT_EQ(r.agents.front().min, 3);
+  EXPECT_FALSE(r.agents.front().max.has_value());
+  EXPECT_NE(table_row(r, "td").find(" 3..never "), std::string::npos) << table_row(r, "td");
+  const auto e = nlohmann::json::parse(to_json(r))["agents"]["td"]["episodes_to_converge"];
+  EXPECT_TRUE(e["max"].is_null());
+  EXPECT_EQ(e["min"], 3);
+  const ExperimentResult all = summarised({5, 4, 3});
+  EXPECT_EQ(all.agents.front().max, 5);
+  EXPECT_NE(table_row(all, "td").find(" 3..5 "), std::string::npos) << table_row(all, "td");
+}
+
 TEST(Experiment, RejectsBadConfigurations) {
   ExperimentConfig c = small({"qla"}, 10, 1);
   c.agents = {"nope"};
