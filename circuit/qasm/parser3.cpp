@@ -677,6 +677,10 @@ class Parser3 : TokenCursor<Parser3> {
     const int saved = depth_;
     ExprPtr e = binary(1);
     depth_ = saved;
+    // The grammar has '++' in alias expressions only (classical arrays, its other use, are not
+    // supported): say so instead of "expected ';'".
+    if (is_symbol("++"))
+      fail(peek(), "register concatenation '++' is only supported in a 'let' alias (let ab = a ++ b;), not as a value");
     return e;
   }
 

@@ -244,10 +244,12 @@ std::optional<Condition> Interpreter::as_condition(const Expr& e, bool negate) {
     if (base->kind != Expr::Name) return std::nullopt;
     Symbol* s = find(base->text);
     if (!s || s->kind != Symbol::Var || s->type.b != B::Bit || s->clbit < 0) return std::nullopt;
-    if (x.kind == Expr::Name) return std::make_pair(s->clbit, s->type.w);
+    if (x.kind == Expr::Name) {
+      if (!s->bits.empty()) return std::nullopt;  // an alias of bits not in one run
+      return std::make_pair(s->clbit, s->type.w);
+    }
     if (x.args.size() != 2 || x.args[1]->kind == Expr::Range || x.args[1]->kind == Expr::Set) return std::nullopt;
-    const auto [lo, hi] = bit_range(*s, base->text, x);
-    return std::make_pair(s->clbit + static_cast<int>(lo), static_cast<int>(hi - lo + 1));
+    return std::make_pair(clbit_of(*s, bit_indices(*s, base->text, x).front()), 1);
   };
   auto make_cond = [&](std::pair<int, int> b, std::uint64_t v, bool neg) -> std::optional<Condition> {
     if (b.second > 64) return std::nullopt;

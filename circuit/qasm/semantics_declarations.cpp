@@ -184,7 +184,7 @@ void Interpreter::declare_variable(const Stmt& s, const Ty& t, const std::option
     fail(s.pos, "a bit register of " + std::to_string(t.w) + " bits is only supported at the top level (at most 64 elsewhere)");
   }
   declare(s.name, sym, s.pos);
-  if (init) write(scopes_.back().at(s.name), s.name, *init, s.pos, -1, -1);
+  if (init) write(scopes_.back().at(s.name), s.name, *init, s.pos);
 }
 
 // Inputs: given by name, parsed as the declared type.
@@ -262,31 +262,65 @@ std::string Interpreter::non_constant_what(const Expr& x) {
 
 void Interpreter::alias(const Stmt& s) {
   Symbol sym;
-  // `let b = c;` / `let b = c[1:2];` of top-level bits: the same bits under another name.
-  const Expr* base = s.value->kind == Expr::Index ? s.value->args[0].get() : s.value.get();
-  if (base->kind == Expr::Name && !base->text.empty() && base->text[0] != '$') {
-    if (const Symbol* c = find(base->text); c && c->kind == Symbol::Var) {
-      if (c->type.b != B::Bit || c->clbit < 0)
-        fail(s.value->pos, "'let' can alias qubits and top-level bit registers, not '" + base->text + "' (" +
-                               type_name(c->type) + (c->type.b == B::Bit ? " declared in a block or subroutine)" : ")"));
-      long long lo = 0, hi = c->type.w - 1;
-      bool single = !c->type.reg;
-      if (s.value->kind == Expr::Index) {
-        std::tie(lo, hi) = bit_range(*c, base->text, *s.value);
-        single = s.value->args[1]->kind != Expr::Range && s.value->args[1]->kind != Expr::Set;
-      }
-      sym.kind = Symbol::Var;
-      sym.type = {B::Bit, static_cast<int>(hi - lo + 1), !single};
-      sym.clbit = c->clbit + static_cast<int>(lo);
-      sym.value = make(sym.type, 0);
-      return declare(s.name, std::move(sym), s.pos);
-    }
+  // `let b = c;`, `let b = c[1:2:7];`, `let ab = a ++ b;` of top-level bits: the same bits
+  // under another name.
+  if (const auto bits = alias_bits(*s.value)) {
+    const Expr& v = *s.value;
+    const bool single = v.kind == Expr::Index ? v.args[1]->kind != Expr::Range && v.args[1]->kind != Expr::Set
+                        : v.kind == Expr::Name ? !find(v.text)->type.reg
+                                               : false;
+    sym.kind = Symbol::Var;
+    sym.type = {B::Bit, static_cast<int>(bits->size()), !single};
+    sym.clbit = bits->front();
+    for (std::size_t k = 0; k < bits->size(); ++k)
+      if ((*bits)[k] != sym.clbit + static_cast<int>(k)) sym.bits = *bits;
+    sym.value = make(sym.type, 0);
+    return declare(s.name, std::move(sym), s.pos);
   }
   sym.kind = Symbol::Qubits;
   const QubitRef r = resolve(*s.value);
   sym.qubits = r.qubits;
   sym.single = r.single;
   declare(s.name, std::move(sym), s.pos);
+}
+
+// The register an operand names: `c` for c, c[1:2] and (the last one) a ++ c.
+static std::string operand_name(const Expr& e) {
+  const Expr* x = &e;
+  while (x->kind == Expr::Index || x->kind == Expr::Concat) x = x->kind == Expr::Index ? x->args[0].get() : x->args[1].get();
+  return x->text;
+}
+
+// The classical bits an alias expression names (a top-level bit register, a slice of one, a
+// concatenation of them), or nothing when it names qubits.
+std::optional<std::vector<int>> Interpreter::alias_bits(const Expr& e) {
+  if (e.kind == Expr::Concat) {
+    auto a = alias_bits(*e.args[0]);
+    const auto b = alias_bits(*e.args[1]);
+    if (a.has_value() != b.has_value())
+      fail(e.pos, "'++' joins registers of the same type; this joins " + std::string(a ? "bits" : "qubits") + " and " +
+                      (b ? "bits" : "qubits"));
+    if (!a) return a;
+    for (int x : *b)
+      if (std::find(a->begin(), a->end(), x) != a->end())
+        fail(e.args[1]->pos, "a register cannot be concatenated with any part of itself: '" + operand_name(*e.args[1]) +
+                                 "' shares bits with the left side of '++'");
+    a->insert(a->end(), b->begin(), b->end());
+    return a;
+  }
+  const Expr* base = e.kind == Expr::Index ? e.args[0].get() : &e;
+  if (base->kind != Expr::Name || base->text.empty() || base->text[0] == '$') return std::nullopt;
+  const Symbol* c = find(base->text);
+  if (!c || c->kind != Symbol::Var) return std::nullopt;
+  if (c->type.b != B::Bit || c->clbit < 0)
+    fail(e.pos, "'let' can alias qubits and top-level bit registers, not '" + base->text + "' (" + type_name(c->type) +
+                    (c->type.b == B::Bit ? " declared in a block or subroutine)" : ")"));
+  std::vector<int> out;
+  if (e.kind == Expr::Index)
+    for (long long i : bit_indices(*c, base->text, e)) out.push_back(clbit_of(*c, i));
+  else
+    for (int i = 0; i < c->type.w; ++i) out.push_back(clbit_of(*c, i));
+  return out;
 }
 
 // -------------------------------------------------------------------------------------------
@@ -302,7 +336,7 @@ Val Interpreter::read(const Symbol& s, const std::string& name, const ast::Pos& 
   std::uint64_t u = 0;
   bool known = true;
   for (int i = 0; i < s.type.w; ++i) {
-    const std::int8_t b = clbit_[static_cast<std::size_t>(s.clbit + i)];
+    const std::int8_t b = clbit_[static_cast<std::size_t>(clbit_of(s, i))];
     if (b < 0) known = false;
     else if (b) u |= std::uint64_t{1} << i;
   }
@@ -311,36 +345,35 @@ Val Interpreter::read(const Symbol& s, const std::string& name, const ast::Pos& 
 
 Val Interpreter::read_bit(const Symbol& s, const std::string& name, long long i, const ast::Pos& pos) {
   if (s.kind == Symbol::Var && s.clbit >= 0) {
-    const std::int8_t b = clbit_[static_cast<std::size_t>(s.clbit + i)];
+    const std::int8_t b = clbit_[static_cast<std::size_t>(clbit_of(s, i))];
     return make({B::Bit, 1, false}, b > 0 ? 1 : 0, b >= 0);
   }
   const Val v = read(s, name, pos);
   return make({B::Bit, 1, false}, (v.u >> i) & 1U, v.known);
 }
 
-// Writes `v` (converted to the variable's type) to the whole variable, or to bits [lo, hi].
-void Interpreter::write(Symbol& s, const std::string& name, Val v, const ast::Pos& pos, long long lo, long long hi) {
+// Writes `v` (converted to the variable's type) to the whole variable, or bit k of v to bit
+// bits[k] of the variable.
+void Interpreter::write(Symbol& s, const std::string& name, Val v, const ast::Pos& pos, std::span<const long long> bits) {
   if (s.kind != Symbol::Var) fail(pos, "'" + name + "' cannot be assigned (it is not a classical variable)");
   if (cond_ && mode_ == Mode::Lower) dynamic(pos, "an assignment under a condition on measured bits");
-  const bool whole = lo < 0;
-  if (whole) {
-    v = convert(v, s.type, pos);
-    lo = 0;
-    hi = s.type.b == B::Bit ? s.type.w - 1 : -1;
-  }
+  if (bits.empty()) v = convert(v, s.type, pos);
   if (s.clbit < 0) {
-    if (whole) {
+    if (bits.empty()) {
       s.value = v;
       return;
     }
-    const std::uint64_t m = mask(static_cast<int>(hi - lo + 1)) << lo;
-    s.value.u = wrap(s.type, (s.value.u & ~m) | ((v.u << lo) & m));
+    std::uint64_t u = s.value.u;
+    for (std::size_t k = 0; k < bits.size(); ++k)
+      u = (u & ~(std::uint64_t{1} << bits[k])) | (((v.u >> k) & 1U) << bits[k]);
+    s.value.u = wrap(s.type, u);
     s.value.known = s.value.known && v.known;
     return;
   }
-  for (long long i = lo; i <= hi; ++i) {
-    std::int8_t& b = clbit_[static_cast<std::size_t>(s.clbit + i)];
-    const std::int8_t nb = static_cast<std::int8_t>(!v.known ? -1 : static_cast<int>((v.u >> (i - lo)) & 1U));
+  const std::size_t n = bits.empty() ? static_cast<std::size_t>(s.type.w) : bits.size();
+  for (std::size_t k = 0; k < n; ++k) {
+    std::int8_t& b = clbit_[static_cast<std::size_t>(clbit_of(s, bits.empty() ? static_cast<long long>(k) : bits[k]))];
+    const std::int8_t nb = static_cast<std::int8_t>(!v.known ? -1 : static_cast<int>((v.u >> k) & 1U));
     if (mode_ == Mode::Lower && nb != b) dynamic(pos, "assigning a computed value to classical bit '" + name + "'");
     b = nb;
   }
@@ -362,23 +395,18 @@ void Interpreter::assignment(const Stmt& s) {
     const Val old = eval(t);
     v = binary(s.op.substr(0, s.op.size() - 1), old, v, s.pos);
   }
-  if (t.kind == Expr::Name) return write(sym, base->text, v, t.pos, -1, -1);
-  const auto [lo, hi] = bit_range(sym, base->text, t);
-  if (is_integer(v.t.b) || v.t.b == B::Angle) v = make({B::Bit, static_cast<int>(hi - lo + 1), true}, v.u, v.known);
+  if (t.kind == Expr::Name) return write(sym, base->text, v, t.pos);
+  const std::vector<long long> bits = bit_indices(sym, base->text, t);
+  if (is_integer(v.t.b) || v.t.b == B::Angle) v = make({B::Bit, static_cast<int>(bits.size()), true}, v.u, v.known);
   else fail(s.value->pos, "cannot assign a " + type_name(v.t) + " to bits");
-  write(sym, base->text, v, t.pos, lo, hi);
+  write(sym, base->text, v, t.pos, bits);
 }
 
-// c[i] or c[a:b] of a classical variable: the bit range it names.
-std::pair<long long, long long> Interpreter::bit_range(const Symbol& sym, const std::string& name, const Expr& ix) {
+// c[i], c[a:s:b] or c[{i, j}] of a classical variable: the bits it names, in order.
+std::vector<long long> Interpreter::bit_indices(const Symbol& sym, const std::string& name, const Expr& ix) {
   if (sym.kind != Symbol::Var) fail(ix.pos, "'" + name + "' is not a classical variable");
   if (ix.args.size() != 2) fail(ix.pos, "'" + name + "' has one dimension; expected one index");
-  const long long n = sym.type.b == B::Bit ? sym.type.w : bits_of(sym.type);
-  const std::vector<long long> idx = indices(*ix.args[1], n, name);
-  for (std::size_t k = 1; k < idx.size(); ++k)
-    if (idx[k] != idx[k - 1] + 1) fail(ix.args[1]->pos, "only contiguous ascending bit ranges can be used here");
-  if (idx.empty()) fail(ix.args[1]->pos, "the index selects no bits");
-  return {idx.front(), idx.back()};
+  return indices(*ix.args[1], sym.type.b == B::Bit ? sym.type.w : bits_of(sym.type), name);
 }
 
 // The indices (0..n-1) an index expression selects: i (negative counts from the end), a:b,
@@ -401,9 +429,14 @@ std::vector<long long> Interpreter::indices(const Expr& e, long long n, const st
     return as_int(v);
   };
   std::vector<long long> out;
+  auto nonempty = [&]() {
+    if (out.empty())
+      fail(e.pos, "the index set selects no element of '" + name + "'; a register cannot be indexed by an empty index set");
+    return out;
+  };
   if (e.kind == Expr::Set) {
     for (const auto& a : e.args) out.push_back(check(value(*a), a->pos));
-    return out;
+    return nonempty();
   }
   if (e.kind != Expr::Range) {
     out.push_back(check(value(e), e.pos));
@@ -414,7 +447,7 @@ std::vector<long long> Interpreter::indices(const Expr& e, long long n, const st
   const long long stop = e.args[2] ? check(value(*e.args[2]), e.args[2]->pos) : (step > 0 ? n - 1 : 0);
   if (step == 0) fail(e.args[1]->pos, "a range step cannot be 0");
   for (long long i = start; step > 0 ? i <= stop : i >= stop; i += step) out.push_back(i);
-  return out;
+  return nonempty();
 }
 
 // `x in {a, b, ...}`, `x in [a:s:b]`: whether the integer x is in the index set (classical.rst).
@@ -452,6 +485,10 @@ QubitRef Interpreter::resolve(const Expr& e) {
   if (e.kind == Expr::Concat) {
     QubitRef a = resolve(*e.args[0]);
     const QubitRef b = resolve(*e.args[1]);
+    for (std::size_t j = 0; j < b.qubits.size(); ++j)
+      if (std::find(a.qubits.begin(), a.qubits.end(), b.qubits[j]) != a.qubits.end())
+        fail(e.args[1]->pos, "a register cannot be concatenated with any part of itself: qubit " + b.show(j) +
+                                 " is on both sides of '++'");
     a.qubits.insert(a.qubits.end(), b.qubits.begin(), b.qubits.end());
     a.single = false;
     a.name = "concatenation";

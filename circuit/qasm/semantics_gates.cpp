@@ -477,9 +477,11 @@ void Interpreter::measure_into(const Expr& qubit, const Expr* target, const ast:
   if (c.kind != Symbol::Var || (c.type.b != B::Bit && !bit_level))
     fail(target->pos, "'" + base->text + "' is " + (c.kind == Symbol::Var ? "a " + type_name(c.type) : std::string("not a variable")) +
                           "; a measurement goes into a bit, a bit register or bits of an int, uint or angle (a[i])");
-  long long lo = 0, hi = c.type.w - 1;
-  if (target->kind == Expr::Index) std::tie(lo, hi) = bit_range(c, base->text, *target);
-  const std::size_t nbits = static_cast<std::size_t>(hi - lo + 1);
+  std::vector<long long> bits;
+  if (target->kind == Expr::Index) bits = bit_indices(c, base->text, *target);
+  else
+    for (long long i = 0; i < c.type.w; ++i) bits.push_back(i);
+  const std::size_t nbits = bits.size();
   const bool qsingle = q.single, csingle = target->kind == Expr::Index ? (target->args[1]->kind != Expr::Range && target->args[1]->kind != Expr::Set) : !c.type.reg;
   if (qsingle != csingle)  // the sizes may well be equal: the cause is mixing a register and a bit
     fail(target->pos, "measure: cannot measure " + std::string(qsingle ? "qubit '" : "quantum register '") + q.name +
@@ -492,24 +494,23 @@ void Interpreter::measure_into(const Expr& qubit, const Expr* target, const ast:
                           std::to_string(nbits) + " bit" + (nbits == 1 ? "" : "s") +
                           "; registers measured together must have the same size");
   }
-  if (cond_ && c.clbit >= 0 && cond_->first < c.clbit + hi + 1 && c.clbit + lo < cond_->first + cond_->size)
-    dynamic(pos, "a measurement into the bits its own condition reads");
+  if (cond_ && c.clbit >= 0)
+    for (long long i : bits)
+      if (cond_->first <= clbit_of(c, i) && clbit_of(c, i) < cond_->first + cond_->size)
+        dynamic(pos, "a measurement into the bits its own condition reads");
   if (mode_ == Mode::Run) {
     std::vector<std::uint8_t> outcomes;
     machine_->measure_all(q.qubits, outcomes);
-    for (std::size_t k = 0; k < nbits; ++k) {
-      const long long bit = lo + static_cast<long long>(k);
-      write(c, base->text, make({B::Bit, 1, false}, outcomes[k]), pos, bit, bit);
-    }
+    for (std::size_t k = 0; k < nbits; ++k)
+      write(c, base->text, make({B::Bit, 1, false}, outcomes[k]), pos, std::span(&bits[k], 1));
     return;
   }
   for (std::size_t k = 0; k < nbits; ++k) {
-    const long long bit = lo + static_cast<long long>(k);
     if (c.clbit < 0) dynamic(pos, "a measurement into a local bit (only top-level bits are circuit bits)");
-    Gate g = gates::measure(q.qubits[k], c.clbit + static_cast<int>(bit));
+    Gate g = gates::measure(q.qubits[k], clbit_of(c, bits[k]));
     if (cond_) g.condition = cond_;
     push(std::move(g), pos);
-    clbit_[static_cast<std::size_t>(c.clbit + bit)] = -1;
+    clbit_[static_cast<std::size_t>(clbit_of(c, bits[k]))] = -1;
   }
 }
 

@@ -89,6 +89,7 @@ struct Symbol {
   bool is_const = false;
   Val value;               // everything but top-level bits
   int clbit = -1;          // top-level bit variables: first classical bit (contiguous)
+  std::vector<int> bits;   // an alias of top-level bits not in one run (let ab = a ++ b;): bit i is bits[i]
   // Qubits
   std::vector<Qubit> qubits;
   bool single = false;
@@ -199,9 +200,13 @@ class Interpreter {
   // Classical storage: reading and writing variables, bits included.
   Val read(const Symbol& s, const std::string& name, const ast::Pos& pos);
   Val read_bit(const Symbol& s, const std::string& name, long long i, const ast::Pos& pos);
-  void write(Symbol& s, const std::string& name, Val v, const ast::Pos& pos, long long lo, long long hi);
+  void write(Symbol& s, const std::string& name, Val v, const ast::Pos& pos, std::span<const long long> bits = {});
   void assignment(const Stmt& s);
-  std::pair<long long, long long> bit_range(const Symbol& sym, const std::string& name, const Expr& ix);
+  std::vector<long long> bit_indices(const Symbol& sym, const std::string& name, const Expr& ix);
+  static int clbit_of(const Symbol& s, long long i) {
+    return s.bits.empty() ? s.clbit + static_cast<int>(i) : s.bits[static_cast<std::size_t>(i)];
+  }
+  std::optional<std::vector<int>> alias_bits(const Expr& e);
   std::vector<long long> indices(const Expr& e, long long n, const std::string& name);
   Val membership(const Expr& e);
 

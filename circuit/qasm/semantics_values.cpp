@@ -157,17 +157,17 @@ Val Interpreter::eval(const Expr& e) {
       if (base.kind != Expr::Name) fail(e.pos, "only variables can be indexed");
       const Symbol& s = lookup(base.text, base.pos);
       if (s.kind == Symbol::Qubits) fail(e.pos, "'" + base.text + "' is a qubit register, not a classical value");
-      const auto [lo, hi] = bit_range(s, base.text, e);
-      if (lo == hi && e.args[1]->kind != Expr::Range && e.args[1]->kind != Expr::Set) return read_bit(s, base.text, lo, e.pos);
-      if (hi - lo + 1 > 64) fail(e.pos, "a slice used as a value has at most 64 bits");
+      const std::vector<long long> bits = bit_indices(s, base.text, e);
+      if (e.args[1]->kind != Expr::Range && e.args[1]->kind != Expr::Set) return read_bit(s, base.text, bits[0], e.pos);
+      if (bits.size() > 64) fail(e.pos, "a slice used as a value has at most 64 bits");
       std::uint64_t u = 0;
       bool known = true;
-      for (long long i = lo; i <= hi; ++i) {
-        const Val b = read_bit(s, base.text, i, e.pos);
+      for (std::size_t k = 0; k < bits.size(); ++k) {
+        const Val b = read_bit(s, base.text, bits[k], e.pos);
         known = known && b.known;
-        u |= b.u << (i - lo);
+        u |= b.u << k;
       }
-      return make({B::Bit, static_cast<int>(hi - lo + 1), true}, u, known);
+      return make({B::Bit, static_cast<int>(bits.size()), true}, u, known);
     }
     case Expr::Call: return call(e);
     case Expr::Cast: return convert(eval(*e.args[0]), resolve_type(*e.cast), e.pos, true);

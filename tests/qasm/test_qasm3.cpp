@@ -791,3 +791,56 @@ TEST(Qasm3, ControlFlowMisuseIsReportedWhereItIsWritten) {
   };
   for (const auto& [text, message] : cases) EXPECT_EQ(error_of(text), message) << text;
 }
+
+TEST(Qasm3, SteppedAndSetSlicesOfClassicalValuesAndBits) {
+  // types.rst: int[32] 15 sliced [0:2:31] takes bits 0, 2, ..., 30: bits 0 and 2 are set, so 3.
+  // c = "10101010": c[1:2:7] = bits 1, 3, 5, 7 = 15; c[{0, 3}] = c[0] + 2 c[3] = 2.
+  // m[{0, 4}] = 2 writes 0 to bit 0 and 1 to bit 4: 15 - 1 + 16 = 30. c[0:3:7] = 7 sets bits
+  // 0, 3, 6: "11101011". Each test that holds flips one qubit: all four flip.
+  const std::string text = S + "qubit[4] q;\n{\n  int[32] m = 15;\n  bit[16] e = m[0:2:31];\n  if (e == 3) x q[0];\n"
+                               "  bit[8] c = \"10101010\";\n  if (c[1:2:7] == 15 && c[{0, 3}] == 2) x q[1];\n"
+                               "  m[{0, 4}] = 2;\n  if (m == 30) x q[2];\n  c[0:3:7] = 7;\n  if (c == \"11101011\") x q[3];\n}\n";
+  EXPECT_LT(diff(unitary_of(text), op(4, {}, {3}, X()) * op(4, {}, {2}, X()) * op(4, {}, {1}, X()) * op(4, {}, {0}, X())),
+            1e-12);
+  // A set slice as a measurement target: q[0] -> d[3], q[1] -> d[0].
+  const Circuit m = qasm::parse(S + "qubit[2] q;\nbit[4] d;\nd[{3, 0}] = measure q;\n", "t.qasm");
+  ASSERT_EQ(m.ops().size(), 2u);
+  EXPECT_EQ(m.ops()[0].clbits, std::vector<int>{3});
+  EXPECT_EQ(m.ops()[1].clbits, std::vector<int>{0});
+  // Run time: c[2] = 1, c[1] = 0, c[0] random; c[{2, 0}] is 3 exactly when c[0] = 1. Keys r c.
+  const std::string rt = S + "qubit[3] q;\nqubit s;\nbit[3] c;\nbit r;\nh q[0];\nx q[2];\nc = measure q;\n"
+                             "if (c[{2, 0}] == 3) x s;\nr = measure s;\n";
+  for (const auto& [k, n] : shots_of(rt, 400, 24)) EXPECT_TRUE(k == "1101" || k == "0100") << k;
+}
+
+TEST(Qasm3, LetConcatenatesBitRegisters) {
+  // types.rst: registers of the same type concatenate into a reference to their bits.
+  // ab = b ++ a is bits (2, 0, 1): q[0] -> b = clbit 2, q[1] -> a[0] = 0, q[2] -> a[1] = 1.
+  const std::string decl = S + "qubit[3] q;\nqubit s;\nbit[2] a;\nbit b;\nbit r;\nlet ab = b ++ a;\n";
+  const Circuit m = qasm::parse(decl + "ab = measure q;\n", "t.qasm");
+  ASSERT_EQ(m.ops().size(), 3u);
+  EXPECT_EQ(m.ops()[0].clbits, std::vector<int>{2});
+  EXPECT_EQ(m.ops()[1].clbits, std::vector<int>{0});
+  EXPECT_EQ(m.ops()[2].clbits, std::vector<int>{1});
+  // Run time: q = 011 gives b = 1, a = 01, so ab = 1 + 2 = 3 and r = 1. Keys r b a[1] a[0].
+  const auto counts = shots_of(decl + "x q[0];\nx q[1];\nab = measure q;\nif (ab == 3) x s;\nr = measure s;\n", 100, 25);
+  ASSERT_EQ(counts.size(), 1u);
+  EXPECT_EQ(counts.begin()->first, "1101");
+}
+
+TEST(Qasm3, RegisterMisuseIsReported) {
+  // types.rst: a register cannot be concatenated with any part of itself, nor indexed by an
+  // empty index set; concatenation joins registers of one type.
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {S + "qubit[2] q;\nlet r = q[0] ++ q[0];\n",
+       "t.qasm:3:17: a register cannot be concatenated with any part of itself: qubit q[0] is on both sides of '++'"},
+      {S + "bit[2] a;\nlet t = a ++ a[1];\n",
+       "t.qasm:3:14: a register cannot be concatenated with any part of itself: 'a' shares bits with the left side of '++'"},
+      {S + "qubit[2] q;\nbit[2] a;\nlet u = a ++ q;\n", "t.qasm:4:11: '++' joins registers of the same type; this joins bits and qubits"},
+      {S + "qubit[2] q;\nx q[1:0];\n",
+       "t.qasm:3:4: the index set selects no element of 'q'; a register cannot be indexed by an empty index set"},
+      {S + "bit[2] a;\nbit[2] b;\nbit[4] ab = a ++ b;\n",
+       "t.qasm:4:15: register concatenation '++' is only supported in a 'let' alias (let ab = a ++ b;), not as a value"},
+  };
+  for (const auto& [text, message] : cases) EXPECT_EQ(error_of(text), message) << text;
+}
