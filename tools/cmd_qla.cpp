@@ -6,8 +6,10 @@
 #include <csignal>
 #include <cstdio>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <memory>
+#include <numbers>
 #include <optional>
 #include <string>
 
@@ -177,14 +179,15 @@ void add_qla_commands(CLI::App& app) {
       ->check(fits_u64());
   cmd->add_option("--k", opts->k,
                   "qla: L = int(k (r + V(s'))) (default 0.01); qla-phase/qla-parallel: phase = k * TD error "
-                  "radians (default qla-phase 0.01, qla-parallel 0.015); qla-q: not used");
+                  "radians (default qla-phase 0.01, qla-parallel 0.015); qla-q: not used")
+      ->check(in_interval('[', 0.0, std::numeric_limits<double>::infinity(), ')'));
   cmd->add_option("--alpha", opts->alpha, "Learning rate (defaults: qla 0.06, qla-phase 0.5, qla-parallel 0.2, qla-q 0.9, td/sarsa 1.0)")
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(in_interval('(', 0.0, 1.0, ']'));
   cmd->add_option("--max-phase", opts->max_phase, "qla-phase/qla-parallel: largest phase of one update (default pi); qla-q: the phase of its one iteration (default 2.6)")
-      ->check(CLI::Range(0.0, 3.141592653589793));
-  cmd->add_option("--gamma", opts->cfg.gamma, "Discount factor")->capture_default_str()->check(CLI::Range(0.0, 1.0));
+      ->check(in_interval('(', 0.0, std::numbers::pi, ']', "pi"));
+  cmd->add_option("--gamma", opts->cfg.gamma, "Discount factor")->capture_default_str()->check(in_interval('[', 0.0, 1.0, ']'));
   cmd->add_option("--epsilon", opts->epsilon, "td/sarsa: epsilon-greedy exploration (default 0.01)")
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(in_interval('[', 0.0, 1.0, ']'));
   cmd->add_option("--actions", opts->cfg.actions, "4 (up/down/left/right: 2-qubit registers) or 8 (with diagonals: 3 qubits)")
       ->capture_default_str()
       ->check(CLI::IsMember({4, 8}));

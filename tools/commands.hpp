@@ -5,6 +5,8 @@
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <charconv>
+#include <cstdlib>
 #include <string>
 
 namespace qlasim::cli {
@@ -36,6 +38,29 @@ inline CLI::Validator fits_u64() {
         return "";
       },
       "");
+}
+
+// A number in an interval, refused at parse time (a usage error, exit 2) with the interval as the
+// learner states it: `open`/`close` are '(' or '[' and ')' or ']' (a round bracket excludes that
+// end), `hi_name` names the upper end ("pi") and is then spelt out ("pi = 3.141592653589793").
+// --help shows "FLOAT in (0, 1]". NaN is outside every interval. A value that is no number is left
+// to CLI11's conversion, which refuses it.
+inline CLI::Validator in_interval(char open, double lo, double hi, char close, const std::string& hi_name = "") {
+  const auto text = [](double v) {
+    char b[32];
+    return std::string(b, std::to_chars(b, b + sizeof b, v).ptr);
+  };
+  const std::string range = std::string(1, open) + text(lo) + ", " + (hi_name.empty() ? text(hi) : hi_name) + close;
+  const std::string allowed = range + (hi_name.empty() ? "" : " (" + hi_name + " = " + text(hi) + ")");
+  return CLI::Validator(
+      [=](std::string& value) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(value.c_str(), &end);
+        if (end == value.c_str()) return "";
+        const bool above = open == '(' ? v > lo : v >= lo, below = close == ')' ? v < hi : v <= hi;
+        return above && below ? "" : "is " + value + ", allowed " + allowed;
+      },
+      "FLOAT in " + range);
 }
 
 // Refuses an empty value (`--phase ""` would otherwise read as the option not given).

@@ -217,6 +217,27 @@ TEST(CliMessages, HelpTextsStateTheRealRangesAndDefaults) {
   EXPECT_NE(learn.find("(default 2.6)"), std::string::npos) << learn;
 }
 
+// learn's number ranges are the learner's own (qla/agents.cpp validate): --help states them with
+// their open ends, and a value outside is a usage error (exit 2) at parse time, pi spelt out.
+TEST(CliMessages, LearnRangesAreTheLearnersAndRefusedWhenParsed) {
+  const std::string help = sh("learn --help").out;
+  EXPECT_NE(help.find("--alpha FLOAT:FLOAT in (0, 1]"), std::string::npos) << help;
+  EXPECT_NE(help.find("--max-phase FLOAT:FLOAT in (0, pi]"), std::string::npos) << help;
+  EXPECT_NE(help.find("--k FLOAT:FLOAT in [0, inf)"), std::string::npos) << help;
+  const std::string run = "learn --agent qla-phase --episodes 1 --seeds 1 --quiet --out " + q((kTmp / "ranges").string());
+  Outcome r = sh(run + " --alpha 0");
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("--alpha: is 0, allowed (0, 1]"), std::string::npos) << r.err;
+  r = sh(run + " --max-phase 3.1416");
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("is 3.1416, allowed (0, pi] (pi = 3.141592653589793)"), std::string::npos) << r.err;
+  EXPECT_EQ(sh(run + " --max-phase 0").status, 2);
+  EXPECT_EQ(sh(run + " --k -0.5").status, 2);
+  EXPECT_EQ(sh(run + " --alpha nan").status, 2);
+  // The closed ends are allowed.
+  EXPECT_EQ(sh(run + " --alpha 1 --max-phase 3.141592653589793 --k 0 --gamma 0").status, 0);
+}
+
 TEST(CliInputs, MapsAndNoiseModelsReadFromFifosAndRefuseDirectories) {
   // A FIFO with a writer (what a shell's <(gen) gives) and /dev/stdin on a pipe are read like
   // files; a directory is refused before it is opened, naming it.
