@@ -76,7 +76,8 @@ class NoiseModel {
 // Throws InvalidArgument "noise model 'SOURCE': PATH: problem" for every bad model: unknown or
 // repeated keys, gate names that are no gate, a second readout error on a qubit, ...
 NoiseModel read_noise_model(const std::string& text, const std::string& source);
-// Reads a noise-model file (at most 64 MiB; a regular file only: a FIFO or a device is refused).
+// Reads a noise-model file (at most 64 MiB): a regular file, a FIFO (--noise <(gen)), a character
+// device or "-" (standard input); a directory, a block device or a socket is refused by name.
 NoiseModel read_noise_model_file(const std::string& path);
 
 }  // namespace qlasim::noise
