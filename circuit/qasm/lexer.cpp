@@ -190,8 +190,11 @@ class Lexer {
     if (ident_start(static_cast<unsigned char>(peek()))) {
       // "2pi" or "12abc": not a number and not a name.
       t.kind = Tok::Bad;
+      const std::size_t digits = t.text.size();
       identifier(t);
-      t.text = "malformed number '" + t.text + "'";
+      t.text = t.text.substr(digits) == "im"
+                   ? "imaginary number '" + t.text + "' is not supported (qlasim has no complex values)"
+                   : "malformed number '" + t.text + "'";
     }
   }
 

@@ -26,6 +26,16 @@ struct StopParsing {};
 const std::set<std::string, std::less<>> kTypeWords = {"bool",     "bit",     "int",   "uint",  "float", "angle",
                                                       "complex",  "duration", "stretch", "qubit", "array"};
 
+// The keywords of the OpenQASM 3 grammar: reserved, so no declaration may take one as its name.
+const std::set<std::string, std::less<>> kKeywords = {
+    "OPENQASM", "include", "defcalgrammar", "def",      "cal",     "defcal",  "gate",   "extern",   "box",
+    "let",      "break",   "continue",      "if",       "else",    "end",     "return", "for",      "while",
+    "in",       "switch",  "case",          "default",  "pragma",  "input",   "output", "const",    "readonly",
+    "mutable",  "qreg",    "qubit",         "creg",     "bool",    "bit",     "int",    "uint",     "float",
+    "angle",    "complex", "array",         "void",     "duration", "stretch", "gphase", "inv",     "pow",
+    "ctrl",     "negctrl", "dim",           "durationof", "delay", "reset",   "measure", "barrier", "true",
+    "false"};
+
 class Parser3 : TokenCursor<Parser3> {
   friend class TokenCursor<Parser3>;
 
@@ -57,6 +67,13 @@ class Parser3 : TokenCursor<Parser3> {
     int& d;
     ~Leave() { --d; }
   };
+
+  // Every name this parser reads is one being declared: a keyword is refused there.
+  Token expect_identifier(const std::string& what) {
+    const Token t = TokenCursor::expect_identifier(what);
+    if (kKeywords.count(t.text)) fail(t, "'" + t.text + "' is a keyword and cannot be used as a name");
+    return t;
+  }
 
   // -------------------------------------------------------------------------------------------
   // Header and statements.
@@ -370,7 +387,17 @@ class Parser3 : TokenCursor<Parser3> {
     s->type = type();
     const Token name = expect_identifier("a name to declare");
     s->name = name.text;
-    if (accept("=")) s->value = is_word("measure") ? measure_expression() : expression();
+    if (accept("=")) {
+      if (s->type.base == ast::Type::Array || s->type.base == ast::Type::Complex) {
+        // Not read (the semantics refuses the type by name): skip `{1, 2}`, `2.5 + 3.5im`.
+        while (!at_end() && !is_symbol(";")) {
+          if (is_symbol("{") || is_symbol("(") || is_symbol("[")) pos_ = matching(pos_);
+          if (!is_symbol(";")) next();
+        }
+      } else {
+        s->value = is_word("measure") ? measure_expression() : expression();
+      }
+    }
     expect(";");
     return s;
   }
@@ -810,6 +837,8 @@ class Parser3 : TokenCursor<Parser3> {
   ExprPtr primary() {
     const Token t = peek();
     if (t.kind == Tok::Bad) fail(t, t.text);
+    if ((t.kind == Tok::Integer || t.kind == Tok::Real) && peek(1).kind == Tok::Identifier && peek(1).text == "im")
+      fail(t, "imaginary number '" + t.text + " im' is not supported (qlasim has no complex values)");
     if (t.kind == Tok::Integer) {
       next();
       auto e = node(Expr::Int, t);

@@ -844,3 +844,19 @@ TEST(Qasm3, RegisterMisuseIsReported) {
   };
   for (const auto& [text, message] : cases) EXPECT_EQ(error_of(text), message) << text;
 }
+
+TEST(Qasm3, UnsupportedConstructsAndKeywordNamesAreNamed) {
+  // Refusals name the construct, initialised or not; keywords are reserved (types.rst: an
+  // identifier may not override a reserved identifier).
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {S + "array[int[8], 2] a = {1, 2};\n", "t.qasm:2:1: 'array' is not supported (qlasim has no classical arrays)"},
+      {S + "complex[float[64]] c = 2.5 + 3.5im;\n", "t.qasm:2:1: 'complex' is not supported (qlasim has no complex classical values)"},
+      {S + "float f = 2 * 3.5im;\n", "t.qasm:2:15: imaginary number '3.5im' is not supported (qlasim has no complex values)"},
+      {S + "float f = 3.5 im;\n", "t.qasm:2:11: imaginary number '3.5 im' is not supported (qlasim has no complex values)"},
+      {S + "int[65] w;\n", "t.qasm:2:5: width 65 is out of range, allowed 1..64"},
+      {S + "int for = 1;\n", "t.qasm:2:5: 'for' is a keyword and cannot be used as a name"},
+      {S + "qubit[2] in;\n", "t.qasm:2:10: 'in' is a keyword and cannot be used as a name"},
+      {S + "def f(int end) { }\n", "t.qasm:2:11: 'end' is a keyword and cannot be used as a name"},
+  };
+  for (const auto& [text, message] : cases) EXPECT_EQ(error_of(text), message) << text;
+}
