@@ -17,6 +17,7 @@ add_library(qlasim_circuit
   qasm/semantics.cpp
   qasm/semantics_declarations.cpp
   qasm/semantics_gates.cpp
+  qasm/semantics_names.cpp
   qasm/semantics_values.cpp)
 add_library(qlasim::circuit ALIAS qlasim_circuit)
 target_link_libraries(qlasim_circuit PUBLIC qlasim::options Eigen3::Eigen)

@@ -504,6 +504,8 @@ std::shared_ptr<Loaded> load_program(std::string_view text, const std::string& f
   }
   Interpreter in(*p, Interpreter::Mode::Lower, nullptr);
   in.lower(errors, p->circuit, p->why_dynamic);
+  // Lowering saw only the code that ran (up to the first run-time construct, if any).
+  if (errors.empty()) check_names(*p, errors);
   if (p->why_dynamic) p->reason = p->why_dynamic->what();
   if (!errors.empty()) throw ParseErrors(errors);
   p->num_clbits = p->circuit ? p->circuit->num_clbits() : in.num_clbits();

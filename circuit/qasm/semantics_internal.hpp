@@ -128,6 +128,8 @@ class Interpreter {
   void lower(std::vector<ParseError>& errors, std::optional<Circuit>& circuit, std::optional<ParseError>& reason);
   void run(std::vector<std::uint8_t>& clbits);
   int num_clbits() const { return num_clbits_out_; }
+  static bool is_builtin_constant(const std::string& n);
+  static bool is_builtin_function(const std::string& n);
 
  private:
   // -------------------------------------------------------------------------------------------
@@ -267,8 +269,6 @@ class Interpreter {
 
   // -------------------------------------------------------------------------------------------
   // Expressions.
-  static bool is_builtin_constant(const std::string& n);
-  static bool is_builtin_function(const std::string& n);
   Val eval_or_measure(const Expr& e);
   Val eval(const Expr& e);
   Val timing(const Expr& e);
@@ -309,5 +309,9 @@ class Interpreter {
   std::uint64_t calls_ = 0;  // subroutine calls made in this run (Limits::max_subroutine_calls)
   int nesting_ = 0;
 };
+
+// Every gate, subroutine, function and variable name the program uses is declared where it is
+// used, also in code that never runs (semantics_names.cpp); one error per use that is not.
+void check_names(const Loaded& program, std::vector<ParseError>& errors);
 
 }  // namespace qlasim::qasm::detail

@@ -860,3 +860,21 @@ TEST(Qasm3, UnsupportedConstructsAndKeywordNamesAreNamed) {
   };
   for (const auto& [text, message] : cases) EXPECT_EQ(error_of(text), message) << text;
 }
+
+TEST(Qasm3, UndefinedNamesAreReportedWhereverTheyStand) {
+  // Whether a name is declared does not depend on measured values: a run-time program is
+  // refused at load, not in the first shot that reaches the name; code that never runs is checked.
+  EXPECT_EQ(error_of(S + "qubit[2] q;\nbit[3] c;\nh q;\nc[0:1] = measure q;\nif (int(c) == 7) { foo q[1]; }\n"),
+            "t.qasm:6:20: undefined gate 'foo'");
+  EXPECT_EQ(error_of(S + "qubit q;\ndef f() { foo q; }\nif (false) { bar q; rz(zz) q; int y = g(1); }\nx q;\n"),
+            "t.qasm:3:11: undefined gate 'foo'\nt.qasm:4:14: undefined gate 'bar'\nt.qasm:4:24: undefined name 'zz'\n"
+            "t.qasm:4:39: undefined function 'g'");
+  EXPECT_EQ(error_of("qubit q;\nif (false) { h q; }\n"),
+            "t.qasm:2:14: undefined gate 'h' (did you forget 'include \"stdgates.inc\";'?)");
+  EXPECT_EQ(error_of(S + "qubit q;\n{ int w = 1; }\nif (false) { rz(w) q; }\n"), "t.qasm:4:17: undefined name 'w'");
+  // Not refused: a subroutine calling one defined after it and reading a constant declared
+  // after it (both exist when it runs), block-local names, loop variables, included gates.
+  EXPECT_EQ(params_of(S + "qubit q;\ndef f() -> int { return g() + 1; }\ndef g() -> int { return N; }\nconst int N = 2;\n"
+                          "if (false) { int y = 1; y += f(); rz(y) q; }\nfor int i in [0:0] { rz(f() + i) q; }\n"),
+            std::vector<double>{3});
+}
