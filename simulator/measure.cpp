@@ -1,6 +1,7 @@
 #include "simulator/measure.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -92,10 +93,6 @@ std::vector<std::uint64_t> sample(const StateVector& s, std::uint64_t shots, Rng
   return out;
 }
 
-std::uint64_t counts_table_entries(std::uint64_t shots, int bits) noexcept {
-  return bits >= 64 ? shots : std::min(shots, std::uint64_t{1} << std::max(bits, 0));
-}
-
 std::uint64_t counts_entry_bytes(std::size_t key_chars) noexcept {
   // A red-black tree node: colour and three links (the size of std::_Rb_tree_node_base), then the
   // pair; a key longer than the string's own buffer (15 characters in libstdc++) is a second block
@@ -106,13 +103,17 @@ std::uint64_t counts_entry_bytes(std::size_t key_chars) noexcept {
   return node + (key_chars > inline_chars ? malloc_chunk(key_chars + 1) : 0);
 }
 
-void check_counts_memory(std::uint64_t shots, int bits, std::size_t key_chars) {
-  const std::uint64_t entries = counts_table_entries(shots, bits);
-  const std::uint64_t each = counts_entry_bytes(key_chars);
-  const std::uint64_t need = entries > UINT64_MAX / each ? UINT64_MAX : entries * each;
-  check_memory("counts: up to " + std::to_string(entries) + " distinct outcomes of " + std::to_string(shots) + " shots",
-               need, std::to_string(each) + " bytes per outcome: a map node and a " + std::to_string(key_chars) +
-                         "-character key");
+void add_count(Counts& counts, std::string key, std::uint64_t shots) {
+  const auto [it, added] = counts.try_emplace(std::move(key), 0);
+  ++it->second;
+  const std::uint64_t entries = counts.size();
+  if (!added || entries < (std::uint64_t{1} << 16) || !std::has_single_bit(entries)) return;
+  const std::uint64_t each = counts_entry_bytes(it->first.size());
+  check_memory("counts: " + std::to_string(entries) + " distinct outcomes so far (of " + std::to_string(shots) +
+                   " shots); as many more",
+               entries * each,
+               std::to_string(each) + " bytes per outcome: a map node and a " + std::to_string(it->first.size()) +
+                   "-character key");
 }
 
 std::pair<double, double> outcome_probabilities(const StateVector& s, int q, const Parallel& par) {

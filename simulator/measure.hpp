@@ -2,7 +2,9 @@
 // Reading a state: probabilities, sampling, measure-and-collapse, reset, norm.
 #include <cstdint>
 #include <cstddef>
+#include <map>
 #include <span>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -25,16 +27,16 @@ double probability_one(const StateVector& state, int qubit, const Parallel& par 
 inline constexpr std::uint64_t kMaxShots = std::uint64_t{1} << 30;
 std::vector<std::uint64_t> sample(const StateVector& state, std::uint64_t shots, Rng& rng);
 
-// The table of counts that run_circuit and run_program_shots build (std::map<std::string,
-// std::uint64_t>, one entry per distinct outcome) is bounded like the draws: check_counts_memory
-// throws ResourceLimit, before the table is built, when its largest size does not fit in the memory
-// available now (from 64 MiB on, as sample). The largest size: counts_table_entries(shots, bits)
-// entries (shots, at most 2^bits for `bits` bits that can vary) of counts_entry_bytes(key_chars)
-// each (a map node with its string and count, and the string's characters on the heap when they
-// do not fit in the string itself), in malloc's chunks.
-std::uint64_t counts_table_entries(std::uint64_t shots, int bits) noexcept;
+// The table of counts of a run with shots (one entry per distinct outcome) is bounded like the
+// draws, by what it really holds: add_count does ++counts[key] and, when the table reaches 2^k
+// distinct outcomes (from 2^16 on), throws ResourceLimit if as many entries again would not fit in
+// the memory available now (from 64 MiB on, as sample). So a run of many shots and few outcomes is
+// never refused, and one whose outcomes outgrow memory stops before it does. An entry takes
+// counts_entry_bytes(key chars): a map node with its string and count, and the string's characters
+// on the heap when they do not fit in the string itself, in malloc's chunks.
+using Counts = std::map<std::string, std::uint64_t>;
 std::uint64_t counts_entry_bytes(std::size_t key_chars) noexcept;
-void check_counts_memory(std::uint64_t shots, int bits, std::size_t key_chars);
+void add_count(Counts& counts, std::string key, std::uint64_t shots);
 // The unnormalised probabilities {p0, p1} that `qubit` reads 0 and 1 (their sum is the squared
 // norm), in one pass.
 std::pair<double, double> outcome_probabilities(const StateVector& state, int qubit, const Parallel& par = {});

@@ -1,6 +1,5 @@
 #include "simulator/program_runner.hpp"
 
-#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -198,9 +197,7 @@ std::map<std::string, std::uint64_t> run_program_shots(const qasm::Program& prog
       for (int i = 0; i < m.num_qubits(); ++i)
         if ((idx >> i) & 1U) key[static_cast<std::size_t>(m.num_qubits() - 1 - i)] = '1';
     }
-    // The key's width is known after the first shot: the table is bounded before it grows.
-    if (shot == 0) check_counts_memory(shots, static_cast<int>(std::min<std::size_t>(key.size(), 64)), key.size());
-    ++counts[key];
+    add_count(counts, std::move(key), shots);
     if (num_qubits) *num_qubits = m.num_qubits();
     if (num_clbits) *num_clbits = static_cast<int>(bits.size());
   }

@@ -286,32 +286,16 @@ void count_outcome(CircuitRun& r, std::uint64_t idx, const std::vector<TailOp>& 
       bits[static_cast<std::size_t>(t.clbit)] = (idx >> t.qubit) & 1U;
     }
   }
-  ++r.counts[r.measures ? clbit_string(bits) : bitstring(idx, r.num_qubits)];
+  add_count(r.counts, r.measures ? clbit_string(bits) : bitstring(idx, r.num_qubits), r.shots);
 }
 
 CircuitRun run_circuit(const Circuit& c, std::uint64_t shots, Rng& rng, const CancelCheck& cancel) {
   return run_circuit(c, shots, rng, cancel, ExecutionOptions{});
 }
 
-void check_counts_memory(const Circuit& c, const CircuitRun& r) {
-  if (!r.measures) return check_counts_memory(r.shots, r.num_qubits, static_cast<std::size_t>(r.num_qubits));
-  // Keyed by every classical bit, of which only those that measures write can vary.
-  std::vector<char> written(static_cast<std::size_t>(c.num_clbits()), 0);
-  int bits = 0;
-  for (const Gate& g : c.ops())
-    if (g.kind == GateKind::Measure)
-      for (int b : g.clbits) {
-        char& w = written[static_cast<std::size_t>(b)];
-        bits += w == 0 ? 1 : 0;
-        w = 1;
-      }
-  check_counts_memory(r.shots, bits, static_cast<std::size_t>(r.num_clbits));
-}
-
 CircuitRun run_circuit(const Circuit& c, std::uint64_t shots, Rng& rng, const CancelCheck& cancel,
                        const ExecutionOptions& options) {
   CircuitRun r = describe_run(c, shots);
-  check_counts_memory(c, r);  // before anything is allocated
   r.execution.fusion = options.fusion;
   const RunSplit split = split_run(c, options.defer_measurements, options.elide_swaps);
   r.execution.deferred = split.deferred;

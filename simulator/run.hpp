@@ -188,9 +188,6 @@ RunSplit split_run(const Circuit& circuit, bool defer, bool elide_swaps);
 // A CircuitRun describing `circuit` for `shots` (num_qubits, clbits, dynamic, shots, measures,
 // has_final_measures); state, counts and execution stats left empty.
 CircuitRun describe_run(const Circuit& circuit, std::uint64_t shots);
-// check_counts_memory (measure.hpp) for the counts of `run` (described from `circuit`): keyed by
-// the classical bits, of which those that measures write vary, or by the qubits.
-void check_counts_memory(const Circuit& circuit, const CircuitRun& run);
 // The method run_circuit reports for a dynamic body after run_shots: "branching", or "shot by
 // shot" when branching is off or every shot ran alone.
 void name_branching_method(ExecutionStats& stats, bool branch, std::uint64_t shots);

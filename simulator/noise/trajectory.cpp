@@ -279,9 +279,9 @@ NoisyRunResult run_trajectories(const NoisyCircuit& nc, TrajectoryState& st, std
     if (shots == 0) continue;
     if (nc.measures()) {
       nc.run_trajectory(st, rng, bits, nc.final_start(), c.size());
-      ++res.counts[clbit_string(bits)];
+      add_count(res.counts, clbit_string(bits), shots);
     } else {
-      ++res.counts[keys.of(st.sample_one(rng), rng)];
+      add_count(res.counts, keys.of(st.sample_one(rng), rng), shots);
     }
   }
   if (want_probabilities) {
@@ -320,7 +320,7 @@ NoisyRunResult run_noisy(const Circuit& circuit, const NoiseModel& model, Method
       const double u = uniform01(rng) * total;
       auto it = std::upper_bound(cdf.begin(), cdf.end(), u);
       if (it == cdf.end()) --it;
-      ++res.counts[keys.of(static_cast<std::uint64_t>(it - cdf.begin()), rng)];
+      add_count(res.counts, keys.of(static_cast<std::uint64_t>(it - cdf.begin()), rng), shots);
     }
   }
   if (want_probabilities) res.probabilities = std::move(p);

@@ -107,14 +107,18 @@ def test_messages_fit_python():
 
 
 # Sampling memory: 2^22 shots need 96 MiB of draws; with MemAvailable faked at 32 MiB (a private
-# mount namespace, as root) they are refused before anything is allocated. So is the counts table
-# of 2^20 shots of 21 qubits (each shot may be an outcome of its own), though their draws (24 MiB)
-# and the state (32 MiB) are below the 64 MiB from which memory is checked.
+# mount namespace, as root) they are refused before anything is allocated. The counts table is
+# bounded by what it holds: 2^21 shots of 21 qubits in |+>^21 reach 2^20 distinct outcomes (112 MiB,
+# and as many more would not fit) and are refused there, though their draws (48 MiB) and the state
+# (32 MiB) are below the 64 MiB from which memory is checked; 2^20 shots of |0>^21, one outcome, run.
 FAKE_MEMORY = r"""
 import qlasim
 sv = qlasim.StateVector(1)
+plus = qlasim.Circuit(21)
+for q in range(21):
+    plus.h(q)
 for call in (lambda: sv.sample(2**22, seed=1), lambda: qlasim.simulate(qlasim.Circuit(1).h(0), shots=2**22, seed=1),
-             lambda: qlasim.simulate(qlasim.Circuit(21), shots=2**20, seed=1)):
+             lambda: qlasim.simulate(plus, shots=2**21, seed=1), lambda: qlasim.simulate(qlasim.Circuit(21), shots=2**20, seed=1)):
     try:
         call()
     except qlasim.ResourceLimit as e:
@@ -141,9 +145,10 @@ def test_sampling_memory_is_checked_before_allocating(tmp_path):
     out = p.stdout.splitlines()
     want = ("refused: sample: 4194304 shots need 100663296 bytes (96.0 MiB) (24 bytes per shot), only 33554432 bytes "
             "(32.0 MiB) available")
-    counts = ("refused: counts: up to 1048576 distinct outcomes of 1048576 shots need 117440512 bytes (112.0 MiB) "
-              "(112 bytes per outcome: a map node and a 21-character key), only 33554432 bytes (32.0 MiB) available")
-    assert out == [want, want, counts, "1048576"], p.stdout
+    counts = ("refused: counts: 1048576 distinct outcomes so far (of 2097152 shots); as many more need 117440512 bytes "
+              "(112.0 MiB) (112 bytes per outcome: a map node and a 21-character key), only 33554432 bytes (32.0 MiB) "
+              "available")
+    assert out == [want, want, counts, "accepted", "1048576"], p.stdout
 
 
 def test_a_read_that_fails_is_an_os_error():

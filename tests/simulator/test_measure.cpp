@@ -362,7 +362,7 @@ TEST(MeasureCollapse, SeveralQubitsAtOnceFollowTheJointDistribution) {
   EXPECT_THROW(measure_qubits(s, std::vector<int>{0, 4}, gen), InvalidArgument);
 }
 
-// The counts table's estimate (check_counts_memory) against the heap a real table takes, measured
+// The counts table's entry estimate (counts_entry_bytes, add_count's bound) against the heap a real table takes, measured
 // by glibc's mallinfo2 (bytes in use, malloc's headers and rounding included): tables of distinct
 // keys of 12 to 64 characters (4096 of each: a few chunks that malloc reuses are noise), built as
 // run_circuit builds them. The estimate is at least what the
@@ -372,8 +372,7 @@ TEST(CountsMemory, EstimateCoversTheHeapOfARealTable) {
   GTEST_SKIP() << "measures the heap with glibc's mallinfo2";
 #else
   for (const int chars : {12, 15, 16, 22, 30, 64}) {
-    const std::uint64_t entries = counts_table_entries(4096, chars);
-    EXPECT_EQ(entries, 4096u);
+    const std::uint64_t entries = 4096;
     std::vector<std::string> keys;
     for (std::uint64_t i = 0; i < entries; ++i) keys.push_back(bitstring(i * 2654435761u, chars));
     const std::size_t before = mallinfo2().uordblks;
@@ -382,13 +381,20 @@ TEST(CountsMemory, EstimateCoversTheHeapOfARealTable) {
     const double used = static_cast<double>(mallinfo2().uordblks - before);
     ASSERT_EQ(counts.size(), entries);
     const double estimate = static_cast<double>(counts_entry_bytes(static_cast<std::size_t>(chars)) * entries);
-    EXPECT_GE(estimate, used) << chars << " characters";
+    // 1 KiB of slack for malloc's own chunks (a stray 32 bytes was seen in one build); an entry
+    // estimate short by even one byte would miss by 4 KiB.
+    EXPECT_GE(estimate + 1024, used) << chars << " characters";
     EXPECT_LE(estimate, 1.05 * used) << chars << " characters";
   }
-  EXPECT_EQ(counts_table_entries(1000, 3), 8u);
-  EXPECT_EQ(counts_table_entries(1000, 10), 1000u);
-  EXPECT_EQ(counts_table_entries(1000, 0), 1u);
-  EXPECT_EQ(counts_table_entries(5, 64), 5u);
-  EXPECT_EQ(counts_table_entries(kMaxShots, 200), kMaxShots);
 #endif
+}
+
+// add_count counts as ++counts[key] does, past the powers of two where it checks memory (a table
+// of 2^17 entries is 10 MiB, below the 64 MiB from which the memory is read: never refused).
+TEST(CountsMemory, AddCountCountsEveryKey) {
+  Counts counts;
+  for (std::uint64_t i = 0; i < (std::uint64_t{1} << 17) + 5; ++i) add_count(counts, bitstring(i % 70000, 17), 1);
+  ASSERT_EQ(counts.size(), 70000u);
+  for (std::uint64_t i = 0; i < 70000; ++i)
+    ASSERT_EQ(counts.at(bitstring(i, 17)), i < (std::uint64_t{1} << 17) + 5 - 70000 ? 2u : 1u) << i;
 }
