@@ -46,14 +46,18 @@ Symbol& Interpreter::lookup(const std::string& name, const ast::Pos& pos) {
   fail(pos, "undefined name '" + name + "'");
 }
 
-// Variables, qubits and subroutines. Gates have a namespace of their own (gates_), so that a
-// qubit may be called `t` although stdgates.inc has a gate t; a user gate's name stays taken.
+// Variables, qubits and subroutines. Gates are kept apart (gates_), but their names are taken
+// in every scope: scope.rst gives gates global scope, not to be shadowed, and the library's
+// gates (U, and stdgates.inc's once it is included) are declared like the program's own.
 void Interpreter::declare(const std::string& name, Symbol s, const ast::Pos& pos) {
   auto& scope = scopes_.back();
   if (scope.count(name))
     fail(pos, "'" + name + "' is already declared in this scope (at " + where(scope.at(name).pos) + ")");
-  if (const auto g = gates_.find(name); g != gates_.end() && !g->second.lib)
-    fail(pos, "'" + name + "' is already the name of a gate (defined at " + where(g->second.pos) + ")");
+  if (const auto g = gates_.find(name); g != gates_.end())
+    fail(pos, "'" + name + "' is already the name of a gate (" +
+                  (g->second.lib ? std::string(stdgates_ ? "built in or from stdgates.inc" : "built in")
+                                 : "defined at " + where(g->second.pos)) +
+                  "); gates have global scope, so no variable, qubit or subroutine can take their names");
   if (scopes_.size() > 1 && (name == "pi" || name == "π" || name == "tau" || name == "τ" || name == "euler" || name == "ℇ"))
     fail(pos, "'" + name + "' is a built-in constant and cannot be declared");
   s.pos = pos;

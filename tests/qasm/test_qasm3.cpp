@@ -121,10 +121,10 @@ TEST(Qasm3, ClassicalValuesWrapAsTheSpecSays) {
                                "rz(popcount(bit[8](0b1011))) q;\n"
                                "rz(rotl(uint[4](0b1001), 1)) q;\n"
                                "rz(mod(-7, 3) + sqrt(4.0) + arccos(1.0) + log(exp(2.0))) q;\n"
-                               "bool t = 2 > 1 && !(3 == 4) || false;\nrz(t ? 1 : 0) q;\n";
+                               "bool w = 2 > 1 && !(3 == 4) || false;\nrz(w ? 1 : 0) q;\n";
   // ?: is not OpenQASM: this program must be refused exactly there.
   EXPECT_EQ(error_of(text), "t.qasm:20:6: expected ')', found '?'");
-  const std::string ok = text.substr(0, text.find("bool t")) + "bool t = 2 > 1 && !(3 == 4) || false;\nif (t) rz(1) q;\n";
+  const std::string ok = text.substr(0, text.find("bool w")) + "bool w = 2 > 1 && !(3 == 4) || false;\nif (w) rz(1) q;\n";
   const std::vector<double> p = params_of(ok);
   const std::vector<double> want = {-128, 0, kPi, -3, -3, 3, 3, 2 + 2 + 0 + 2, 1};
   ASSERT_EQ(p.size(), want.size());
@@ -218,9 +218,9 @@ TEST(Qasm3, TeleportationWithComputedFeedForwardRunsPerShot) {
 TEST(Qasm3, RepeatUntilSuccess) {
   // Try: h on the ancilla, cx onto the target, measure the ancilla; success when it reads 0 (the
   // target is then |0>), else reset both and retry. Tries are geometric with p = 1/2.
-  const std::string text = S + "qubit a;\nqubit t;\nbit ok = 1;\nbit[4] tries;\nbit r;\nuint n = 0;\n"
-                               "while (ok == 1 && n < 15) {\n  reset a;\n  reset t;\n  h a;\n  cx a, t;\n"
-                               "  ok = measure a;\n  n += 1;\n}\ntries = n;\nr = measure t;\n";
+  const std::string text = S + "qubit a;\nqubit w;\nbit ok = 1;\nbit[4] tries;\nbit r;\nuint n = 0;\n"
+                               "while (ok == 1 && n < 15) {\n  reset a;\n  reset w;\n  h a;\n  cx a, w;\n"
+                               "  ok = measure a;\n  n += 1;\n}\ntries = n;\nr = measure w;\n";
   const std::uint64_t shots = 4000;
   std::map<int, std::uint64_t> by_tries;
   for (const auto& [k, n] : shots_of(text, shots, 13)) {
@@ -239,9 +239,9 @@ TEST(Qasm3, IterativePhaseEstimation) {
   // from the bits measured so far, give the bits of 3/8 = 0.011 exactly, every shot.
   // Round k measures bit k+1 of the fraction, after removing the phase of the bits already
   // found (fb = 2 pi * 0.0b_{k+2}b_{k+3}...). c[0] gets the last bit, c[2] the first.
-  const std::string ipe = S + "qubit a;\nqubit t;\nbit[3] c;\nx t;\nfloat fb = 0;\n"
+  const std::string ipe = S + "qubit a;\nqubit w;\nbit[3] c;\nx w;\nfloat fb = 0;\n"
                               "for int k in [2:-1:0] {\n  reset a;\n  h a;\n"
-                              "  ctrl @ pow(2 ** k) @ p(2 * pi * 3 / 8) a, t;\n"
+                              "  ctrl @ pow(2 ** k) @ p(2 * pi * 3 / 8) a, w;\n"
                               "  p(-fb) a;\n  h a;\n  c[2 - k] = measure a;\n"
                               "  fb = fb / 2;\n  if (c[2 - k]) { fb += pi / 2; }\n}\n";
   const auto counts = shots_of(ipe, 200, 14);
@@ -251,7 +251,7 @@ TEST(Qasm3, IterativePhaseEstimation) {
 }
 
 TEST(Qasm3, TimingIsIgnoredWhereTheSpecAllows) {
-  const std::string text = S + "qubit[2] q;\nduration d = 100ns;\nstretch s;\ndelay[d] q[0];\nbox [2us] { h q[0]; }\n"
+  const std::string text = S + "qubit[2] q;\nduration d = 100ns;\nstretch v;\ndelay[d] q[0];\nbox [2us] { h q[0]; }\n"
                                "barrier q;\n#pragma qlasim nothing\n@annotation foo\ncx q[0], q[1];\n"
                                "defcalgrammar \"openpulse\";\ncal { anything goes here; }\n"
                                "defcal x $0 { play(d, 1); }\n";
@@ -271,7 +271,7 @@ TEST(Qasm3, RefusalsHaveExactMessagesAndPositions) {
        "t.qasm:3:4: 'durationof' is not supported (timing has no effect on an ideal simulator, so qlasim keeps no durations)"},
       {S + "gate g a { measure a; }\n", "t.qasm:2:12: 'measure' is not allowed inside a gate definition (only gate calls, gphase, barrier and for loops are)"},
       {S + "const int n = 3;\nn = 4;\n", "t.qasm:3:1: 'n' is const and cannot be assigned"},
-      {S + "int x = 1;\nconst int n = x;\n", "t.qasm:3:15: const 'n' is initialised with 'x', which is not a constant"},
+      {S + "int w = 1;\nconst int n = w;\n", "t.qasm:3:15: const 'n' is initialised with 'w', which is not a constant"},
       {S + "qubit q;\nint i = 1 / 0;\n", "t.qasm:3:11: division by zero"},
       {"OPENQASM 4.0;\n", "t.qasm:1:10: unsupported OpenQASM version 4.0, supported: 2.0, 3.0"},
       {S + "qubit q;\nrz(1/0) q;\n", "t.qasm:3:5: division by zero"},  // integers: 3.0 integer division
@@ -314,10 +314,10 @@ TEST(Qasm3, LimitsHold) {
   small.max_loop_iterations = 1000;
   EXPECT_EQ(error_of(S + "int i = 0;\nwhile (true) { i += 1; }\n", small),
             "t.qasm:3:1: loops ran more than 1000 iterations, the limit (Limits::max_loop_iterations)");
-  EXPECT_EQ(error_of(S + "def f(int n) -> int { return f(n + 1); }\nint x = f(0);\n"),
+  EXPECT_EQ(error_of(S + "def f(int n) -> int { return f(n + 1); }\nint w = f(0);\n"),
             "t.qasm:2:30: subroutine calls are nested deeper than 100 levels");
   std::string deep(1000, '(');
-  EXPECT_EQ(error_of(S + "int x = " + deep + "1;\n"), "t.qasm:2:509: expression is nested deeper than 500 levels");
+  EXPECT_EQ(error_of(S + "int w = " + deep + "1;\n"), "t.qasm:2:509: expression is nested deeper than 500 levels");
   // A long chain is not nesting: 1 + 1 + ... is read and evaluated without recursion.
   std::string chain = "1";
   for (int i = 0; i < 100000; ++i) chain += "+1";
@@ -346,14 +346,14 @@ TEST(Qasm3, WideCircuitsReadConvertAndDecompose) {
 TEST(Qasm3, RunTimeProgramsAreWrittenBackAsPrograms) {
   // The repeat-until-success program: written as a program (loop kept), read back, written again
   // identically, and it runs identically (same seed, same counts).
-  const std::string rus = S + "qubit a;\nqubit t;\nbit ok = 1;\nbit[4] tries;\nuint n = 0;\n"
+  const std::string rus = S + "qubit a;\nqubit w;\nbit ok = 1;\nbit[4] tries;\nuint n = 0;\n"
                               "def body(qubit x, qubit y) -> bit { reset x; reset y; h x; cx x, y; return measure x; }\n"
-                              "while (ok == 1 && n < 15) {\n  ok = body(a, t);\n  n += 1;\n}\ntries = n;\n"
-                              "int[8] k = -(2 ** 3) - -1 * (3 - 1);\nif (k == -10 || !(k > 0)) { x t; } else { z t; }\n";
+                              "while (ok == 1 && n < 15) {\n  ok = body(a, w);\n  n += 1;\n}\ntries = n;\n"
+                              "int[8] k = -(2 ** 3) - -1 * (3 - 1);\nif (k == -10 || !(k > 0)) { x w; } else { z w; }\n";
   const qasm::Program a = qasm::load(rus, "t.qasm");
   ASSERT_FALSE(a.is_static());
   const std::string text = a.to_qasm3();
-  EXPECT_NE(text.find("while (ok == 1 && n < 15) {\n  ok = body(a, t);\n  n += 1;\n}\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("while (ok == 1 && n < 15) {\n  ok = body(a, w);\n  n += 1;\n}\n"), std::string::npos) << text;
   EXPECT_NE(text.find("int[8] k = -(2 ** 3) - -1 * (3 - 1);"), std::string::npos) << text;
   const qasm::Program b = qasm::load(text, "again.qasm");
   EXPECT_EQ(b.to_qasm3(), text);
@@ -373,7 +373,7 @@ TEST(Qasm3, FloatWidthsRoundAsIeee754) {
                                "rz(f * 3) q;\n"                           // float[32] * int: float[32]
                                "rz(float[32](1.0) / 3.0) q;\n"            // float[32] / float: a double
                                "float[32] big = 16777217;\nrz(big) q;\n"  // 2^24 + 1: a tie, to even
-                               "float[16] h = 1000.3;\nrz(h) q;\n"        // spacing 0.5 in [512, 1024)
+                               "float[16] g = 1000.3;\nrz(g) q;\n"        // spacing 0.5 in [512, 1024)
                                "rz(float[16](65519.0)) q;\n"              // below the tie with infinity
                                "rz(-float[32](1e-46)) q;\n";               // below the smallest subnormal: -0
   const std::vector<double> p = params_of(text);
@@ -434,7 +434,7 @@ TEST(Qasm3, SubroutinesSeeArgumentsAndGlobalConstantsOnly) {
   // A def sees its arguments, global constants, gates, subroutines and hardware qubits; not global
   // variables (not even to read them) and not declared qubits.
   EXPECT_EQ(params_of(S + "const int n = 3;\ndef f(qubit r, int k) -> int { rz(n + k) r; return 2 * k; }\n"
-                          "qubit q;\nint x = f(q, 1);\nrz(x) q;\n"),
+                          "qubit q;\nint w = f(q, 1);\nrz(w) q;\n"),
             (std::vector<double>{4, 2}));
   EXPECT_EQ(params_of(S + "def f() { rz(0.5) $1; }\nf();\n"), std::vector<double>{0.5});
   const std::string vis = "': a subroutine sees its arguments, global constants, gates, subroutines and hardware qubits; ";
@@ -447,12 +447,12 @@ TEST(Qasm3, SubroutinesSeeArgumentsAndGlobalConstantsOnly) {
       {S + "qubit q;\nbit c;\ndef f(qubit r) { c = measure r; }\nf(q);\n",
        "t.qasm:4:18: variable 'c' is not visible inside subroutine 'f" + vis +
            "pass its value as an argument, return a value to assign to it, or declare it const"},
-      {S + "qubit q;\ninput float t;\ndef f() -> float { return t; }\nrz(f()) q;\n",
-       "t.qasm:4:27: variable 't' is not visible inside subroutine 'f" + vis +
+      {S + "qubit q;\ninput float w;\ndef f() -> float { return w; }\nrz(f()) q;\n",
+       "t.qasm:4:27: variable 'w' is not visible inside subroutine 'f" + vis +
            "pass its value as an argument, return a value to assign to it, or declare it const"},
   };
   for (const auto& [text, message] : cases) {
-    const qasm::Inputs in = text.find("input") != std::string::npos ? qasm::Inputs{{"t", "1"}} : qasm::Inputs{};
+    const qasm::Inputs in = text.find("input") != std::string::npos ? qasm::Inputs{{"w", "1"}} : qasm::Inputs{};
     EXPECT_EQ(error_of(text, {}, in), message) << text;
   }
 }
@@ -472,7 +472,7 @@ TEST(Qasm3, RunTimeErrorsNameTheShot) {
     }
     return "";
   };
-  const std::string div = S + "qubit q;\nbit c;\nh q;\nc = measure q;\nint z = 10 / int(c);\n";
+  const std::string div = S + "qubit q;\nbit c;\nh q;\nc = measure q;\nint w = 10 / int(c);\n";
   EXPECT_EQ(error_of(div), "dynamic: t.qasm:6:12: a divisor (zero in some shots would be an error) depends on a value "
                            "measured at run time; the program needs run-time classical control, which a Circuit cannot "
                            "hold (qlasim run simulates it shot by shot)");
@@ -701,7 +701,7 @@ TEST(Qasm3, SmallestIntRemainderByMinusOneIsZeroAndQuotientWraps) {
 TEST(Qasm3, SubroutineCallsAreCountedNotOnlyNested) {
   // f(60) makes 2^61 calls at depth 60: refused at the call limit, naming it and its option.
   const std::string bomb = "def f(int n) -> int {\n  if (n <= 0) { return 0; }\n  return f(n - 1) + f(n - 1) + 1;\n}\n"
-                           "int y = f(60);\n";
+                           "int w = f(60);\n";
   qasm::Limits small;
   small.max_subroutine_calls = 1000;
   EXPECT_EQ(error_of(bomb, small),
@@ -713,7 +713,7 @@ TEST(Qasm3, SubroutineCallsAreCountedNotOnlyNested) {
   } catch (const ResourceLimit&) {
   }
   // Within the limit: f(8) makes 511 calls.
-  const std::string ok = S + "qubit q;\n" + bomb.substr(0, bomb.find("int y")) + "int y = f(8);\nrz(y) q;\n";
+  const std::string ok = S + "qubit q;\n" + bomb.substr(0, bomb.find("int w")) + "int w = f(8);\nrz(w) q;\n";
   const std::vector<double> p = params_of(ok);
   ASSERT_EQ(p.size(), 1U);
   EXPECT_EQ(p[0], 255.0);
@@ -727,9 +727,9 @@ TEST(Qasm3, BreakInASwitchLeavesTheEnclosingLoop) {
   EXPECT_EQ(params_of(text), (std::vector<double>{0.1, 0.1, 0.1}));
   // Run time: measure until the qubit reads 1, leaving the loop from a switch on the outcome.
   // Every shot ends with c = 1 and r = 1; the tries t are geometric, P(t = 1) = 1/2.
-  const std::string rt = S + "qubit q;\nbit c;\nbit[5] t;\nbit r;\nint n = 0;\n"
+  const std::string rt = S + "qubit q;\nbit c;\nbit[5] w;\nbit r;\nint n = 0;\n"
                              "while (n < 20) {\n  reset q;\n  h q;\n  c = measure q;\n  n += 1;\n"
-                             "  switch (int(c)) { case 1 { break; } default { } }\n}\nt = n;\nr = measure q;\n";
+                             "  switch (int(c)) { case 1 { break; } default { } }\n}\nw = n;\nr = measure q;\n";
   const std::uint64_t shots = 2000;
   std::uint64_t first = 0;
   for (const auto& [k, n] : shots_of(rt, shots, 21)) {
@@ -745,8 +745,8 @@ TEST(Qasm3, EndInASubroutineEndsTheProgram) {
   const std::string text = S + "def stop() { for int i in [0:3] { if (i == 1) end; } }\nqubit q;\nx q;\nstop();\nx q;\nh q;\n";
   EXPECT_LT(diff(unitary_of(text), X()), 1e-12);
   // Run time: a shot that measures c = 1 ends before x r (keys: r c): "01" or "10", half each.
-  const std::string rt = S + "def stop() { end; }\nqubit q;\nqubit s;\nbit c;\nbit r;\nh q;\nc = measure q;\n"
-                             "if (c == 1) { stop(); }\nx s;\nr = measure s;\n";
+  const std::string rt = S + "def stop() { end; }\nqubit q;\nqubit v;\nbit c;\nbit r;\nh q;\nc = measure q;\n"
+                             "if (c == 1) { stop(); }\nx v;\nr = measure v;\n";
   const std::uint64_t shots = 2000;
   const auto counts = shots_of(rt, shots, 22);
   std::uint64_t ended = 0;
@@ -764,8 +764,8 @@ TEST(Qasm3, InTestsMembershipOfAnIndexSet) {
                                "  if (i in [9:-3:0]) x q[2];\n  if (!(i in {1}) && i in [1:2]) x q[3];\n}\n";
   EXPECT_LT(diff(unitary_of(text), op(4, {}, {3}, X()) * op(4, {}, {1}, X())), 1e-12);
   // Run time: c is 2 or 3 (half each); r = 1 exactly when int(c) is in [3:5]. Keys r c[1] c[0].
-  const std::string rt = S + "qubit[2] q;\nqubit s;\nbit[2] c;\nbit r;\nh q[0];\nx q[1];\nc = measure q;\n"
-                             "if (int(c) in [3:5]) x s;\nr = measure s;\n";
+  const std::string rt = S + "qubit[2] q;\nqubit v;\nbit[2] c;\nbit r;\nh q[0];\nx q[1];\nc = measure q;\n"
+                             "if (int(c) in [3:5]) x v;\nr = measure v;\n";
   for (const auto& [k, n] : shots_of(rt, 400, 23)) EXPECT_TRUE(k == "010" || k == "111") << k;
   EXPECT_EQ(error_of(S + "bool b = 1.5 in {1};\n"), "t.qasm:2:10: 'in' tests integers against integers, found float");
   EXPECT_EQ(error_of(S + "bool b = 1 in 2;\n"), "t.qasm:2:15: expected a set {a, b, ...} or a range [start:stop] after 'in', found number '2'");
@@ -781,8 +781,8 @@ TEST(Qasm3, ControlFlowMisuseIsReportedWhereItIsWritten) {
        "t.qasm:2:23: 'continue' is only allowed inside a 'for' or 'while' loop (subroutine 'f' has none around it)"},
       {S + "for int i in [0:1] { def f() { break; } }\n",
        "t.qasm:2:32: 'break' is only allowed inside a 'for' or 'while' loop (subroutine 'f' has none around it)"},
-      {S + "int x = 1;\nswitch (x) { default { } }\n", "t.qasm:3:1: 'switch' needs at least one 'case'"},
-      {S + "int x = 1;\nint j = 1;\nswitch (x) { case 0, j + 1 { } }\n",
+      {S + "int w = 1;\nswitch (w) { default { } }\n", "t.qasm:3:1: 'switch' needs at least one 'case'"},
+      {S + "int w = 1;\nint j = 1;\nswitch (w) { case 0, j + 1 { } }\n",
        "t.qasm:4:22: a case label must be a constant expression; it uses 'j', which is not a constant"},
       {S + "def g() { return 3; }\n", "t.qasm:2:18: subroutine 'g' has no return type, so 'return' takes no value"},
       {S + "def g() -> int { return; }\n", "t.qasm:2:18: subroutine 'g' has a return type, so 'return' needs a value"},
@@ -808,22 +808,22 @@ TEST(Qasm3, SteppedAndSetSlicesOfClassicalValuesAndBits) {
   EXPECT_EQ(m.ops()[0].clbits, std::vector<int>{3});
   EXPECT_EQ(m.ops()[1].clbits, std::vector<int>{0});
   // Run time: c[2] = 1, c[1] = 0, c[0] random; c[{2, 0}] is 3 exactly when c[0] = 1. Keys r c.
-  const std::string rt = S + "qubit[3] q;\nqubit s;\nbit[3] c;\nbit r;\nh q[0];\nx q[2];\nc = measure q;\n"
-                             "if (c[{2, 0}] == 3) x s;\nr = measure s;\n";
+  const std::string rt = S + "qubit[3] q;\nqubit v;\nbit[3] c;\nbit r;\nh q[0];\nx q[2];\nc = measure q;\n"
+                             "if (c[{2, 0}] == 3) x v;\nr = measure v;\n";
   for (const auto& [k, n] : shots_of(rt, 400, 24)) EXPECT_TRUE(k == "1101" || k == "0100") << k;
 }
 
 TEST(Qasm3, LetConcatenatesBitRegisters) {
   // types.rst: registers of the same type concatenate into a reference to their bits.
   // ab = b ++ a is bits (2, 0, 1): q[0] -> b = clbit 2, q[1] -> a[0] = 0, q[2] -> a[1] = 1.
-  const std::string decl = S + "qubit[3] q;\nqubit s;\nbit[2] a;\nbit b;\nbit r;\nlet ab = b ++ a;\n";
+  const std::string decl = S + "qubit[3] q;\nqubit v;\nbit[2] a;\nbit b;\nbit r;\nlet ab = b ++ a;\n";
   const Circuit m = qasm::parse(decl + "ab = measure q;\n", "t.qasm");
   ASSERT_EQ(m.ops().size(), 3u);
   EXPECT_EQ(m.ops()[0].clbits, std::vector<int>{2});
   EXPECT_EQ(m.ops()[1].clbits, std::vector<int>{0});
   EXPECT_EQ(m.ops()[2].clbits, std::vector<int>{1});
   // Run time: q = 011 gives b = 1, a = 01, so ab = 1 + 2 = 3 and r = 1. Keys r b a[1] a[0].
-  const auto counts = shots_of(decl + "x q[0];\nx q[1];\nab = measure q;\nif (ab == 3) x s;\nr = measure s;\n", 100, 25);
+  const auto counts = shots_of(decl + "x q[0];\nx q[1];\nab = measure q;\nif (ab == 3) x v;\nr = measure v;\n", 100, 25);
   ASSERT_EQ(counts.size(), 1u);
   EXPECT_EQ(counts.begin()->first, "1101");
 }
@@ -834,7 +834,7 @@ TEST(Qasm3, RegisterMisuseIsReported) {
   const std::vector<std::pair<std::string, std::string>> cases = {
       {S + "qubit[2] q;\nlet r = q[0] ++ q[0];\n",
        "t.qasm:3:17: a register cannot be concatenated with any part of itself: qubit q[0] is on both sides of '++'"},
-      {S + "bit[2] a;\nlet t = a ++ a[1];\n",
+      {S + "bit[2] a;\nlet w = a ++ a[1];\n",
        "t.qasm:3:14: a register cannot be concatenated with any part of itself: 'a' shares bits with the left side of '++'"},
       {S + "qubit[2] q;\nbit[2] a;\nlet u = a ++ q;\n", "t.qasm:4:11: '++' joins registers of the same type; this joins bits and qubits"},
       {S + "qubit[2] q;\nx q[1:0];\n",
@@ -866,7 +866,7 @@ TEST(Qasm3, UndefinedNamesAreReportedWhereverTheyStand) {
   // refused at load, not in the first shot that reaches the name; code that never runs is checked.
   EXPECT_EQ(error_of(S + "qubit[2] q;\nbit[3] c;\nh q;\nc[0:1] = measure q;\nif (int(c) == 7) { foo q[1]; }\n"),
             "t.qasm:6:20: undefined gate 'foo'");
-  EXPECT_EQ(error_of(S + "qubit q;\ndef f() { foo q; }\nif (false) { bar q; rz(zz) q; int y = g(1); }\nx q;\n"),
+  EXPECT_EQ(error_of(S + "qubit q;\ndef f() { foo q; }\nif (false) { bar q; rz(zz) q; int w = g(1); }\nx q;\n"),
             "t.qasm:3:11: undefined gate 'foo'\nt.qasm:4:14: undefined gate 'bar'\nt.qasm:4:24: undefined name 'zz'\n"
             "t.qasm:4:39: undefined function 'g'");
   EXPECT_EQ(error_of("qubit q;\nif (false) { h q; }\n"),
@@ -875,6 +875,20 @@ TEST(Qasm3, UndefinedNamesAreReportedWhereverTheyStand) {
   // Not refused: a subroutine calling one defined after it and reading a constant declared
   // after it (both exist when it runs), block-local names, loop variables, included gates.
   EXPECT_EQ(params_of(S + "qubit q;\ndef f() -> int { return g() + 1; }\ndef g() -> int { return N; }\nconst int N = 2;\n"
-                          "if (false) { int y = 1; y += f(); rz(y) q; }\nfor int i in [0:0] { rz(f() + i) q; }\n"),
+                          "if (false) { int w = 1; w += f(); rz(w) q; }\nfor int i in [0:0] { rz(f() + i) q; }\n"),
             std::vector<double>{3});
+}
+
+TEST(Qasm3, GateNamesCannotBeDeclaredAgain) {
+  // scope.rst: gates have global scope and may not be shadowed; stdgates.inc's gates are gates.
+  EXPECT_EQ(error_of(S + "int h = 1;\n"),
+            "t.qasm:2:1: 'h' is already the name of a gate (built in or from stdgates.inc); gates have global scope, so no "
+            "variable, qubit or subroutine can take their names");
+  EXPECT_EQ(error_of("qubit U;\n"),
+            "t.qasm:1:1: 'U' is already the name of a gate (built in); gates have global scope, so no variable, qubit or "
+            "subroutine can take their names");
+  EXPECT_EQ(error_of(S + "gate g a { x a; }\nqubit q;\n{ bit g; }\n"),
+            "t.qasm:4:3: 'g' is already the name of a gate (defined at t.qasm:2:6); gates have global scope, so no "
+            "variable, qubit or subroutine can take their names");
+  EXPECT_EQ(error_of("qubit h;\nqubit t;\n"), "");  // no stdgates.inc: h and t are not gates
 }

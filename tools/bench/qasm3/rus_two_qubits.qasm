@@ -1,16 +1,16 @@
 // Run-time control on two qubits: repeat until success.
 include "stdgates.inc";
 qubit a;
-qubit t;
+qubit w;
 bit ok = 1;
 bit r;
 uint n = 0;
 while (ok == 1 && n < 15) {
   reset a;
-  reset t;
+  reset w;
   h a;
-  cx a, t;
+  cx a, w;
   ok = measure a;
   n += 1;
 }
-r = measure t;
+r = measure w;

@@ -1,14 +1,14 @@
 include "stdgates.inc";
 qubit a;
-qubit t;
+qubit w;
 bit ok = 1;
 bit[4] tries;
 uint n = 0;
 while (ok == 1 && n < 15) {
   reset a;
-  reset t;
+  reset w;
   h a;
-  cx a, t;
+  cx a, w;
   ok = measure a;
   n += 1;
 }

@@ -10,4 +10,4 @@ rz(b << 2) q[0];
 rz(float(b) * 0.5) q[1];
 g(f(q[1], 1000.3)) q[0];
 c = measure q[0];
-int z = 7 / (int(c) + 1);
+int m = 7 / (int(c) + 1);
