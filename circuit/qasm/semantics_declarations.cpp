@@ -54,14 +54,17 @@ void Interpreter::declare(const std::string& name, Symbol s, const ast::Pos& pos
   if (scope.count(name))
     fail(pos, "'" + name + "' is already declared in this scope (at " + where(scope.at(name).pos) + ")");
   if (const auto g = gates_.find(name); g != gates_.end())
-    fail(pos, "'" + name + "' is already the name of a gate (" +
-                  (g->second.lib ? std::string(stdgates_ ? "built in or from stdgates.inc" : "built in")
-                                 : "defined at " + where(g->second.pos)) +
-                  "); gates have global scope, so no variable, qubit or subroutine can take their names");
+    fail(pos, gate_name_taken(name, g->second.lib ? (stdgates_ ? "built in or from stdgates.inc" : "built in")
+                                                  : "defined at " + where(g->second.pos)));
   if (scopes_.size() > 1 && (name == "pi" || name == "π" || name == "tau" || name == "τ" || name == "euler" || name == "ℇ"))
     fail(pos, "'" + name + "' is a built-in constant and cannot be declared");
   s.pos = pos;
   scope[name] = std::move(s);
+}
+
+std::string Interpreter::gate_name_taken(const std::string& name, const std::string& origin) {
+  return "'" + name + "' is already the name of a gate (" + origin +
+         "); gates have global scope, so no variable, qubit or subroutine can take their names";
 }
 
 void Interpreter::define_library(std::span<const LibraryGate> gates) {

@@ -130,6 +130,8 @@ class Interpreter {
   int num_clbits() const { return num_clbits_out_; }
   static bool is_builtin_constant(const std::string& n);
   static bool is_builtin_function(const std::string& n);
+  // The refusal of a declaration named like a gate; `origin`: "built in", "defined at ...".
+  static std::string gate_name_taken(const std::string& name, const std::string& origin);
 
  private:
   // -------------------------------------------------------------------------------------------

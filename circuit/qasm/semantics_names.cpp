@@ -7,7 +7,8 @@
 // It is deliberately lenient where order or kind matter (the interpreter checks those when the
 // code runs): a gate, a subroutine or any other top-level name counts as declared everywhere in
 // the program (a subroutine's body runs when it is called, after later declarations). Names
-// declared in blocks are declared from there to the end of the block.
+// declared in blocks are declared from there to the end of the block. A declaration named like
+// a gate defined or included before it is refused, as the interpreter refuses it.
 #include "circuit/qasm/semantics_internal.hpp"
 
 namespace qlasim::qasm::detail {
@@ -16,7 +17,9 @@ namespace {
 class NameCheck {
  public:
   NameCheck(const Loaded& p, std::vector<ParseError>& errors) : p_(p), errors_(errors) {
-    for (const auto& g : builtin_gates(3)) gates_.insert(std::string(g.name));
+    for (const auto& g : builtin_gates(3)) builtin_.insert(std::string(g.name));
+    for (const auto& g : standard_library(3)) library_.insert(std::string(g.name));
+    gates_ = builtin_;
     collect(p.files.front().statements);
   }
 
@@ -37,7 +40,7 @@ class NameCheck {
       if (s->kind == Stmt::Include) {
         if (s->name == "stdgates.inc") {
           stdgates_ = true;
-          for (const auto& g : standard_library(3)) gates_.insert(std::string(g.name));
+          gates_.insert(library_.begin(), library_.end());
         } else if (const auto it = p_.includes.find(s.get()); it != p_.includes.end()) {
           collect(p_.files[static_cast<std::size_t>(it->second)].statements);
         }
@@ -75,10 +78,13 @@ class NameCheck {
   void statement(const Stmt& s) {
     if (s.kind == Stmt::Ignored) return;
     if (s.kind == Stmt::Include) {
+      if (s.name == "stdgates.inc") library_seen_ = true;
       if (const auto it = p_.includes.find(&s); it != p_.includes.end())
         statements(p_.files[static_cast<std::size_t>(it->second)].statements);
       return;
     }
+    if (s.kind == Stmt::GateDef) gates_seen_.emplace(s.name, s.pos);
+    else if (declares(s)) gate_named(s);
     if (s.kind == Stmt::GateCall && !declared(s.name))
       error(s.pos, "undefined gate '" + s.name + "'" + (stdgates_ ? "" : " (did you forget 'include \"stdgates.inc\";'?)"));
     // Every expression the statement holds, then what it declares and the blocks it opens.
@@ -108,6 +114,15 @@ class NameCheck {
     for (const auto& c : s.cases) block(c.body);
   }
 
+  // A declaration named like a gate defined (or included) before it.
+  void gate_named(const Stmt& s) {
+    if (const auto g = gates_seen_.find(s.name); g != gates_seen_.end())
+      return error(s.pos, Interpreter::gate_name_taken(s.name, "defined at " + p_.file_names[static_cast<std::size_t>(g->second.file)] + ":" +
+                                                                  std::to_string(g->second.line) + ":" + std::to_string(g->second.column)));
+    if (builtin_.count(s.name) || (library_seen_ && library_.count(s.name)))
+      error(s.pos, Interpreter::gate_name_taken(s.name, library_seen_ ? "built in or from stdgates.inc" : "built in"));
+  }
+
   void type(const ast::Type& t) { expr(t.width.get()); }
 
   // Iterative: an operator chain is a deep left spine.
@@ -129,7 +144,9 @@ class NameCheck {
 
   const Loaded& p_;
   std::vector<ParseError>& errors_;
-  std::set<std::string> gates_, globals_;
+  std::set<std::string> gates_, globals_, builtin_, library_;
+  std::map<std::string, ast::Pos> gates_seen_;  // user gates defined so far, in program order
+  bool library_seen_ = false;                     // stdgates.inc included so far
   std::vector<std::set<std::string>> scopes_;
   bool stdgates_ = false;
 };

@@ -891,4 +891,11 @@ TEST(Qasm3, GateNamesCannotBeDeclaredAgain) {
             "t.qasm:4:3: 'g' is already the name of a gate (defined at t.qasm:2:6); gates have global scope, so no "
             "variable, qubit or subroutine can take their names");
   EXPECT_EQ(error_of("qubit h;\nqubit t;\n"), "");  // no stdgates.inc: h and t are not gates
+  // Also where the declaration does not run at load: after a run-time construct, in a branch
+  // never taken, in a subroutine never called.
+  const std::string taken = "' is already the name of a gate (built in or from stdgates.inc); gates have global scope, so "
+                            "no variable, qubit or subroutine can take their names";
+  EXPECT_EQ(error_of(S + "qubit q;\nbit c;\nc = measure q;\nint z = 7 / (int(c) + 1);\n"), "t.qasm:5:1: 'z" + taken);
+  EXPECT_EQ(error_of(S + "if (false) { int h = 1; }\ndef f() { bit s; }\n"),
+            "t.qasm:2:14: 'h" + taken + "\nt.qasm:3:11: 's" + taken);
 }
