@@ -3,7 +3,11 @@
 // refusals with their exact messages; limits.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <map>
 
 #include "circuit/error.hpp"
@@ -755,6 +759,15 @@ TEST(Qasm3, EndInASubroutineEndsTheProgram) {
     if (k == "01") ended += n;
   }
   EXPECT_NEAR(double(ended) / shots, 0.5, 5 * std::sqrt(0.25 / shots));
+}
+
+TEST(Qasm3, EndInAnIncludedFileEndsTheProgram) {
+  const auto dir = std::filesystem::temp_directory_path() / ("qlasim_end_include_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "stop.inc") << "x q;\nend;\n";
+  const Circuit c = qasm::parse(S + "qubit q;\ninclude \"stop.inc\";\nx q;\n", (dir / "main.qasm").string());
+  std::filesystem::remove_all(dir);
+  EXPECT_LT(diff(ref::circuit_operator(c), X()), 1e-12);  // one x: the second is after the end
 }
 
 TEST(Qasm3, InTestsMembershipOfAnIndexSet) {
