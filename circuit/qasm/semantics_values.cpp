@@ -227,9 +227,11 @@ Val Interpreter::call(const Expr& e) {
       const std::int64_t x = as_int(a[0]), y = as_int(a[1]);
       if (!a[1].known) unknown_divisor(e.args[1]->pos);
       if (y == 0) fail(e.pos, "mod by zero");
+      const Ty t = int_result(a[0], a[1]);
+      if (t.b == B::Uint) return make(t, a[0].u % a[1].u, known);
       std::int64_t r = y == -1 ? 0 : x % y;  // INT64_MIN % -1 overflows
       if (r != 0 && ((r < 0) != (y < 0))) r += y;
-      return make(a[0].t.b == B::Int || a[1].t.b == B::Int ? Ty{B::Int, 0, false} : a[0].t, static_cast<std::uint64_t>(r), known);
+      return make(t, static_cast<std::uint64_t>(r), known);
     }
     const double x = as_float(a[0]), y = as_float(a[1]);
     return make_float(x - y * std::floor(x / y), known);
@@ -275,8 +277,9 @@ Val Interpreter::unary(const std::string& op, const Val& a, const ast::Pos& pos)
   }
   // unary minus
   if (a.t.b == B::Float || a.t.b == B::Duration) return make_float(-a.f, a.known, a.t.b, a.t.w);
-  if (a.t.b == B::Bool || a.t.b == B::Bit) return make({B::Int, 0, false}, static_cast<std::uint64_t>(-static_cast<std::int64_t>(a.u)), a.known);
-  return make(a.t, ~a.u + 1, a.known);
+  if (a.t.b == B::Bit) fail(pos, "'-' of " + type_name(a.t) + " needs a cast: OpenQASM 3 gives bits no arithmetic; write uint[" + std::to_string(bits_of(a.t)) + "](...) to negate the bits as an integer");
+  if (a.t.b == B::Angle) return make(a.t, ~a.u + 1, a.known);  // 2 pi - a
+  return make(int_result(a, a), ~a.u + 1, a.known);  // promoted first, as in C: -uint[8](1) is -1
 }
 
 Val Interpreter::binary(const std::string& op, const Val& a, const Val& b, const ast::Pos& pos) {
@@ -286,20 +289,27 @@ Val Interpreter::binary(const std::string& op, const Val& a, const Val& b, const
   const bool flt = a.t.b == B::Float || b.t.b == B::Float || a.t.b == B::Duration || b.t.b == B::Duration;
   const bool ang = a.t.b == B::Angle || b.t.b == B::Angle;
   if (op == "==" || op == "!=" || op == "<" || op == "<=" || op == ">" || op == ">=") {
-    int c = 0;
-    if (flt || ang) {
-      const double x = as_float(a), y = as_float(b);
-      c = x < y ? -1 : x > y ? 1 : 0;
-    } else if (a.t.b == B::Int || b.t.b == B::Int) {
-      const std::int64_t x = as_int(a), y = as_int(b);
-      c = x < y ? -1 : x > y ? 1 : 0;
-    } else {
-      c = a.u < b.u ? -1 : a.u > b.u ? 1 : 0;
-    }
-    const bool r = op == "==" ? c == 0 : op == "!=" ? c != 0 : op == "<" ? c < 0 : op == "<=" ? c <= 0 : op == ">" ? c > 0 : c >= 0;
-    return make_bool(r, known);
+    const auto compare = [&op](auto x, auto y) {
+      return op == "==" ? x == y : op == "!=" ? x != y : op == "<" ? x < y : op == "<=" ? x <= y : op == ">" ? x > y : x >= y;
+    };
+    // Floats and angles as doubles, with IEEE 754's comparisons: NaN is unordered, so every
+    // comparison with it is false but '!='. Integers, bits and bools compare their values after the
+    // usual arithmetic conversions (int_result: the spec casts the lesser type to the greater for
+    // every binary operator), as C99 does: uint[64] 2^63 > 1 is true, int -1 < uint 1 is false.
+    if (flt || ang) return make_bool(compare(as_float(a), as_float(b)), known);
+    if (int_result(a, b).b == B::Int) return make_bool(compare(as_int(a), as_int(b)), known);
+    return make_bool(compare(a.u, b.u), known);  // a signed operand converted modulo 2^64
   }
   const bool arith = op == "+" || op == "-" || op == "*" || op == "/" || op == "%" || op == "**";
+  // bit is a special type with bitwise operators, shifts and comparisons only (classical.rst); the
+  // spec's types.rst: "Standard and special classical types may only mix in expressions with
+  // operators defined for those mixed types, otherwise explicit casts must be provided".
+  if (arith && (a.t.b == B::Bit || b.t.b == B::Bit)) {
+    const Ty& bt = a.t.b == B::Bit ? a.t : b.t;
+    fail(pos, "'" + op + "' of " + type_name(a.t) + " and " + type_name(b.t) +
+                  " needs a cast: OpenQASM 3 gives bits bitwise operators, shifts and comparisons only; write uint[" +
+                  std::to_string(bits_of(bt)) + "](...) to compute with the bits as an integer");
+  }
   // Angles and floats mix only through a cast (the spec defines no angle-float operator). Inside
   // a gate body the parameters are angles held as doubles, so there they mix as doubles.
   if (arith && !gate_frame_ && ((a.t.b == B::Angle && b.t.b == B::Float) || (a.t.b == B::Float && b.t.b == B::Angle))) {
@@ -353,9 +363,10 @@ Val Interpreter::binary(const std::string& op, const Val& a, const Val& b, const
     return make(a.t, x, known);
   }
   if (op == "&" || op == "|" || op == "^") {
-    Ty t = int_result(a, b);
+    // Operands of one type keep it: the spec defines & | ^ on the bit representation (of bits, a
+    // uint, ...), so uint[8] & uint[8] is a uint[8]; mixed ones convert as for arithmetic.
+    Ty t = a.t.b == b.t.b && a.t.w == b.t.w ? Ty{a.t.b, a.t.w, false} : int_result(a, b);
     if (a.t.b == B::Bit && b.t.b == B::Bit) t = {B::Bit, std::max(a.t.w, b.t.w), a.t.reg || b.t.reg};
-    if (a.t.b == B::Bool && b.t.b == B::Bool) t = a.t;
     const std::uint64_t r = op == "&" ? a.u & b.u : op == "|" ? a.u | b.u : a.u ^ b.u;
     return make(t, r, known);
   }
@@ -375,15 +386,27 @@ Val Interpreter::binary(const std::string& op, const Val& a, const Val& b, const
   return make(t, op == "/" ? a.u / b.u : a.u % b.u, known);
 }
 
-// int op int: int if either is signed, the wider width (unsized wins).
+// The type integer operands (int[n], uint[n], bool; bits in comparisons) are computed in: the
+// usual arithmetic conversions of C99 (6.3.1.1, 6.3.1.8), which the spec's implicit promotion rules
+// adopt for the standard types ("the rules for rank of integer conversions mimic those of C99").
+// The rank of int[n] and uint[n] is n. Unsized int and uint are qlasim's machine integers, 64
+// bits, so int (C's int, the promotion target) has rank 64, the same as int[64]; bool ranks below
+// every integer, and bits (in comparisons) count as uint[n].
+//  1. Integer promotion: an operand of rank below int's (bool, int[n] and uint[n] for n < 64)
+//     becomes int, which holds all of its values: uint[8] 200 * int[8] 1 is 200, true + true is 2.
+//  2. Then both have rank 64: equal signedness keeps it, and a signed and an unsigned operand of
+//     equal rank both become unsigned: uint[64] (2^64 - 2) / int 2 is 2^63 - 1. C's rules for
+//     operands of different rank (the unsigned one of greater rank wins; a signed one of greater
+//     rank wins if it holds every value of the unsigned one) need a rank above 64, which no integer
+//     here has: widths are at most 64.
 Ty Interpreter::int_result(const Val& a, const Val& b) {
-  const bool sign = a.t.b == B::Int || b.t.b == B::Int;
-  auto width = [](const Val& v) { return v.t.b == B::Int || v.t.b == B::Uint ? v.t.w : v.t.w;  };
-  const int wa = width(a), wb = width(b);
-  const bool unsized = (a.t.b == B::Int || a.t.b == B::Uint) ? wa == 0 : false;
-  const bool unsized_b = (b.t.b == B::Int || b.t.b == B::Uint) ? wb == 0 : false;
-  const int w = unsized || unsized_b ? 0 : std::max(wa, wb);
-  return {sign ? B::Int : B::Uint, w, false};
+  const auto promote = [](const Ty& t) -> Ty {
+    if (t.b == B::Bool || bits_of(t) < 64) return {B::Int, 0, false};
+    return {t.b == B::Int ? B::Int : B::Uint, t.b == B::Bit ? 64 : t.w, false};
+  };
+  const Ty x = promote(a.t), y = promote(b.t);
+  if (x.b == y.b) return {x.b, x.w == y.w ? x.w : 0, false};
+  return x.b == B::Uint ? x : y;
 }
 
 // Angles wrap around 2 pi: angle +- angle, angle * or / an integer, angle / angle (a uint).

@@ -54,6 +54,31 @@ std::map<std::string, std::uint64_t> shots_of(const std::string& text, std::uint
   return run_program_shots(p, shots, rng);
 }
 
+// Whether `cond` holds after `decls`: as the static lowering evaluates it, and as the run-time
+// interpreter does (the same code in an `if` on a measured bit, so that every value is computed
+// in the shot; q is |0>, so m is 0 and the block runs in every shot).
+std::pair<bool, bool> holds(const std::string& decls, const std::string& cond) {
+  // In a block, so that bits declared in `decls` are local values, not output bits.
+  const bool at_load = !qasm::parse(S + "qubit q;\n{\n" + decls + "\nif (" + cond + ") x q;\n}\n", "t.qasm").ops().empty();
+  const auto counts = shots_of(S + "qubit q;\nbit m;\nbit ok;\nm = measure q;\nif (m == 0) {\n" + decls + "\nif (" + cond +
+                                   ") ok = 1;\n}\n",
+                               3, 1);
+  EXPECT_EQ(counts.size(), 1U) << decls;
+  return {at_load, !counts.empty() && counts.begin()->first == "10"};  // ok m
+}
+const std::pair<bool, bool> kTrue{true, true}, kFalse{false, false};
+
+// The message of the first error a run-time program raises in a shot, without its shot suffix.
+std::string run_error_of(const std::string& text) {
+  try {
+    shots_of(text, 1, 1);
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    return m.substr(0, m.find(" (in shot"));
+  }
+  return "";
+}
+
 }  // namespace
 
 TEST(Qasm3, HeaderIsOptional) {
@@ -911,4 +936,57 @@ TEST(Qasm3, GateNamesCannotBeDeclaredAgain) {
   EXPECT_EQ(error_of(S + "qubit q;\nbit c;\nc = measure q;\nint z = 7 / (int(c) + 1);\n"), "t.qasm:5:1: 'z" + taken);
   EXPECT_EQ(error_of(S + "if (false) { int h = 1; }\ndef f() { bit s; }\n"),
             "t.qasm:2:14: 'h" + taken + "\nt.qasm:3:11: 's" + taken);
+}
+
+TEST(Qasm3, MixedSignednessFollowsTheUsualArithmeticConversions) {
+  // C99's rules, as the spec's promotion rules say: operands below int's rank (64 bits) promote to
+  // int, so uint[8] 200 * int[8] 1 is 200 (not -56 as an int[8]); signed with unsigned of equal rank
+  // (64 bits) becomes unsigned. Values worked out by hand.
+  EXPECT_EQ(holds("uint[8] a = 200;\nint[8] b = 1;\nint[32] r = a * b;", "r == 200"), kTrue);
+  EXPECT_EQ(holds("uint[8] a = 200;\nint[8] b = -1;\nint[32] r = a + b;", "r == 199"), kTrue);
+  EXPECT_EQ(holds("uint[16] a = 40000;\nint[16] b = 0;\nint[32] r = a + b;", "r == 40000"), kTrue);
+  EXPECT_EQ(holds("uint[32] a = 3000000000;\nint[32] b = 0;\nint r = a + b;", "r == 3000000000"), kTrue);
+  EXPECT_EQ(holds("uint[8] a = 2;\nint[8] b = 7;\nint r = a ** b;", "r == 128"), kTrue);
+  EXPECT_EQ(holds("uint[8] a = 200;\nuint[8] b = 100;\nint r = a + b;", "r == 300"), kTrue);  // C: int 300
+  EXPECT_EQ(holds("uint[8] u = 1;\nint r = -u;", "r == -1"), kTrue);
+  // (2^64 - 2) / 2 = 2^63 - 1: int 2 converts to unsigned.
+  EXPECT_EQ(holds("uint[64] a = 18446744073709551614;\nint b = 2;\nuint[64] r = a / b;", "r == 9223372036854775807"),
+            kTrue);
+  // Comparisons compare the converted values, as C does: 2^63 as uint[64] is above 1; int -1
+  // becomes 2^64 - 1 against a uint (C's -1 < 1u is false); int[8] and uint[8] both become int.
+  EXPECT_EQ(holds("uint[64] a = 9223372036854775808;", "a > 1"), kTrue);
+  EXPECT_EQ(holds("int i = -1;\nuint j = 1;", "i < j"), kFalse);
+  EXPECT_EQ(holds("int[8] i = -1;\nuint[8] j = 1;", "i < j"), kTrue);
+  EXPECT_EQ(holds("uint[64] a = 18446744073709551615;\nuint[64] b = 1;", "a % 7 == 1 && mod(a, 7) == 1 && a > b"), kTrue);
+}
+
+TEST(Qasm3, NanIsUnordered) {
+  // IEEE 754: every ordered comparison with NaN is false, and != is true (also f != f).
+  const std::string f = "float f = sqrt(-1.0);";
+  EXPECT_EQ(holds(f, "f == 1.0"), kFalse);
+  EXPECT_EQ(holds(f, "f == f"), kFalse);
+  EXPECT_EQ(holds(f, "f != f"), kTrue);
+  EXPECT_EQ(holds(f, "f < 1.0 || f >= 1.0 || f <= f || f > f"), kFalse);
+  EXPECT_EQ(holds(f, "!(f == 1.0)"), kTrue);
+}
+
+TEST(Qasm3, BoolsPromoteToIntAndBitsHaveNoArithmetic) {
+  EXPECT_EQ(holds("bool a = true;\nbool b = true;\nint n = a + b;", "n == 2"), kTrue);
+  EXPECT_EQ(holds("bool a = false;\nbool b = true;\nint n = a - b;", "n == -1"), kTrue);
+  EXPECT_EQ(holds("bool yes = true;\nint n = yes + 1;", "n == 2 && -yes == -1"), kTrue);
+  // bit has bitwise operators, shifts and comparisons in the spec, no arithmetic: refused, at
+  // load and at run time, with the cast to write.
+  const std::string two = "'+' of bit and bit needs a cast: OpenQASM 3 gives bits bitwise operators, shifts and "
+                          "comparisons only; write uint[1](...) to compute with the bits as an integer";
+  EXPECT_EQ(error_of("bit a;\nbit b;\nint n = a + b;\n"), "t.qasm:3:11: " + two);
+  EXPECT_EQ(run_error_of(S + "qubit q;\nbit a;\nbit b;\na = measure q;\nint n = a + b;\n"), "t.qasm:6:11: " + two);
+  EXPECT_EQ(error_of("bit[2] a;\nint n = a * 2;\n"),
+            "t.qasm:2:11: '*' of bit[2] and int needs a cast: OpenQASM 3 gives bits bitwise operators, shifts and "
+            "comparisons only; write uint[2](...) to compute with the bits as an integer");
+  EXPECT_EQ(error_of("bit[2] a;\nint n = -a;\n"),
+            "t.qasm:2:9: '-' of bit[2] needs a cast: OpenQASM 3 gives bits no arithmetic; write uint[2](...) to "
+            "negate the bits as an integer");
+  // What the spec does define for bits still works: bitwise operators, shifts, comparisons, casts.
+  EXPECT_EQ(holds("bit[2] a = \"01\";\nbit[2] b = \"10\";", "(a | b) == 3 && (a << 1) == b && uint[2](a) + 1 == 2"),
+            kTrue);
 }
