@@ -910,7 +910,10 @@ class Parser3 : TokenCursor<Parser3> {
     return e;
   }
 
-  // Decimal, 0x.., 0o.., 0b..; values past 2^64 saturate (the semantics refuses them).
+  // Decimal, 0x.., 0o.., 0b... An integer literal is of an integer type (C99's rule, which the spec
+  // follows: the first of int, uint that holds it), and qlasim's integers have 64 bits, so a literal
+  // past 2^64 - 1 has no type and is refused, also where a float is wanted (C refuses such a
+  // constant too; "1e20" or "100000000000000000000.0" is the float).
   std::uint64_t integer_value(const Token& t) {
     int base = 10;
     std::size_t skip = 0;
@@ -923,7 +926,10 @@ class Parser3 : TokenCursor<Parser3> {
     }
     std::uint64_t v = 0;
     const auto r = std::from_chars(t.text.data() + skip, t.text.data() + t.text.size(), v, base);
-    if (r.ec == std::errc::result_out_of_range) return UINT64_MAX;
+    if (r.ec == std::errc::result_out_of_range)
+      fail(t, "integer literal '" + (t.text.size() > 40 ? t.text.substr(0, 40) + "..." : t.text) +
+                  "' is out of range: integers have at most 64 bits, allowed 0..18446744073709551615; write a float "
+                  "with a decimal point or an exponent");
     if (r.ec != std::errc() || r.ptr != t.text.data() + t.text.size()) fail(t, "malformed number '" + t.text + "'");
     return v;
   }

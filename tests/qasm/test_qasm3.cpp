@@ -990,3 +990,14 @@ TEST(Qasm3, BoolsPromoteToIntAndBitsHaveNoArithmetic) {
   EXPECT_EQ(holds("bit[2] a = \"01\";\nbit[2] b = \"10\";", "(a | b) == 3 && (a << 1) == b && uint[2](a) + 1 == 2"),
             kTrue);
 }
+
+TEST(Qasm3, IntegerLiteralsPast64BitsAreRefused) {
+  // An integer literal is of an integer type, and qlasim's have 64 bits: a larger one is refused
+  // (it used to saturate to 2^64 - 1), also as a gate parameter; 2^64 - 1 itself is read.
+  const std::string range = "' is out of range: integers have at most 64 bits, allowed 0..18446744073709551615; "
+                            "write a float with a decimal point or an exponent";
+  EXPECT_EQ(error_of(S + "qubit q;\nrx(99999999999999999999) q;\n"), "t.qasm:3:4: integer literal '99999999999999999999" + range);
+  EXPECT_EQ(error_of("uint[64] v = 18446744073709551616;\n"), "t.qasm:1:14: integer literal '18446744073709551616" + range);
+  EXPECT_EQ(error_of("int v = 0x10000000000000000;\n"), "t.qasm:1:9: integer literal '0x10000000000000000" + range);
+  EXPECT_EQ(holds("uint[64] v = 18446744073709551615;", "v + 1 == 0 && v == 0xFFFFFFFFFFFFFFFF"), kTrue);
+}
