@@ -2,7 +2,9 @@
 // inputs, constants, registers, aliases), reading and writing classical variables, index sets,
 // and resolving qubit operands.
 #include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <stdexcept>
 
 #include "circuit/qasm/semantics_internal.hpp"
 
@@ -212,21 +214,32 @@ Val Interpreter::input_value(const Stmt& s, const Ty& t) {
         return bad();
       case B::Bit: {
         if (text.empty() || text.size() > 64 || text.find_first_not_of("01") != std::string::npos) return bad();
-        if (static_cast<int>(text.size()) != t.w) {
-          if (t.w != 1) fail(s.pos, "input '" + s.name + "': '" + text + "' has " + std::to_string(text.size()) + " bits, the type " + std::to_string(t.w));
-        }
+        if (static_cast<int>(text.size()) != t.w)
+          fail(s.pos, "input '" + s.name + "': '" + text + "' has " + std::to_string(text.size()) + " bits, the type " + std::to_string(t.w));
         return make(t, std::stoull(text, nullptr, 2));
       }
-      case B::Int: {
-        const long long v = std::stoll(text, &used);
-        if (used != text.size()) return bad();
-        return make(t, static_cast<std::uint64_t>(v));
-      }
+      case B::Int:
       case B::Uint: {
-        if (!text.empty() && text[0] == '-') return bad();
-        const unsigned long long v = std::stoull(text, &used);
+        // A value outside the declared type's range is not of that type: refused, not wrapped.
+        const int w = bits_of(t);
+        const bool sign = t.b == B::Int;
+        const long long lo = sign ? (w == 64 ? INT64_MIN : -(1LL << (w - 1))) : 0;
+        const unsigned long long hi = sign ? mask(w - 1) : mask(w);
+        const auto out_of_range = [&]() -> Val {
+          fail(s.pos, "input '" + s.name + "': value " + text + " is out of the range of " + type_name(t) + ", allowed " +
+                          std::to_string(lo) + ".." + std::to_string(hi));
+        };
+        if (text.empty() || std::isspace(static_cast<unsigned char>(text[0]))) return bad();
+        const bool negative = text[0] == '-';
+        std::uint64_t u = 0;
+        try {
+          u = negative ? static_cast<std::uint64_t>(std::stoll(text, &used)) : std::stoull(text, &used);
+        } catch (const std::out_of_range&) {
+          return out_of_range();
+        }
         if (used != text.size()) return bad();
-        return make(t, v);
+        if (negative ? u != 0 && (!sign || static_cast<std::int64_t>(u) < lo) : u > hi) return out_of_range();  // -0 is 0
+        return make(t, u);
       }
       default: {
         const double v = std::stod(text, &used);
@@ -429,7 +442,11 @@ std::vector<long long> Interpreter::indices(const Expr& e, long long n, const st
   auto value = [&](const Expr& x) {
     const Val v = eval(x);
     if (!v.known) dynamic(x.pos, "an index");
-    if (!is_integer(v.t.b)) fail(x.pos, "an index must be an integer, found " + type_name(v.t));
+    // types.rst: an index is "a single integer (signed or unsigned)"; bool and bit are not
+    // integers there and convert only by a cast.
+    if (v.t.b != B::Int && v.t.b != B::Uint)
+      fail(x.pos, "an index must be an integer (int or uint), found " + type_name(v.t) +
+                      (v.t.b == B::Bool || v.t.b == B::Bit ? "; cast it: int(...)" : ""));
     if (v.t.b != B::Int && v.u > static_cast<std::uint64_t>(INT64_MAX))
       fail(x.pos, "index " + std::to_string(v.u) + " is out of range for register '" + name + "' of size " + std::to_string(n) +
                       ", allowed 0.." + std::to_string(n - 1));

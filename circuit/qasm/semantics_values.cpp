@@ -495,9 +495,14 @@ Val Interpreter::convert(Val v, const Ty& to, const ast::Pos& pos, bool cast) {
       fail(pos, "cannot convert " + type_name(v.t) + " to an angle");
     case B::Bit:
       if (v.t.b == B::Float || v.t.b == B::Duration) fail(pos, "cannot convert a float to bits");
-      if (to.w > 64) {
-        if (v.t.b != B::Bit || v.t.w != to.w) fail(pos, "a bit register of " + std::to_string(to.w) + " bits can only take a measurement or bits of the same width");
-      }
+      // Bits convert to bits of the same width only: types.rst assigns a register "a text string
+      // containing zeros and ones of the same length as the size of the register", and "casting
+      // between bits of differing precisions is not allowed, explicit slicing syntax must be given".
+      if (v.t.b == B::Bit && v.t.w != to.w)
+        fail(pos, "cannot convert " + type_name(v.t) + " to " + type_name(to) + ": OpenQASM 3 converts bits only to the " +
+                      "same width (a bit string has the register's length); slice the wider one, e.g. x[0:" +
+                      std::to_string(std::min(v.t.w, to.w) - 1) + "]");
+      if (to.w > 64 && v.t.b != B::Bit) fail(pos, "a bit register of " + std::to_string(to.w) + " bits can only take a measurement or bits of the same width");
       return make(to, to.reg || to.w > 1 ? v.u : (v.t.b == B::Bit ? v.u : (truthy(v) ? 1 : 0)), known);
   }
   (void)r;

@@ -1001,3 +1001,32 @@ TEST(Qasm3, IntegerLiteralsPast64BitsAreRefused) {
   EXPECT_EQ(error_of("int v = 0x10000000000000000;\n"), "t.qasm:1:9: integer literal '0x10000000000000000" + range);
   EXPECT_EQ(holds("uint[64] v = 18446744073709551615;", "v + 1 == 0 && v == 0xFFFFFFFFFFFFFFFF"), kTrue);
 }
+
+TEST(Qasm3, BitStringsInputsAndIndicesMustHaveTheirType) {
+  // A bit string has the register's length (types.rst); bits of other widths convert only by slicing.
+  const std::string widths = ": OpenQASM 3 converts bits only to the same width (a bit string has the register's length); "
+                             "slice the wider one, e.g. x[0:";
+  EXPECT_EQ(error_of("bit[4] c = \"101\";\n"), "t.qasm:1:12: cannot convert bit[3] to bit[4]" + widths + "2]");
+  EXPECT_EQ(run_error_of(S + "qubit q;\nbit m = measure q;\nbit[2] c = \"101\";\n"),
+            "t.qasm:4:12: cannot convert bit[3] to bit[2]" + widths + "1]");
+  EXPECT_EQ(error_of("bit c = \"10\";\n"), "t.qasm:1:9: cannot convert bit[2] to bit" + widths + "0]");
+  EXPECT_EQ(holds("bit[4] c = \"0101\";\nbit[4] d;\nd[0:2] = \"101\";", "c == 5 && d == 5"), kTrue);
+  // An input outside its type's range is an error naming the input, the value and the range.
+  const std::string in = "input uint[4] n;\ninput int[4] k;\n";
+  EXPECT_EQ(error_of(in, {}, {{"n", "17"}, {"k", "0"}}), "t.qasm:1:1: input 'n': value 17 is out of the range of uint[4], allowed 0..15");
+  EXPECT_EQ(error_of(in, {}, {{"n", "-1"}, {"k", "0"}}), "t.qasm:1:1: input 'n': value -1 is out of the range of uint[4], allowed 0..15");
+  EXPECT_EQ(error_of(in, {}, {{"n", "15"}, {"k", "8"}}), "t.qasm:2:1: input 'k': value 8 is out of the range of int[4], allowed -8..7");
+  EXPECT_EQ(error_of(in, {}, {{"n", "15"}, {"k", "-8"}}), "");
+  EXPECT_EQ(error_of("input int k;\n", {}, {{"k", "-9223372036854775809"}}),
+            "t.qasm:1:1: input 'k': value -9223372036854775809 is out of the range of int, allowed "
+            "-9223372036854775808..9223372036854775807");
+  EXPECT_EQ(error_of("input uint k;\n", {}, {{"k", "18446744073709551616"}}),
+            "t.qasm:1:1: input 'k': value 18446744073709551616 is out of the range of uint, allowed 0..18446744073709551615");
+  EXPECT_EQ(error_of("input bit k;\n", {}, {{"k", "10"}}), "t.qasm:1:1: input 'k': '10' has 2 bits, the type 1");
+  // An index is an integer (signed or unsigned); bool and bit need a cast.
+  EXPECT_EQ(error_of(S + "qubit[2] q;\nx q[true];\n"),
+            "t.qasm:3:5: an index must be an integer (int or uint), found bool; cast it: int(...)");
+  EXPECT_EQ(run_error_of(S + "qubit[2] q;\nbit b = measure q[0];\nx q[b];\n"),
+            "t.qasm:4:5: an index must be an integer (int or uint), found bit; cast it: int(...)");
+  EXPECT_EQ(holds("bool yes = true;\nbit[2] c = \"10\";", "c[int(yes)] == 1"), kTrue);
+}
