@@ -147,7 +147,7 @@ namespace {
 // One shot. An error found while running it (a division by zero, an index out of range, a loop
 // over its limit: values measured in this shot decide) ends the whole run, once, with the shot
 // named: the same type, the same position, " (in shot k of n ...)" after the message.
-void run_one_shot(const qasm::Program& program, ShotMachine& m, std::vector<std::uint8_t>& bits, std::uint64_t shot,
+void run_one_shot(const qasm::Program& program, qasm::Machine& m, std::vector<std::uint8_t>& bits, std::uint64_t shot,
                   std::uint64_t shots) {
   const std::string where = " (in shot " + std::to_string(shot + 1) + " of " + std::to_string(shots) +
                             (shot == 0 ? ")" : ", after " + std::to_string(shot) + " shot" + (shot == 1 ? "" : "s") +
@@ -171,23 +171,51 @@ void run_one_shot(const qasm::Program& program, ShotMachine& m, std::vector<std:
   }
 }
 
+// Passes everything on to a machine and notes whether the shot measured.
+class MeasureWatch final : public qasm::Machine {
+ public:
+  explicit MeasureWatch(ShotMachine& m) : m_(m) {}
+  void add_qubits(int count) override { m_.add_qubits(count); }
+  void apply(const Gate& gate) override { m_.apply(gate); }
+  bool measure(Qubit qubit) override {
+    measured = true;
+    return m_.measure(qubit);
+  }
+  void measure_all(const std::vector<Qubit>& qubits, std::vector<std::uint8_t>& outcomes) override {
+    measured = true;
+    m_.measure_all(qubits, outcomes);
+  }
+  void reset(Qubit qubit) override { m_.reset(qubit); }
+  void global_phase(double angle) override { m_.global_phase(angle); }
+  bool measured = false;
+
+ private:
+  ShotMachine& m_;
+};
+
 }  // namespace
 
 std::map<std::string, std::uint64_t> run_program_shots(const qasm::Program& program, std::uint64_t shots, Rng& rng,
-                                                       int* num_qubits, int* num_clbits, const StateMachineOptions& options) {
+                                                       int* num_qubits, int* num_clbits, const StateMachineOptions& options,
+                                                       bool* by_bits) {
   StateMachine m(rng, Executor(), options);
-  return run_program_shots(program, shots, m, num_qubits, num_clbits);
+  return run_program_shots(program, shots, m, num_qubits, num_clbits, by_bits);
 }
 
 std::map<std::string, std::uint64_t> run_program_shots(const qasm::Program& program, std::uint64_t shots,
-                                                       ShotMachine& m, int* num_qubits, int* num_clbits) {
+                                                       ShotMachine& m, int* num_qubits, int* num_clbits, bool* by_bits) {
   std::map<std::string, std::uint64_t> counts;
   std::vector<std::uint8_t> bits;
   for (std::uint64_t shot = 0; shot < shots; ++shot) {
     m.restart();
-    run_one_shot(program, m, bits, shot, shots);
+    MeasureWatch watch(m);
+    run_one_shot(program, watch, bits, shot, shots);
     std::string key;
-    if (!bits.empty()) {
+    // Keyed by the bits when the shot measured, as run_circuit keys a circuit that measures; the
+    // values bits were given (bit[2] o = "01") do not decide it.
+    const bool keyed_by_bits = watch.measured && !bits.empty();
+    if (by_bits) *by_bits = keyed_by_bits;
+    if (keyed_by_bits) {
       key.assign(bits.size(), '0');
       for (std::size_t i = 0; i < bits.size(); ++i)
         if (bits[i]) key[bits.size() - 1 - i] = '1';

@@ -90,13 +90,15 @@ class StateMachine final : public ShotMachine {
 };
 
 // Outcome counts of `shots` runs, keyed by the classical bits c[m-1]..c[0] (by the qubits
-// q[n-1]..q[0], sampled at the end of each shot, when the program declares no bits).
+// q[n-1]..q[0], sampled at the end of each shot, when the shot measured nothing or the program
+// declares no bits: the rule of run_circuit, whatever values the bits were given). *by_bits: whether
+// the keys are the bits.
 std::map<std::string, std::uint64_t> run_program_shots(const qasm::Program& program, std::uint64_t shots, Rng& rng,
                                                        int* num_qubits = nullptr, int* num_clbits = nullptr,
-                                                       const StateMachineOptions& options = {});
+                                                       const StateMachineOptions& options = {}, bool* by_bits = nullptr);
 // The same on any machine (restarted before each shot; its generator draws the outcomes).
 std::map<std::string, std::uint64_t> run_program_shots(const qasm::Program& program, std::uint64_t shots,
                                                        ShotMachine& machine, int* num_qubits = nullptr,
-                                                       int* num_clbits = nullptr);
+                                                       int* num_clbits = nullptr, bool* by_bits = nullptr);
 
 }  // namespace qlasim

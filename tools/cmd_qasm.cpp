@@ -100,9 +100,10 @@ void run_dynamic(const RunOptions& o, const qasm::Program& program) {
   }
   Rng rng(o.seed_given ? o.seed : cli_fresh_seed());
   int n = 0, m = 0;
+  bool by_bits = false;
   StateMachineOptions machine;
   machine.plans = o.exec.fusion;  // --no-fusion: every gate applied as it comes, for comparison
-  const auto counts = cli_run_program(program, shots, rng, &n, &m, machine);  // split over the ranks under mpirun
+  const auto counts = cli_run_program(program, shots, rng, &n, &m, machine, &by_bits);  // split over the ranks under mpirun
   if (o.json) {
     nlohmann::json j{{"num_qubits", n}, {"num_clbits", m}, {"shots", shots}, {"counts", counts}};
     std::cout << j.dump() << '\n';
@@ -113,7 +114,7 @@ void run_dynamic(const RunOptions& o, const qasm::Program& program) {
   const std::size_t top = o.top != 0 ? o.top : 0;
   const std::size_t shown = top == 0 ? rows.size() : std::min(rows.size(), top);
   std::cout << "# " << shots << " shots (run-time classical control, one run per shot); bitstrings are "
-            << (m > 0 ? "c[" + std::to_string(m - 1) + "]..c[0]" : "q[" + std::to_string(n - 1) + "]..q[0]") << '\n';
+            << (by_bits ? "c[" + std::to_string(m - 1) + "]..c[0]" : "q[" + std::to_string(n - 1) + "]..q[0]") << '\n';
   const std::size_t width = std::max<std::size_t>(rows.empty() ? 0 : rows[0].first.size(), 9);
   std::cout << std::left << std::setw(static_cast<int>(width)) << "bitstring" << "  count\n";
   for (std::size_t i = 0; i < shown; ++i)

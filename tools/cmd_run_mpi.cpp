@@ -107,12 +107,12 @@ int run_under_mpi(int argc, char** argv, int (*run)(int, char**)) {
     return CliRun{std::move(d.run), std::move(d.listing), d.above};
   };
   hooks.run_program = [&comm](const qasm::Program& program, std::uint64_t shots, Rng& rng, int* num_qubits,
-                              int* num_clbits, const StateMachineOptions& machine) {
+                              int* num_clbits, const StateMachineOptions& machine, bool* by_bits) {
     check_same_generator(comm, rng);
     distributed::DistributedOptions opt;
     opt.use_plan = machine.plans;
     distributed::DistributedMachine m(comm, rng, opt);
-    auto counts = run_program_shots(program, shots, m, num_qubits, num_clbits);
+    auto counts = run_program_shots(program, shots, m, num_qubits, num_clbits, by_bits);
     print_stats(comm, m.global_qubits(), m.stats());
     return counts;
   };

@@ -23,9 +23,10 @@ CliRun cli_run_circuit(const Circuit& c, std::uint64_t shots, Rng& rng, const St
 
 std::map<std::string, std::uint64_t> cli_run_program(const qasm::Program& program, std::uint64_t shots, Rng& rng,
                                                      int* num_qubits, int* num_clbits,
-                                                     const StateMachineOptions& options) {
-  if (mpi_hooks().run_program) return mpi_hooks().run_program(program, shots, rng, num_qubits, num_clbits, options);
-  return run_program_shots(program, shots, rng, num_qubits, num_clbits, options);
+                                                     const StateMachineOptions& options, bool* by_bits) {
+  if (mpi_hooks().run_program)
+    return mpi_hooks().run_program(program, shots, rng, num_qubits, num_clbits, options, by_bits);
+  return run_program_shots(program, shots, rng, num_qubits, num_clbits, options, by_bits);
 }
 
 noise::NoisyRunResult cli_run_noisy(const Circuit& c, const noise::NoiseModel& model, noise::Method method,

@@ -40,7 +40,7 @@ struct MpiHooks {
       run_circuit;
   // An OpenQASM 3 program with run-time classical control, shot by shot (run_program_shots).
   std::function<std::map<std::string, std::uint64_t>(const qasm::Program&, std::uint64_t shots, Rng&, int* num_qubits,
-                                                     int* num_clbits, const StateMachineOptions&)>
+                                                     int* num_clbits, const StateMachineOptions&, bool* by_bits)>
       run_program;
   // `run --noise` (noise::run_noisy), the trajectories on the split state.
   std::function<noise::NoisyRunResult(const Circuit&, const noise::NoiseModel&, noise::Method, std::uint64_t shots,
@@ -65,7 +65,7 @@ CliRun cli_run_circuit(const Circuit& circuit, std::uint64_t shots, Rng& rng, co
 // run_program_shots on a StateMachine with `options`.
 std::map<std::string, std::uint64_t> cli_run_program(const qasm::Program& program, std::uint64_t shots, Rng& rng,
                                                      int* num_qubits, int* num_clbits,
-                                                     const StateMachineOptions& options);
+                                                     const StateMachineOptions& options, bool* by_bits);
 // Under mpirun the trajectories on the split state (simulator/distributed/noisy_run.hpp; every rank
 // gets the result), else noise::run_noisy.
 noise::NoisyRunResult cli_run_noisy(const Circuit& circuit, const noise::NoiseModel& model, noise::Method method,

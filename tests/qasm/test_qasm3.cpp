@@ -17,6 +17,7 @@
 #include "circuit/stats.hpp"
 #include "reference/dense_reference.hpp"
 #include "simulator/program_runner.hpp"
+#include "simulator/run.hpp"
 #include "test_helpers.hpp"
 
 using namespace qlasim;
@@ -1029,4 +1030,21 @@ TEST(Qasm3, BitStringsInputsAndIndicesMustHaveTheirType) {
   EXPECT_EQ(run_error_of(S + "qubit[2] q;\nbit b = measure q[0];\nx q[b];\n"),
             "t.qasm:4:5: an index must be an integer (int or uint), found bit; cast it: int(...)");
   EXPECT_EQ(holds("bool yes = true;\nbit[2] c = \"10\";", "c[int(yes)] == 1"), kTrue);
+}
+
+TEST(Qasm3, CountsAreKeyedByQubitsWhenNothingIsMeasured) {
+  // The documented rule, on both paths: counts by the qubits when the program never measures,
+  // whatever values its bits were given ("01" makes the program run-time, "00" does not).
+  for (const std::string bits : {"01", "00"}) {
+    const qasm::Program p = qasm::load(S + "qubit q;\nbit[2] o = \"" + bits + "\";\nh q;\n", "t.qasm");
+    Rng rng(5);
+    const auto counts = p.is_static() ? run_circuit(p.circuit(), 200, rng).counts : run_program_shots(p, 200, rng);
+    ASSERT_EQ(counts.size(), 2U) << bits;
+    EXPECT_EQ(counts.begin()->first, "0");
+    EXPECT_GT(counts.at("0"), 60U);  // binomial(200, 1/2): 60 is 5.7 sigma below the mean
+    EXPECT_GT(counts.at("1"), 60U);
+  }
+  // A program that measures is keyed by its bits, here o[1]o[0] with o[0] set and o[1] measured.
+  const auto counts = shots_of(S + "qubit q;\nbit[2] o = \"01\";\nx q;\no[1] = measure q;\n", 10, 5);
+  EXPECT_EQ(counts, (std::map<std::string, std::uint64_t>{{"11", 10}}));
 }
