@@ -10,7 +10,11 @@ add_library(qlasim_circuit
   qasm/ast_printer.cpp
   qasm/lexer.cpp
   qasm/library.cpp
-  qasm/parser.cpp
+  qasm/parser2.cpp
+  qasm/parser2_expressions.cpp
+  qasm/parser2_gates.cpp
+  qasm/parser2_program.cpp
+  qasm/parser2_statements.cpp
   qasm/parser3.cpp
   qasm/printer.cpp
   qasm/program.cpp

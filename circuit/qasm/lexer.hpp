@@ -43,8 +43,8 @@ std::vector<Token> tokenize(std::string_view source);
 // How a token is shown in "found ..." messages: 'x' for names and symbols, "end of file", ...
 std::string describe(const Token& token);
 
-// The token-reading steps both parsers share (the 2.0 parser in parser.cpp, the 3.0 syntax pass in
-// parser3.cpp). Parser derives from TokenCursor<Parser> and provides
+// The token-reading steps both parsers share (the 2.0 parser in parser2_internal.hpp, the 3.0
+// syntax pass in parser3.cpp). Parser derives from TokenCursor<Parser> and provides
 // `[[noreturn]] void fail(const Token&, const std::string&) const`, which reports the error its way.
 // The token list always ends with an End token, and reading past it stays on it.
 template <class Parser>
