@@ -25,10 +25,16 @@ class ResourceLimit : public Error {
   using Error::Error;
 };
 
-// Writing a file or standard output failed; the message names it and gives the system's reason.
+// Opening, reading or writing a file or standard output failed; the message names it and gives the
+// system's reason. error_number() is that reason's errno (ENOENT, EISDIR, ...), 0 if none applies
+// (Python raises the matching OSError subclass: FileNotFoundError, IsADirectoryError, ...).
 class IoError : public Error {
  public:
-  using Error::Error;
+  explicit IoError(const std::string& what, int error_number = 0) : Error(what), error_number_(error_number) {}
+  int error_number() const noexcept { return error_number_; }
+
+ private:
+  int error_number_;
 };
 
 // A long run was stopped on request (a cancel check returned true); nothing it computed is kept.

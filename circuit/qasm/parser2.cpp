@@ -62,9 +62,13 @@ std::string read_up_to(const std::string& path, std::size_t max_bytes) {
     return text;
   }
   std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) throw InvalidArgument("cannot read '" + path + "': it is a directory");
+  if (std::filesystem::is_directory(path, ec)) throw IoError("cannot read '" + path + "': it is a directory", EISDIR);
+  errno = 0;
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw InvalidArgument("cannot open '" + path + "' for reading");
+  if (!in) {
+    const int err = errno;
+    throw IoError("cannot open '" + path + "' for reading" + (err ? std::string(": ") + std::strerror(err) : ""), err);
+  }
   read_all(in);
   return text;
 }

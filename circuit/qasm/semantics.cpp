@@ -485,6 +485,9 @@ std::shared_ptr<Loaded> load_program(std::string_view text, const std::string& f
       } catch (const InvalidArgument& e) {
         err(e.what());
         continue;
+      } catch (const IoError& e) {  // unreadable (permissions, a failed read): an include error too
+        err(e.what());
+        continue;
       }
       const int k = static_cast<int>(p->files.size());
       p->file_names.push_back(path.string());

@@ -102,7 +102,13 @@ void bind_errors(py::module_& m) {
     } catch (const InvalidArgument& e) {
       PyErr_SetObject(PyExc_ValueError, fs_text(e.what()).ptr());
     } catch (const IoError& e) {
-      PyErr_SetObject(PyExc_OSError, fs_text(e.what()).ptr());
+      // OSError(errno, ...) picks the subclass (FileNotFoundError, IsADirectoryError, ...); the
+      // exception raised is that subclass with the library's message alone and errno set.
+      py::object type = py::reinterpret_borrow<py::object>(PyExc_OSError);
+      if (e.error_number() != 0) type = py::type::of(type(e.error_number(), ""));
+      py::object exc = type(fs_text(e.what()));
+      if (e.error_number() != 0) exc.attr("errno") = e.error_number();
+      PyErr_SetObject(type.ptr(), exc.ptr());
     } catch (const Error& e) {
       PyErr_SetObject(PyExc_RuntimeError, fs_text(e.what()).ptr());
     } catch (const py::cast_error& e) {

@@ -1,4 +1,5 @@
 """Every exception type, with the CLI's message."""
+import errno
 import re
 
 import pytest
@@ -42,6 +43,20 @@ def test_map_errors_are_parse_errors():
     assert e.value.file == "m.map" and e.value.line == 2 and e.value.column >= 1
     with pytest.raises(ValueError, match="paper13"):
         qlasim.qla.Gridworld("no-such-map-or-file")
+
+
+def test_files_that_cannot_be_opened_are_the_matching_os_errors(cli, tmp_path):
+    # Python's own convention (open()): a missing file is FileNotFoundError, a directory
+    # IsADirectoryError, both OSError with errno set; the message is the CLI's.
+    missing = tmp_path / "no-such.qasm"
+    with pytest.raises(FileNotFoundError) as e:
+        qlasim.Circuit.from_qasm_file(missing)
+    assert e.value.errno == errno.ENOENT
+    p = cli("run", missing, json_out=False, check=False)
+    assert p.returncode == 1 and p.stderr.strip() == "qlasim: error: " + str(e.value)
+    with pytest.raises(IsADirectoryError) as d:
+        qlasim.Circuit.from_qasm_file(tmp_path)
+    assert d.value.errno == errno.EISDIR and str(d.value) == "cannot read '%s': it is a directory" % tmp_path
 
 
 def test_resource_limit_is_a_memory_error(cli, tmp_path):

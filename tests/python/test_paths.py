@@ -41,7 +41,7 @@ def test_errors_name_such_a_file_as_os_fsdecode_does(tmp_path):
         qlasim.Circuit.from_qasm_file(raw)
     assert os.fsencode(e.value.file) == raw and (e.value.line, e.value.column) == (3, 1)
     assert str(e.value).startswith(os.fsdecode(raw) + ":3:1: undefined gate 'foo'")
-    with pytest.raises(ValueError, match="cannot open '" + os.fsdecode(raw + b"x")):
+    with pytest.raises(FileNotFoundError, match="cannot open '" + os.fsdecode(raw + b"x")):
         qlasim.Circuit.from_qasm_file(raw + b"x")
     with pytest.raises(ValueError, match="path contains a null byte"):
         qlasim.Circuit.from_qasm_file(raw + b"\0.txt")
