@@ -2,6 +2,8 @@
 // in action selection, checkpoints, and a learning run under noise.
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <cmath>
 #include <map>
 #include <memory>
@@ -111,27 +113,32 @@ TEST(NoisyRegisters, CheckpointRoundTrip) {
   for (std::uint64_t i = 0; i < 16; ++i) EXPECT_EQ(a.noisy()->rho(2)[i], b.noisy()->rho(2)[i]);
 }
 
+// Every register agent learns on noisy registers (docs/noise.md lists them): each run's registers
+// lose purity and the JSON reports it.
 TEST(NoisyLearning, RunsAndReportsPurity) {
   ExperimentConfig cfg;
-  cfg.agents = {"qla-phase"};
+  cfg.agents = {"qla", "qla-phase", "qla-parallel", "qla-q"};
   cfg.episodes = 15;
   cfg.seeds = 1;
   cfg.max_steps = 3000;
-  cfg.threads = 1;
+  cfg.threads = 2;
   cfg.noise = model(R"({"errors": [{"type": "qerror", "operations": ["*"], "channel": {"name": "depolarizing", "p": 0.01}}]})");
   cfg.noise_source = "test";
   const ExperimentResult res = run_experiment(cfg);
-  ASSERT_EQ(res.runs.size(), 1u);
-  ASSERT_FALSE(res.runs[0].purity.empty());
-  double lowest = 1.0;
-  for (const auto& [updates, p] : res.runs[0].purity) {
-    if (updates == 0) {
-      EXPECT_NEAR(p, 1.0 - 0.0, 0.05);  // only the noisy preparation
+  ASSERT_EQ(res.runs.size(), cfg.agents.size());
+  const auto json = nlohmann::json::parse(to_json(res));
+  for (const RunResult& run : res.runs) {
+    ASSERT_FALSE(run.purity.empty()) << run.agent;
+    double lowest = 1.0;
+    for (const auto& [updates, p] : run.purity) {
+      if (updates == 0) {
+        EXPECT_NEAR(p, 1.0 - 0.0, 0.05) << run.agent;  // only the noisy preparation
+      }
+      lowest = std::min(lowest, p);
     }
-    lowest = std::min(lowest, p);
+    EXPECT_LT(lowest, 0.9) << run.agent;
+    EXPECT_TRUE(json["agents"][run.agent].contains("register_purity")) << run.agent;
   }
-  EXPECT_LT(lowest, 0.9);
-  EXPECT_NE(to_json(res).find("register_purity"), std::string::npos);
 }
 
 }  // namespace
