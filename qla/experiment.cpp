@@ -339,6 +339,9 @@ std::string fixed(double v, int digits) {
   return s.str();
 }
 
+// "1 step", "2 steps".
+std::string counted(std::uint64_t n, const std::string& noun) { return std::to_string(n) + " " + noun + (n == 1 ? "" : "s"); }
+
 // Episode counts and their quantiles as the doc tables write them (tools/experiments' num):
 // one decimal, without a trailing ".0" (23.5, 32), or "never".
 std::string opt(const std::optional<double>& v) {
@@ -729,8 +732,8 @@ std::string to_table(const ExperimentResult& res) {
   std::ostringstream o;
   const std::size_t seeds = res.agents.empty() ? 0 : res.agents.front().per_seed.size();
   o << "map " << res.map << " (" << res.rows << "x" << res.cols << ", " << res.actions
-    << " actions): shortest path " << res.optimal_steps << " steps; " << res.episodes << " episodes x " << seeds
-    << " seeds, step cap " << res.max_steps << "\n";
+    << " actions): shortest path " << counted(res.optimal_steps, "step") << "; " << counted(res.episodes, "episode")
+    << " x " << counted(seeds, "seed") << ", step cap " << res.max_steps << "\n";
   o << "episodes to converge = first episode after which the greedy policy is optimal for good\n\n";
   o << std::left << std::setw(13) << "agent" << std::right << std::setw(10) << "converged" << std::setw(9) << "median"
     << std::setw(17) << "IQR" << std::setw(15) << "min..max" << std::setw(12) << "final steps" << std::setw(12)
@@ -753,14 +756,14 @@ std::string to_table(const ExperimentResult& res) {
   for (const auto& a : res.agents) {
     o << a.agent << ": alpha " << a.settings.alpha << ", gamma " << a.settings.gamma;
     if (is_register_agent(a.agent)) {
-      o << ", k " << a.settings.k;
+      if (a.agent != "qla-q") o << ", k " << a.settings.k;  // qla-q does not use k
       if (a.agent != "qla") o << ", max phase " << a.settings.max_phase;
       else o << ", reading " << reading_name(a.settings.reading);
-      o << "; " << a.updates << " updates";
+      o << "; " << counted(a.updates, "update");
       if (a.largest.state >= 0)
         o << "; largest register circuit: cell (" << a.largest.state / res.cols << "," << a.largest.state % res.cols
-          << "), " << a.largest.info.gates << " gates, depth " << a.largest.info.depth << ", "
-          << a.largest.info.iterations << " iterations";
+          << "), " << counted(a.largest.info.gates, "gate") << ", depth " << a.largest.info.depth << ", "
+          << counted(a.largest.info.iterations, "iteration");
     } else {
       o << ", epsilon " << a.settings.epsilon;
     }

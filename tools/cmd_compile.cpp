@@ -65,6 +65,7 @@ qla::IterationSpec spec_from(const CompileOptions& o) {
 
 // A readable angle: a small pi fraction when it is one, else 12 significant digits.
 std::string angle_text(double v) {
+  if (v == 0) return "0";  // -0 too
   for (int den = 1; den <= 16; ++den) {
     const double num = v * den / std::numbers::pi;
     const double r = std::round(num);
@@ -83,8 +84,8 @@ std::string angle_text(double v) {
 std::string to_text(const Circuit& c, std::size_t preparation_ops, const std::string& header) {
   std::ostringstream out;
   out << header;
-  out << "# " << c.num_qubits() << " qubits, " << c.size() << " gates, global phase " << angle_text(c.global_phase())
-      << "\n";
+  out << "# " << c.num_qubits() << (c.num_qubits() == 1 ? " qubit, " : " qubits, ") << c.size()
+      << (c.size() == 1 ? " gate" : " gates") << ", global phase " << angle_text(reduce_angle(c.global_phase())) << "\n";
   for (std::size_t i = 0; i < c.size(); ++i) {
     if (i == 0 && preparation_ops > 0) out << "# preparation\n";
     if (i == preparation_ops) out << "# update\n";
@@ -106,7 +107,7 @@ std::string to_text(const Circuit& c, std::size_t preparation_ops, const std::st
 
 std::string describe_update(const CompileOptions& o, const qla::IterationSpec& spec) {
   std::ostringstream s;
-  s << o.actions << " actions (" << spec.num_qubits << " qubits), mark " << spec.action << ", " << o.iterations
+  s << o.actions << " actions (" << spec.num_qubits << (spec.num_qubits == 1 ? " qubit" : " qubits") << "), mark " << spec.action << ", " << o.iterations
     << (o.iterations == 1 ? " iteration" : " iterations");
   if (spec.phase)
     s << ", phase phi = " << angle_text(spec.phi) << ", varphi = " << angle_text(spec.varphi);

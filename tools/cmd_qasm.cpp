@@ -31,6 +31,12 @@
 namespace qlasim::cli {
 namespace {
 
+// The bits of a bitstring, leftmost first: "q[2]..q[0]", or "q[0]" for one bit.
+std::string bit_order(const std::string& reg, int bits) {
+  const std::string last = reg + "[" + std::to_string(bits - 1) + "]";
+  return bits == 1 ? last : last + ".." + reg + "[0]";
+}
+
 constexpr int kListAllUpTo = 20;  // registers above this size never list all 2^n states
 
 struct RunOptions {
@@ -114,7 +120,7 @@ void run_dynamic(const RunOptions& o, const qasm::Program& program) {
   const std::size_t top = o.top != 0 ? o.top : 0;
   const std::size_t shown = top == 0 ? rows.size() : std::min(rows.size(), top);
   std::cout << "# " << shots << " shots (run-time classical control, one run per shot); bitstrings are "
-            << (by_bits ? "c[" + std::to_string(m - 1) + "]..c[0]" : "q[" + std::to_string(n - 1) + "]..q[0]") << '\n';
+            << (by_bits ? bit_order("c", m) : bit_order("q", n)) << '\n';
   const std::size_t width = std::max<std::size_t>(rows.empty() ? 0 : rows[0].first.size(), 9);
   std::cout << std::left << std::setw(static_cast<int>(width)) << "bitstring" << "  count\n";
   for (std::size_t i = 0; i < shown; ++i)
@@ -221,9 +227,7 @@ void run_command(const RunOptions& o) {
     const std::size_t shown = (top == 0) ? rows.size() : std::min(rows.size(), top);
     const bool clbits = r.measures;
     std::cout << "# " << shots << " shots; bitstrings are "
-              << (clbits ? "c[" + std::to_string(c.num_clbits() - 1) + "]..c[0]"
-                         : "q[" + std::to_string(n - 1) + "]..q[0]")
-              << '\n';
+              << (clbits ? bit_order("c", c.num_clbits()) : bit_order("q", n)) << '\n';
     const std::size_t width = std::max<std::size_t>(rows.empty() ? 0 : rows[0].first.size(), 9);
     std::cout << std::left << std::setw(static_cast<int>(width)) << "bitstring" << "  count\n";
     for (std::size_t i = 0; i < shown; ++i)
@@ -234,7 +238,7 @@ void run_command(const RunOptions& o) {
 
   if (!entries) return;  // not reached: a run without shots has a final state
   std::cout << "# " << n << " qubit" << (n == 1 ? "" : "s");
-  if (n > 0) std::cout << "; bitstrings are q[" << n - 1 << "]..q[0]";
+  if (n > 0) std::cout << "; bitstrings are " << bit_order("q", n);
   if (r.has_final_measures) std::cout << "; probabilities before the final measurements";
   std::cout << '\n';
   const int width = std::max(n, 9);

@@ -141,8 +141,9 @@ class Writer2 {
     for (const auto& g : c_.ops()) op(g);
     std::ostringstream out;
     out << "OPENQASM 2.0;\ninclude \"qelib1.inc\";\n";
-    if (c_.global_phase() != 0.0)
-      out << "// global phase " << format_angle(c_.global_phase()) << " dropped (OpenQASM 2.0 cannot express it)\n";
+    // Modulo 2 pi (accumulated phases grow: a register's 689*pi/13 = 53 pi is pi); none when that is 0.
+    if (const double phase = reduce_angle(c_.global_phase()); phase != 0.0)
+      out << "// global phase " << format_angle(phase) << " dropped (OpenQASM 2.0 cannot express it)\n";
     if (c_.num_qubits() > 0) out << "qreg q[" << c_.num_qubits() << "];\n";
     if (ancillas_ > 0)
       out << "qreg anc[" << ancillas_ << "];  // ancillas of decomposed gates, |0> before and after each use\n";

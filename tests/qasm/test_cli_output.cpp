@@ -98,7 +98,7 @@ TEST(CliChains, AFlatSumOf600TermsRuns) {
   const Outcome r = sh("run " + q(f));
   EXPECT_EQ(r.status, 0) << r.err;
   // rx(0.6): P(1) = sin^2(0.3) = 0.0873322...
-  EXPECT_EQ(r.out, "# 1 qubit; bitstrings are q[0]..q[0]\nbitstring  probability\n0          0.912668\n1          0.0873322\n");
+  EXPECT_EQ(r.out, "# 1 qubit; bitstrings are q[0]\nbitstring  probability\n0          0.912668\n1          0.0873322\n");
 }
 
 TEST(CliLimits, MemoryRefusalOfA64QubitRegisterDoesNotOverflow) {
@@ -236,6 +236,28 @@ TEST(CliMessages, LearnRangesAreTheLearnersAndRefusedWhenParsed) {
   EXPECT_EQ(sh(run + " --alpha nan").status, 2);
   // The closed ends are allowed.
   EXPECT_EQ(sh(run + " --alpha 1 --max-phase 3.141592653589793 --k 0 --gamma 0").status, 0);
+}
+
+// Counts agree with their nouns, one bit is q[0] (not q[0]..q[0]), no angle is -0, and qla-q's
+// summary leaves out k, which it does not use.
+TEST(CliMessages, OneOfAThingIsSingularAndNoAngleIsMinusZero) {
+  const std::string one = sh("compile --actions 2 --mark 0 --basis cx-u").out;
+  EXPECT_NE(one.find("2 actions (1 qubit), mark 0, 1 iteration,"), std::string::npos) << one;
+  EXPECT_NE(one.find("# 1 qubit, 2 gates, global phase pi\n"), std::string::npos) << one;
+  const std::string three = sh("compile --actions 3 --mark 0 --basis cx-u").out;
+  EXPECT_NE(three.find("u(pi/2, pi, 0) q[0]"), std::string::npos) << three;
+  EXPECT_EQ(three.find("-0)"), std::string::npos) << three;
+  EXPECT_EQ(three.find("-0,"), std::string::npos) << three;
+  const std::string qasm = file("one-bit.qasm", "OPENQASM 2.0;\ninclude \"qelib1.inc\";\nqreg q[1];\nh q[0];\n");
+  EXPECT_NE(sh("run " + q(qasm)).out.find("# 1 qubit; bitstrings are q[0]\n"), std::string::npos);
+  EXPECT_NE(sh("run " + q(qasm) + " --shots 4 --seed 1").out.find("# 4 shots; bitstrings are q[0]\n"), std::string::npos);
+  const std::string map = file("two.map", "SG\n");
+  const Outcome r = sh("learn --map " + q(map) + " --agent qla-q --agent qla-phase --episodes 3 --seeds 1 --quiet --out " +
+                       q((kTmp / "singular").string()));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("shortest path 1 step; 3 episodes x 1 seed, step cap"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\nqla-q: alpha 0.9, gamma 0.99, max phase 2.6; "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\nqla-phase: alpha 0.5, gamma 0.99, k 0.01, max phase"), std::string::npos) << r.out;
 }
 
 TEST(CliInputs, MapsAndNoiseModelsReadFromFifosAndRefuseDirectories) {

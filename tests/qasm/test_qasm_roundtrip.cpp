@@ -2,6 +2,8 @@
 // phase through 2.0), and the 2.0 text uses nothing but qelib1.inc gates.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <numbers>
 #include <regex>
 #include <set>
 #include <sstream>
@@ -135,6 +137,25 @@ TEST(QasmRoundTrip, Qasm2DropsTheGlobalPhaseAndSaysSo) {
   EXPECT_NE(text.find("// global phase 0.25 dropped"), std::string::npos);
   EXPECT_EQ(qasm::parse(text).global_phase(), 0.0);
   EXPECT_NE(qasm::to_qasm3(c).find("gphase(0.25);"), std::string::npos);
+}
+
+// An accumulated phase (a learner's register: 689*pi/13 = 53 pi) is stated modulo 2 pi, in
+// [-pi, pi], and one that is a whole number of turns is not mentioned.
+TEST(QasmRoundTrip, Qasm2StatesTheDroppedGlobalPhaseModuloTwoPi) {
+  Circuit c(1);
+  c.append(gates::h(0));
+  c.add_global_phase(689 * std::numbers::pi / 13 + 0.5);
+  const std::string text = qasm::to_qasm2(c);
+  const std::string head = "// global phase ";
+  const auto at = text.find(head);
+  ASSERT_NE(at, std::string::npos) << text;
+  const std::string angle = text.substr(at + head.size(), text.find(' ', at + head.size()) - at - head.size());
+  const double v = qasm::parse(header2() + "qreg q[1];\nrz(" + angle + ") q[0];\n").ops()[0].params[0];
+  EXPECT_LE(std::abs(v), std::numbers::pi) << text;
+  EXPECT_NEAR(std::remainder(v - (53 * std::numbers::pi + 0.5), 2 * std::numbers::pi), 0.0, 1e-12) << text;
+  Circuit turns(1);
+  turns.add_global_phase(2 * std::numbers::pi);
+  EXPECT_EQ(qasm::to_qasm2(turns).find(head), std::string::npos) << qasm::to_qasm2(turns);
 }
 
 TEST(QasmRoundTrip, ControlledU3IsWrittenSoBothCu3ConventionsAgree) {
