@@ -984,25 +984,30 @@ ast::File parse_syntax(std::string_view text, int index, const std::string& file
 }
 
 std::string declared_version(std::string_view text) {
-  // Skips a byte-order mark, white space and comments, then reads `OPENQASM <number>`.
+  // Reads `OPENQASM <number>`, skipping what the lexer skips before and between the two: a
+  // byte-order mark (at the start), white space and comments (a // comment ends at "\n", "\r\n" or
+  // a lone "\r"), so that the reader chosen here reads the same header.
   std::size_t i = text.substr(0, 3) == "\xEF\xBB\xBF" ? 3 : 0;
-  while (i < text.size()) {
-    const char c = text[i];
-    if (c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v') {
-      ++i;
-    } else if (text.substr(i, 2) == "//") {
-      while (i < text.size() && text[i] != '\n') ++i;
-    } else if (text.substr(i, 2) == "/*") {
-      const std::size_t e = text.find("*/", i + 2);
-      if (e == std::string_view::npos) return "";
-      i = e + 2;
-    } else {
-      break;
+  const auto skip = [&] {
+    while (i < text.size()) {
+      const char c = text[i];
+      if (c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v') {
+        ++i;
+      } else if (text.substr(i, 2) == "//") {
+        while (i < text.size() && text[i] != '\n' && text[i] != '\r') ++i;
+      } else if (text.substr(i, 2) == "/*") {
+        const std::size_t e = text.find("*/", i + 2);
+        if (e == std::string_view::npos) return false;
+        i = e + 2;
+      } else {
+        break;
+      }
     }
-  }
-  if (text.substr(i, 8) != "OPENQASM") return "";
+    return true;
+  };
+  if (!skip() || text.substr(i, 8) != "OPENQASM") return "";
   i += 8;
-  while (i < text.size() && (text[i] == ' ' || text[i] == '\t' || text[i] == '\r' || text[i] == '\n')) ++i;
+  if (!skip()) return "";
   std::size_t j = i;
   while (j < text.size() && (std::isdigit(static_cast<unsigned char>(text[j])) || text[j] == '.')) ++j;
   return std::string(text.substr(i, j - i));

@@ -45,6 +45,21 @@ TEST(QasmLineEnds, CrCrlfAndLfGiveTheSameCircuit) {
   EXPECT_EQ(qasm::parse(replace_all(kBellCommented, "\n", "\r"), "t.qasm"), lf);
 }
 
+// The reader is chosen by the header where the lexer finds it: a leading // comment ends at a lone
+// CR, and white space and comments may stand between OPENQASM and the version. Before, these 2.0
+// files went to the 3.0 reader ("unsupported OpenQASM version 2.0, supported: 2.0, 3.0"), and a
+// 3.0 text hidden behind "//..\r" with a 2.0 header in a later comment went to the 2.0 reader.
+TEST(QasmLineEnds, TheReaderIsChosenByTheHeaderTheLexerReads) {
+  const Circuit lf = qasm::parse(kBellCommented, "t.qasm");
+  EXPECT_EQ(qasm::parse(replace_all("// old Mac file\n" + kBellCommented, "\n", "\r"), "t.qasm"), lf);
+  const std::string body = kBellCommented.substr(header2().size());
+  for (const char* sep : {"\f", "\v", " /* v */ ", "// v\n"})
+    EXPECT_EQ(qasm::parse(std::string("OPENQASM") + sep + "2.0;\ninclude \"qelib1.inc\";\n" + body, "t.qasm"), lf) << sep;
+  const std::string v3 = "include \"stdgates.inc\";\nqubit[2] q;\nint[8] k = 1;\nrx(k) q[0];\n";
+  EXPECT_EQ(qasm::parse("// c\rOPENQASM 3.0;\r" + replace_all(v3, "\n", "\r") + "/*\nOPENQASM 2.0; */\n", "t.qasm"),
+            qasm::parse("OPENQASM 3.0;\n" + v3, "t.qasm"));
+}
+
 TEST(QasmLineEnds, ErrorPositionsCountEveryKindOfLineEnd) {
   const std::string text = header2() + "qreg q[2];\ncreg c[2];\nfoo q[0];\n";  // the bad line is 5
   for (const char* eol : {"\n", "\r\n", "\r"})
