@@ -1,13 +1,14 @@
 // The OpenQASM 2.0 reader's entry points and file reading: parse and parse_file (an OPENQASM 2.0
 // text goes to the Parser of parser2_internal.hpp, every other to the 3.0 front end), ParseErrors,
 // read_source, read_program and the file-size checks (detail::read_file, detail::check_file_size).
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <iostream>
 #include <string>
 #include <vector>
 
@@ -44,32 +45,38 @@ ParseErrors::ParseErrors(std::vector<ParseError> errors)
 namespace {
 
 // The text of `path` ("-": standard input), read up to max_bytes + 1 bytes: more means too large.
+// With POSIX read(), whose failure sets errno (an istream's need not), so the error names its cause.
 std::string read_up_to(const std::string& path, std::size_t max_bytes) {
-  std::string text;
-  auto read_all = [&](std::istream& in) {
-    char buf[1 << 16];
-    while (in && text.size() <= max_bytes) {
-      in.read(buf, static_cast<std::streamsize>(std::min(sizeof buf - 1, max_bytes - text.size()) + 1));
-      text.append(buf, static_cast<std::size_t>(in.gcount()));
+  int fd = STDIN_FILENO;
+  if (path != "-") {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec)) throw IoError("cannot read '" + path + "': it is a directory", EISDIR);
+    fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) {
+      const int err = errno;
+      throw IoError("cannot open '" + path + "' for reading: " + std::strerror(err), err);
     }
-    // A read that failed (EIO on /proc/self/mem, a vanished network file) is no end of file: the
-    // text so far is not the program.
-    if (in.bad())
-      throw IoError("cannot read '" + (path == "-" ? std::string("<stdin>") : path) + "': " + std::strerror(errno));
-  };
-  if (path == "-") {
-    read_all(std::cin);
-    return text;
   }
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) throw IoError("cannot read '" + path + "': it is a directory", EISDIR);
-  errno = 0;
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    const int err = errno;
-    throw IoError("cannot open '" + path + "' for reading" + (err ? std::string(": ") + std::strerror(err) : ""), err);
+  struct Closer {
+    int fd;
+    ~Closer() {
+      if (fd != STDIN_FILENO) ::close(fd);
+    }
+  } closer{fd};
+  std::string text;
+  char buf[1 << 16];
+  while (text.size() <= max_bytes) {
+    const ssize_t n = ::read(fd, buf, std::min(sizeof buf - 1, max_bytes - text.size()) + 1);
+    if (n == 0) break;
+    if (n < 0) {
+      const int err = errno;
+      if (err == EINTR) continue;
+      // A read that failed (EIO on /proc/self/mem, a vanished network file) is no end of file: the
+      // text so far is not the program.
+      throw IoError("cannot read '" + (path == "-" ? std::string("<stdin>") : path) + "': " + std::strerror(err), err);
+    }
+    text.append(buf, static_cast<std::size_t>(n));
   }
-  read_all(in);
   return text;
 }
 

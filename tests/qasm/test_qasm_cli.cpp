@@ -2,8 +2,10 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -131,6 +133,10 @@ TEST(QasmCli, RunReadsStdinAndReportsErrors) {
   EXPECT_EQ(e.status, 1);
   EXPECT_NE(e.out.find("bad.qasm:3:1: undefined gate 'h'"), std::string::npos) << e.out;
   EXPECT_EQ(run_qlasim("run '" + f + "' --shots 0").status, 2);
+  // A closed standard input is a read that fails (EBADF), not an empty program.
+  const Result closed = run_qlasim("run - <&-", true);
+  EXPECT_EQ(closed.status, 1);
+  EXPECT_NE(closed.out.find("cannot read '<stdin>': " + std::string(std::strerror(EBADF))), std::string::npos) << closed.out;
 }
 
 TEST(QasmCli, ConvertWritesBothLanguages) {

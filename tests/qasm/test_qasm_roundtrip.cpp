@@ -2,7 +2,9 @@
 // phase through 2.0), and the 2.0 text uses nothing but qelib1.inc gates.
 #include <gtest/gtest.h>
 
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <numbers>
 #include <regex>
 #include <set>
@@ -201,6 +203,11 @@ TEST(QasmRoundTrip, ABarrierOnACircuitWithoutQubitsReadsBack) {
 
 TEST(QasmRoundTrip, AReadThatFailsIsAnErrorNotAnEmptyProgram) {
   // /proc/self/mem opens but reading it fails (EIO): the reader must not take the empty text it
-  // got so far as the program.
-  EXPECT_THROW(qasm::parse_file("/proc/self/mem"), IoError);
+  // got so far as the program. The message names the cause (read()'s errno).
+  try {
+    qasm::parse_file("/proc/self/mem");
+    ADD_FAILURE() << "no error";
+  } catch (const IoError& e) {
+    EXPECT_EQ(std::string(e.what()), std::string("cannot read '/proc/self/mem': ") + std::strerror(EIO));
+  }
 }
