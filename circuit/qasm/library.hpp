@@ -25,7 +25,7 @@ struct LibraryGate {
   Builder build;
 };
 
-// Modifiers on an expanded call, shared by the 2.0 and 3.0 readers. invert: inv @ (reverse order,
+// Modifiers on an expanded call (the 3.0 reader's). invert: inv @ (reverse order,
 // each gate inverted, phase negated). add_controls: ctrl @ / negctrl @ (controls put in front of
 // each gate's own; a global phase under control becomes a phase gate on the controls).
 void invert(Sequence& seq);

@@ -13,11 +13,6 @@
 #include "circuit/qasm/parser2_internal.hpp"
 
 namespace qlasim::qasm::detail::qasm2 {
-namespace {
-
-double checked_pow(double a, double b) { return std::pow(a, b); }
-
-}  // namespace
 
 ExprPtr Parser::expression() {
   ExprPtr e = additive(0);
@@ -90,13 +85,11 @@ ExprPtr Parser::unary(int depth) {
 
 ExprPtr Parser::power(int depth) {
   ExprPtr base = primary(depth);
-  const char* pow_symbol = version_ == 2 ? "^" : "**";
-  if (is_symbol(pow_symbol)) {
+  if (is_symbol("^")) {
     const Token op = next();
     ExprPtr exponent = unary(depth + 1);  // right associative: a^b^c = a^(b^c)
     return node(Expr::Pow, op, std::move(base), std::move(exponent));
   }
-  if (version_ == 3 && is_symbol("^")) not_supported(peek(), "the bitwise operator '^' in a parameter (use '**' for powers)");
   return base;
 }
 
@@ -123,24 +116,15 @@ ExprPtr Parser::primary(int depth) {
   }
   if (t.kind == Tok::Identifier) {
     next();
-    if (t.text == "pi" || t.text == "π" || (version_ == 3 && (t.text == "tau" || t.text == "τ" || t.text == "euler" ||
-                                                                t.text == "ℇ"))) {
+    if (t.text == "pi" || t.text == "π") {
       auto e = node(Expr::Number, t);
-      e->value = t.text == "pi" || t.text == "π" ? std::numbers::pi
-                 : (t.text == "tau" || t.text == "τ") ? 2 * std::numbers::pi
-                                                      : std::numbers::e;
+      e->value = std::numbers::pi;
       return e;
     }
-    static const std::map<std::string, Fn> fns2 = {{"sin", Fn::Sin}, {"cos", Fn::Cos}, {"tan", Fn::Tan},
-                                                   {"exp", Fn::Exp}, {"ln", Fn::Ln},   {"sqrt", Fn::Sqrt}};
-    static const std::map<std::string, Fn> fns3 = {{"arcsin", Fn::Asin}, {"arccos", Fn::Acos}, {"arctan", Fn::Atan}};
-    auto f = fns2.find(t.text);
-    bool is_fn = f != fns2.end();
-    if (!is_fn && version_ == 3) {
-      f = fns3.find(t.text);
-      is_fn = f != fns3.end();
-    }
-    if (is_fn) {
+    static const std::map<std::string, Fn> fns = {{"sin", Fn::Sin}, {"cos", Fn::Cos}, {"tan", Fn::Tan},
+                                                  {"exp", Fn::Exp}, {"ln", Fn::Ln},   {"sqrt", Fn::Sqrt}};
+    const auto f = fns.find(t.text);
+    if (f != fns.end()) {
       expect("(");
       ExprPtr arg = additive(depth + 1);
       expect(")");
@@ -183,7 +167,7 @@ double Parser::evaluate(const Expr& e, const std::vector<double>& env) const {
       }
       return v;
     }
-    case Expr::Pow: return checked_pow(evaluate(*e.a, env), evaluate(*e.b, env));
+    case Expr::Pow: return std::pow(evaluate(*e.a, env), evaluate(*e.b, env));  // value_of checks it is finite
     case Expr::Call: {
       const double x = evaluate(*e.a, env);
       switch (e.fn) {
@@ -193,9 +177,6 @@ double Parser::evaluate(const Expr& e, const std::vector<double>& env) const {
         case Fn::Exp: return std::exp(x);
         case Fn::Ln: return std::log(x);
         case Fn::Sqrt: return std::sqrt(x);
-        case Fn::Asin: return std::asin(x);
-        case Fn::Acos: return std::acos(x);
-        case Fn::Atan: return std::atan(x);
       }
     }
   }

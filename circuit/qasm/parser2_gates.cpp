@@ -1,6 +1,6 @@
-// The OpenQASM 2.0 reader: gates. Library and user gate definitions (with their bodies), modifiers,
-// the checks of a call's shape, and gate calls: expansion through the definitions into qlasim gates,
-// counted against the operation limit and emitted into the circuit.
+// The OpenQASM 2.0 reader: gates. Library and user gate definitions (with their bodies), the checks
+// of a call's shape, and gate calls: expansion through the definitions into qlasim gates, counted
+// against the operation limit and emitted into the circuit.
 #include <algorithm>
 #include <cstdint>
 #include <memory>
@@ -37,7 +37,7 @@ void Parser::define_library_gate(const LibraryGate& g) {
 }
 
 void Parser::gate_definition(bool opaque) {
-  const Token kw = next();
+  next();  // gate or opaque
   const Token name = expect_identifier("a gate name");
   auto def = std::make_unique<GateDef>();
   def->name = name.text;
@@ -85,10 +85,9 @@ void Parser::gate_definition(bool opaque) {
     fail(name, "gate '" + name.text + "' is already defined");
   if (qregs_.count(name.text) || cregs_.count(name.text))
     fail(name, "'" + name.text + "' is already declared as a register");
-  (void)kw;
   def->file = file_;
   for (const auto& op : def->body)
-    def->size = saturating_add(def->size, op.kind == BodyOp::Barrier ? 1 : op.kind == BodyOp::Call ? op.gate->size : 0);
+    def->size = saturating_add(def->size, op.kind == BodyOp::Barrier ? 1 : op.gate->size);
   gates_[name.text] = def.get();
   gate_store_.push_back(std::move(def));
 }
@@ -120,16 +119,6 @@ BodyOp Parser::body_statement(const std::vector<std::string>& qubits, const std:
   }
   if (w == "measure" || w == "reset" || w == "if" || w == "gate" || w == "qreg" || w == "creg" || w == "opaque")
     fail(peek(), "'" + w + "' is not allowed inside a gate definition");
-  if (version_ == 3 && w == "gphase") {
-    next();
-    op.kind = BodyOp::GPhase;
-    expect("(");
-    op.params.push_back(expression());
-    expect(")");
-    expect(";");
-    return op;
-  }
-  op.modifiers = modifiers();
   const Token name = expect_identifier("a gate name");
   op.where = name;
   if (name.text == gate_name)
@@ -145,7 +134,7 @@ BodyOp Parser::body_statement(const std::vector<std::string>& qubits, const std:
   }
   op.args = arg_list(false);
   expect(";");
-  check_call_shape(name, *op.gate, op.modifiers, op.params.size(), op.args.size());
+  check_call_shape(name, *op.gate, op.params.size(), op.args.size());
   for (std::size_t i = 0; i < op.args.size(); ++i)
     for (std::size_t j = 0; j < i; ++j)
       if (op.args[i] == op.args[j])
@@ -159,57 +148,22 @@ const GateDef* Parser::lookup_gate(const Token& name) {
   if (it != gates_.end()) return it->second;
   if (failed_names_.count(name.text)) throw Suppressed{};
   std::string hint;
-  if (!library_loaded_) hint = version_ == 2 ? " (did you forget 'include \"qelib1.inc\";'?)" : " (did you forget 'include \"stdgates.inc\";'?)";
+  if (!library_loaded_) hint = " (did you forget 'include \"qelib1.inc\";'?)";
   if (gate_depth_ > 0) hint += "; a gate body can only call gates defined before it";
   fail(name, "undefined gate '" + name.text + "'" + hint);
 }
 
-std::vector<Modifier> Parser::modifiers() {
-  std::vector<Modifier> mods;
-  while (peek().kind == Tok::Identifier && peek(1).kind == Tok::Symbol &&
-         (peek(1).text == "@" || peek(1).text == "(") &&
-         (peek().text == "ctrl" || peek().text == "negctrl" || peek().text == "inv" || peek().text == "pow")) {
-    const Token m = peek();
-    if (version_ == 2) break;
-    next();
-    Modifier mod;
-    if (m.text == "pow") not_supported(m, "the 'pow' modifier");
-    if (m.text == "inv") {
-      mod.kind = Modifier::Inv;
-    } else {
-      mod.kind = m.text == "ctrl" ? Modifier::Ctrl : Modifier::NegCtrl;
-      if (accept("(")) {
-        const Token& k = peek();
-        if (k.kind != Tok::Integer) fail(k, "expected a number of controls, found " + describe(k));
-        next();
-        const auto v = parse_uint(k);
-        if (!v || *v == 0 || *v > static_cast<unsigned long long>(Circuit::kMaxQubits))
-          fail(k, "number of controls " + k.text + " is out of range, allowed 1.." + std::to_string(Circuit::kMaxQubits));
-        mod.count = static_cast<int>(*v);
-        expect(")");
-      }
-    }
-    expect("@");
-    mods.push_back(mod);
-  }
-  return mods;
-}
-
-void Parser::check_call_shape(const Token& name, const GateDef& g, const std::vector<Modifier>& mods,
-                              std::size_t nparams, std::size_t nargs) {
+void Parser::check_call_shape(const Token& name, const GateDef& g, std::size_t nparams, std::size_t nargs) {
   if (nparams != static_cast<std::size_t>(g.num_params))
     fail(name, "gate '" + g.name + "' takes " + std::to_string(g.num_params) + " parameter" +
                    (g.num_params == 1 ? "" : "s") + ", found " + std::to_string(nparams));
-  std::size_t want = static_cast<std::size_t>(g.num_qubits);
-  for (const auto& m : mods)
-    if (m.kind != Modifier::Inv) want += static_cast<std::size_t>(m.count);
+  const std::size_t want = static_cast<std::size_t>(g.num_qubits);
   if (nargs != want)
     fail(name, "gate '" + g.name + "' takes " + std::to_string(want) + " qubit argument" + (want == 1 ? "" : "s") +
-                   (mods.empty() ? "" : " with its modifiers") + ", found " + std::to_string(nargs));
+                   ", found " + std::to_string(nargs));
 }
 
 void Parser::gate_call() {
-  const std::vector<Modifier> mods = modifiers();
   const Token name = expect_identifier("a gate name");
   const GateDef* g = lookup_gate(name);
   std::vector<ExprPtr> params;
@@ -226,7 +180,7 @@ void Parser::gate_call() {
     while (accept(","));
   }
   expect(";");
-  check_call_shape(name, *g, mods, params.size(), args.size());
+  check_call_shape(name, *g, params.size(), args.size());
   std::vector<double> values;
   for (const auto& p : params) values.push_back(value_of(*p, {}, name));
   const int width = broadcast(args);
@@ -241,29 +195,11 @@ void Parser::gate_call() {
       for (std::size_t j = 0; j < i; ++j)
         if (qs[i] == qs[j])
           fail(args[i].where, "qubit " + show(args[i], k) + " is used twice in one call of '" + name.text + "'");
-    Sequence seq = call(*g, mods, values, qs, name, 0);
-    emit(std::move(seq), name);
+    emit(expand(*g, values, qs, name, 0), name);
   }
 }
 
-// Expands one call (modifiers applied) into qlasim gates.
-Sequence Parser::call(const GateDef& g, const std::vector<Modifier>& mods, const std::vector<double>& values,
-                      const std::vector<Qubit>& qs, const Token& where, int depth) {
-  // Split the qubits: controls of each modifier first, then the gate's own.
-  std::vector<std::vector<Control>> controls(mods.size());
-  std::size_t next_q = 0;
-  for (std::size_t m = 0; m < mods.size(); ++m)
-    if (mods[m].kind != Modifier::Inv)
-      for (int c = 0; c < mods[m].count; ++c) controls[m].push_back({qs[next_q++], mods[m].kind == Modifier::Ctrl});
-  const std::vector<Qubit> own(qs.begin() + static_cast<std::ptrdiff_t>(next_q), qs.end());
-  Sequence seq = expand(g, values, own, where, depth);
-  for (std::size_t m = mods.size(); m-- > 0;) {
-    if (mods[m].kind == Modifier::Inv) detail::invert(seq);
-    else detail::add_controls(seq, controls[m]);
-  }
-  return seq;
-}
-
+// Expands one call into qlasim gates.
 Sequence Parser::expand(const GateDef& g, const std::vector<double>& values, const std::vector<Qubit>& qs,
                         const Token& where, int depth) {
   Sequence seq;
@@ -287,11 +223,7 @@ Sequence Parser::expand(const GateDef& g, const std::vector<double>& values, con
     }
     std::vector<double> inner;
     for (const auto& p : op.params) inner.push_back(value_of(*p, values, where));
-    if (op.kind == BodyOp::GPhase) {
-      seq.phase = add_angles(seq.phase, inner[0]);
-      continue;
-    }
-    Sequence sub = call(*op.gate, op.modifiers, inner, args, where, depth + 1);
+    Sequence sub = expand(*op.gate, inner, args, where, depth + 1);
     seq.phase = add_angles(seq.phase, sub.phase);
     for (auto& gg : sub.gates) seq.gates.push_back(std::move(gg));
   }

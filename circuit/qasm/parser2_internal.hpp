@@ -7,16 +7,16 @@
 //    to Parser and everything else to the 3.0 front end;
 //  - parser2_program.cpp: a run over the program and its includes: the header, statement dispatch,
 //    error recovery, include, building the circuit, and the token helpers (fail, parse_uint);
-//  - parser2_statements.cpp: register declarations, operands, measure, reset, barrier, gphase, if;
-//  - parser2_gates.cpp: gate definitions (library and user), modifiers, gate calls and their
-//    expansion through the definitions into qlasim gates;
+//  - parser2_statements.cpp: register declarations, operands, measure, reset, barrier, if;
+//  - parser2_gates.cpp: gate definitions (library and user), gate calls and their expansion
+//    through the definitions into qlasim gates;
 //  - parser2_expressions.cpp: parameter expressions: parsing into trees and evaluating them.
 //
 // Statements are parsed and executed at once: a gate call expands through the gate definitions
 // into qlasim gates, so the parser never builds a syntax tree for the program, only for the bodies
-// of gate definitions. The parser still has the branches of the OpenQASM 3.0 subset it once read
-// (`version_` 3: declarations, measurement syntax, modifiers, gphase, the power operator, the
-// standard library); parse gives it only texts whose header says 2.0, so they are not reached.
+// of gate definitions. It reads OpenQASM 2.0 only: parse gives it the texts whose header says 2.0
+// (reader_version, which finds the header where the lexer does) and every 3.0 text to the 3.0
+// front end.
 #include <cstddef>
 #include <cstdint>
 #include <map>
@@ -44,7 +44,7 @@ struct Failure {
 // ---------------------------------------------------------------------------------------------
 // Parameter expressions (kept as trees inside gate definitions).
 
-enum class Fn { Sin, Cos, Tan, Exp, Ln, Sqrt, Asin, Acos, Atan };
+enum class Fn { Sin, Cos, Tan, Exp, Ln, Sqrt };
 
 // A flat chain `t0 + t1 - t2 ...` (Sum) or `t0 * t1 / t2 ...` (Product) is one node holding its
 // terms, evaluated left to right in a loop: a long chain is not nesting, so neither the parser nor
@@ -54,7 +54,7 @@ struct Expr {
   double value = 0.0;
   int param = 0;
   Fn fn = Fn::Sin;
-  std::unique_ptr<Expr> a, b;                // Neg, Call: a; Pow: a ** b
+  std::unique_ptr<Expr> a, b;                // Neg, Call: a; Pow: a ^ b
   std::vector<std::unique_ptr<Expr>> terms;  // Sum, Product
   std::vector<char> inverse;                 // Sum: term i is subtracted; Product: divided by
   std::size_t line = 0, column = 0;
@@ -66,16 +66,10 @@ using ExprPtr = std::unique_ptr<Expr>;
 
 struct GateDef;
 
-struct Modifier {
-  enum Kind { Ctrl, NegCtrl, Inv } kind = Ctrl;
-  int count = 1;  // controls added (Ctrl, NegCtrl)
-};
-
-// One statement of a gate body: a call, a barrier or a gphase.
+// One statement of a gate body: a call or a barrier.
 struct BodyOp {
-  enum Kind { Call, Barrier, GPhase } kind = Call;
+  enum Kind { Call, Barrier } kind = Call;
   const GateDef* gate = nullptr;
-  std::vector<Modifier> modifiers;
   std::vector<ExprPtr> params;
   std::vector<int> args;  // indices into the definition's qubit arguments
   Token where;
@@ -89,8 +83,8 @@ struct GateDef {
   bool opaque = false;
   bool user = false;  // defined in the program (not from a library)
   std::string file;   // where a user gate is defined (for messages)
-  // Operations one call expands to, not counting phase gates that modifiers may add (a lower
-  // bound, saturated at kHuge): lets a call be refused before anything is expanded.
+  // Operations one call expands to (saturated at kHuge): lets a call be refused before anything
+  // is expanded.
   std::uint64_t size = 0;
   std::vector<BodyOp> body;
 };
@@ -98,7 +92,6 @@ struct GateDef {
 struct Register {
   int offset = 0;
   int size = 0;
-  bool single = false;  // 3.0 `qubit q;` / `bit c;`: a scalar, not an array
 };
 
 // A qubit or clbit operand: a whole register (index = -1) or one element.
@@ -136,33 +129,25 @@ class Parser : detail::TokenCursor<Parser> {
   static std::optional<unsigned long long> parse_uint(const Token& t);
   [[noreturn]] void fail(const Token& t, const std::string& message) const;
 
-  // parser2_statements.cpp: registers, operands, measure, reset, barrier, gphase, if.
-  void declare_register(bool quantum, bool v3_style);
+  // parser2_statements.cpp: registers, operands, measure, reset, barrier, if.
+  void declare_register(bool quantum);
   int register_size();
   Operand operand(bool quantum);
   static int element(const Operand& o, int k);
   static std::string show(const Operand& o, int k);
   int broadcast(const std::vector<Operand>& ops);
-  void measure_arrow();
-  void add_measure(const Token& kw, const Operand& q, const Operand& c);
-  bool is_measure_assignment();
-  void measure_assignment();
+  void measure();
   void reset();
   void barrier();
-  void top_gphase();
   void if_statement();
 
-  // parser2_gates.cpp: gate definitions, modifiers, calls and their expansion.
+  // parser2_gates.cpp: gate definitions, calls and their expansion.
   void define_library_gate(const LibraryGate& g);
   void gate_definition(bool opaque);
   BodyOp body_statement(const std::vector<std::string>& qubits, const std::string& gate_name);
   const GateDef* lookup_gate(const Token& name);
-  std::vector<Modifier> modifiers();
-  void check_call_shape(const Token& name, const GateDef& g, const std::vector<Modifier>& mods, std::size_t nparams,
-                        std::size_t nargs);
+  void check_call_shape(const Token& name, const GateDef& g, std::size_t nparams, std::size_t nargs);
   void gate_call();
-  Sequence call(const GateDef& g, const std::vector<Modifier>& mods, const std::vector<double>& values,
-                const std::vector<Qubit>& qs, const Token& where, int depth);
   Sequence expand(const GateDef& g, const std::vector<double>& values, const std::vector<Qubit>& qs, const Token& where,
                   int depth);
   void count(std::size_t n, const Token& where);
@@ -190,7 +175,6 @@ class Parser : detail::TokenCursor<Parser> {
   const Limits& limits_;
   std::string main_file_;
   std::string file_;
-  int version_ = 2;
   bool library_loaded_ = false;
   int include_depth_ = 0;
   int gate_depth_ = 0;
@@ -199,7 +183,6 @@ class Parser : detail::TokenCursor<Parser> {
 
   std::map<std::string, Register> qregs_, cregs_;
   std::set<std::string> failed_names_;  // declarations that failed (their uses are not reported again)
-  std::vector<std::string> creg_order_;
   std::map<std::string, const GateDef*> gates_;
   std::vector<std::unique_ptr<GateDef>> gate_store_;  // every definition ever made (bodies point into it)
   int open_braces_ = 0;

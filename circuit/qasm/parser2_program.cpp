@@ -3,8 +3,6 @@
 // include, building the circuit from the collected operations, and the token helpers.
 #include <charconv>
 #include <filesystem>
-#include <fstream>
-#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -47,15 +45,13 @@ void Parser::header() {
   next();
   const Token& v = peek();
   if (v.kind == Tok::Real || v.kind == Tok::Integer) {
-    if (v.text == "2.0" || v.text == "2") version_ = 2;
-    else if (v.text == "3.0" || v.text == "3" || v.text == "3.1") version_ = 3;
-    else fail(v, "unsupported OpenQASM version " + v.text + ", supported: 2.0, 3.0");
+    if (v.text != "2.0" && v.text != "2") fail(v, "unsupported OpenQASM version " + v.text + ", supported: 2.0, 3.0");
     next();
   } else {
     fail(v, "expected a version number after 'OPENQASM', found " + describe(v));
   }
   expect(";");
-  for (const auto& g : detail::builtin_gates(version_)) define_library_gate(g);
+  for (const auto& g : detail::builtin_gates(2)) define_library_gate(g);
 }
 
 void Parser::statement_with_recovery() {
@@ -96,6 +92,7 @@ void Parser::note_failed_declaration(std::size_t start) {
   const std::string& kw = tokens_[start].text;
   std::size_t i = start + 1;
   if (kw == "qubit" || kw == "bit") {
+    // A 3.0 declaration (`qubit[2] q;`) fails in 2.0 as a call of an undefined gate: its name too.
     if (tokens_[i].kind == Tok::Symbol && tokens_[i].text == "[")
       while (i < tokens_.size() && !(tokens_[i].kind == Tok::Symbol && (tokens_[i].text == "]" || tokens_[i].text == ";"))) ++i;
     if (i < tokens_.size() && tokens_[i].text == "]") ++i;
@@ -146,39 +143,22 @@ void Parser::statement() {
   const std::string& w = t.text;
   if (w == "OPENQASM") fail(t, "the 'OPENQASM' header must be the first statement");
   if (w == "include") return include();
-  if (w == "qreg") return declare_register(true, false);
-  if (w == "creg") return declare_register(false, false);
+  if (w == "qreg") return declare_register(true);
+  if (w == "creg") return declare_register(false);
   if (w == "gate") return gate_definition(false);
-  if (w == "opaque") {
-    if (version_ == 3) not_supported(t, "'opaque'");
-    return gate_definition(true);
-  }
+  if (w == "opaque") return gate_definition(true);
   if (w == "if") return if_statement();
   quantum_statement();
 }
 
-// A statement that may follow `if (...)`: gate call, measure, reset, barrier (and in 3.0
-// declarations of qubit/bit, gphase, measure assignment).
+// A statement that may follow `if (...)`: gate call, measure, reset, barrier.
 void Parser::quantum_statement() {
   const Token& t = peek();
   if (t.kind != Tok::Identifier) fail(t, "expected a statement, found " + describe(t));
   const std::string& w = t.text;
-  if (w == "measure") return measure_arrow();
+  if (w == "measure") return measure();
   if (w == "reset") return reset();
   if (w == "barrier") return barrier();
-  if (version_ == 3) {
-    if (w == "qubit") return declare_register(true, true);
-    if (w == "bit") return declare_register(false, true);
-    if (w == "gphase") return top_gphase();
-    static const std::set<std::string> unsupported = {
-        "int", "uint", "float", "angle", "bool", "complex", "const", "let", "def", "for", "while",
-        "else", "box", "delay", "duration", "stretch", "input", "output", "return", "break",
-        "continue", "extern", "defcal", "cal", "defcalgrammar", "switch", "array", "pragma", "end",
-        "qreg_", "durationof", "sizeof", "case", "default"};
-    if (unsupported.count(w)) not_supported(t, "'" + w + "'");
-    if (peek(1).kind == Tok::Symbol && (peek(1).text == "=" || peek(1).text == "["))
-      if (is_measure_assignment()) return measure_assignment();
-  }
   gate_call();
 }
 
@@ -193,10 +173,10 @@ void Parser::include() {
   if (name.kind != Tok::String) fail(name, "expected a file name in quotes after 'include', found " + describe(name));
   next();
   expect(";");
-  if ((version_ == 2 && name.text == "qelib1.inc") || (version_ == 3 && name.text == "stdgates.inc")) {
+  if (name.text == "qelib1.inc") {
     if (library_loaded_) return;
     library_loaded_ = true;
-    for (const auto& g : detail::standard_library(version_)) define_library_gate(g);
+    for (const auto& g : detail::standard_library(2)) define_library_gate(g);
     return;
   }
   if (include_depth_ >= limits_.max_include_depth) {
@@ -215,9 +195,12 @@ void Parser::include() {
   if (!fs::is_regular_file(path, ec))
     fail(name, "cannot open include file '" + path.string() + "': " +
                    (fs::exists(path, ec) ? "not a regular file" : "no such file"));
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail(name, "cannot open include file '" + path.string() + "'");
-  const std::string text = detail::read_file(path.string(), limits_, 2);
+  std::string text;
+  try {
+    text = detail::read_file(path.string(), limits_, 2);
+  } catch (const IoError& e) {  // it would not open or a read failed: an error at the include, as in 3.0
+    fail(name, e.what());
+  }
   ++include_depth_;
   run_file(text, path.string(), false);
   --include_depth_;

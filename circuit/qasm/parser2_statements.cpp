@@ -1,5 +1,5 @@
 // The OpenQASM 2.0 reader: statements other than gates. Register declarations, qubit and bit
-// operands (with broadcasting over registers), measure, reset, barrier, gphase and if.
+// operands (with broadcasting over registers), measure, reset, barrier and if.
 #include <algorithm>
 #include <optional>
 #include <string>
@@ -9,29 +9,13 @@
 
 namespace qlasim::qasm::detail::qasm2 {
 
-void Parser::declare_register(bool quantum, bool v3_style) {
+void Parser::declare_register(bool quantum) {
   const Token kw = next();
-  int size = 1;
-  bool single = false;
-  Token size_tok = kw;
-  if (v3_style) {
-    if (is_symbol("[")) {
-      next();
-      size_tok = peek();
-      size = register_size();
-      expect("]");
-    } else {
-      single = true;
-    }
-  }
   const Token name = expect_identifier(quantum ? "a quantum register name" : "a classical register name");
-  if (!v3_style) {
-    expect("[");
-    size_tok = peek();
-    size = register_size();
-    expect("]");
-  }
-  if (v3_style && is_symbol("=")) not_supported(peek(), "initialising a declaration");
+  expect("[");
+  const Token size_tok = peek();
+  const int size = register_size();
+  expect("]");
   expect(";");
   check_new_name(name);
   if (gate_depth_ > 0) fail(kw, "registers must be declared at the top level");
@@ -41,10 +25,8 @@ void Parser::declare_register(bool quantum, bool v3_style) {
     fail(size_tok, std::string(quantum ? "qubit" : "classical bit") + " register '" + name.text + "' of size " +
                        std::to_string(size) + " makes " + std::to_string(static_cast<long long>(total) + size) +
                        (quantum ? " qubits" : " classical bits") + ", allowed at most " + std::to_string(max));
-  Register r{total, size, single};
+  (quantum ? qregs_ : cregs_)[name.text] = Register{total, size};
   total += size;
-  (quantum ? qregs_ : cregs_)[name.text] = r;
-  if (!quantum) creg_order_.push_back(name.text);
 }
 
 int Parser::register_size() {
@@ -87,8 +69,6 @@ Operand Parser::operand(bool quantum) {
       fail(i, "index " + i.text + " is out of range for register '" + o.name + "' of size " + std::to_string(o.reg->size) +
                   ", allowed 0.." + std::to_string(o.reg->size - 1));
     o.index = static_cast<long long>(*v);
-  } else if (o.reg->single) {
-    o.index = 0;
   }
   return o;
 }
@@ -96,7 +76,6 @@ Operand Parser::operand(bool quantum) {
 int Parser::element(const Operand& o, int k) { return o.reg->offset + (o.index >= 0 ? static_cast<int>(o.index) : k); }
 
 std::string Parser::show(const Operand& o, int k) {
-  if (o.reg->single) return o.name;
   return o.name + "[" + std::to_string(o.index >= 0 ? o.index : k) + "]";
 }
 
@@ -118,20 +97,15 @@ int Parser::broadcast(const std::vector<Operand>& ops) {
   return width;
 }
 
-void Parser::measure_arrow() {
+void Parser::measure() {
   const Token kw = next();
   const Operand q = operand(true);
   expect("->");
   const Operand c = operand(false);
   expect(";");
-  add_measure(kw, q, c);
-}
-
-void Parser::add_measure(const Token& kw, const Operand& q, const Operand& c) {
   const int qn = q.index >= 0 ? 1 : q.reg->size;
   const int cn = c.index >= 0 ? 1 : c.reg->size;
   auto what = [](const Operand& o, const char* one, const char* many) {
-    if (o.reg->single) return std::string(one) + " '" + o.name + "'";
     if (o.index >= 0) return std::string(one) + " '" + show(o, 0) + "'";
     return std::string(many) + " register '" + o.name + "'";
   };
@@ -149,26 +123,6 @@ void Parser::add_measure(const Token& kw, const Operand& q, const Operand& c) {
   }
 }
 
-bool Parser::is_measure_assignment() {
-  // name = measure ... ;  or  name[i] = measure ... ;
-  std::size_t i = pos_ + 1;
-  if (tokens_[i].kind == Tok::Symbol && tokens_[i].text == "[") {
-    while (i < tokens_.size() && !(tokens_[i].kind == Tok::Symbol && (tokens_[i].text == "]" || tokens_[i].text == ";"))) ++i;
-    ++i;
-  }
-  return i + 1 < tokens_.size() && tokens_[i].kind == Tok::Symbol && tokens_[i].text == "=" &&
-         tokens_[i + 1].kind == Tok::Identifier && tokens_[i + 1].text == "measure";
-}
-
-void Parser::measure_assignment() {
-  const Operand c = operand(false);
-  expect("=");
-  const Token kw = next();  // measure
-  const Operand q = operand(true);
-  expect(";");
-  add_measure(kw, q, c);
-}
-
 void Parser::reset() {
   const Token kw = next();
   const Operand q = operand(true);
@@ -183,33 +137,16 @@ void Parser::reset() {
 
 void Parser::barrier() {
   const Token kw = next();
+  if (is_symbol(";")) fail(peek(), "expected a qubit or register after 'barrier', found ';'");
   std::vector<Qubit> qs;
-  if (!is_symbol(";")) {
-    do {
-      const Operand o = operand(true);
-      const int n = o.index >= 0 ? 1 : o.reg->size;
-      for (int k = 0; k < n; ++k)
-        if (std::find(qs.begin(), qs.end(), element(o, k)) == qs.end()) qs.push_back(element(o, k));
-    } while (accept(","));
-  } else if (version_ == 2) {
-    fail(peek(), "expected a qubit or register after 'barrier', found ';'");
-  } else {
-    for (int i = 0; i < num_qubits_; ++i) qs.push_back(i);
-  }
+  do {
+    const Operand o = operand(true);
+    const int n = o.index >= 0 ? 1 : o.reg->size;
+    for (int k = 0; k < n; ++k)
+      if (std::find(qs.begin(), qs.end(), element(o, k)) == qs.end()) qs.push_back(element(o, k));
+  } while (accept(","));
   expect(";");
-  if (qs.empty()) return;
   push(gates::barrier(qs), kw);
-}
-
-void Parser::top_gphase() {
-  const Token kw = next();
-  expect("(");
-  ExprPtr e = expression();
-  expect(")");
-  if (!is_symbol(";")) not_supported(peek(), "gphase on qubits");
-  expect(";");
-  const double v = value_of(*e, {}, kw);
-  if (!condition_) phase_ = add_angles(phase_, v);
 }
 
 void Parser::if_statement() {
@@ -221,21 +158,8 @@ void Parser::if_statement() {
   if (it == cregs_.end() && failed_names_.count(name.text)) throw Suppressed{};
   if (it == cregs_.end()) fail(name, "undefined classical register '" + name.text + "'");
   const Register& r = it->second;
-  int first = r.offset, size = r.size;
-  if (is_symbol("[")) {
-    if (version_ == 2) fail(peek(), "OpenQASM 2.0 compares a whole register: expected '==', found '['");
-    next();
-    const Token& i = peek();
-    if (i.kind != Tok::Integer) fail(i, "expected an index, found " + describe(i));
-    next();
-    const auto v = parse_uint(i);
-    if (!v || *v >= static_cast<unsigned long long>(r.size))
-      fail(i, "index " + i.text + " is out of range for register '" + name.text + "' of size " + std::to_string(r.size) +
-                  ", allowed 0.." + std::to_string(r.size - 1));
-    expect("]");
-    first = r.offset + static_cast<int>(*v);
-    size = 1;
-  }
+  const int size = r.size;
+  if (is_symbol("[")) fail(peek(), "OpenQASM 2.0 compares a whole register: expected '==', found '['");
   expect("==");
   const Token& vt = peek();
   if (vt.kind != Tok::Integer) fail(vt, "expected an integer to compare with, found " + describe(vt));
@@ -246,29 +170,16 @@ void Parser::if_statement() {
   if (!value || (size < 64 && (*value >> size) != 0))
     fail(vt, "value " + vt.text + " does not fit in the " + std::to_string(size) + " bit" + (size == 1 ? "" : "s") +
                  " of '" + name.text + "'");
-  condition_ = Condition{first, size, *value};
+  condition_ = Condition{r.offset, size, *value};
   struct Reset {
     std::optional<Condition>& c;
     ~Reset() { c.reset(); }
   } reset_condition{condition_};
-  if (version_ == 3 && is_symbol("{")) {
-    next();
-    ++open_braces_;
-    while (!is_symbol("}")) {
-      if (at_end()) fail(peek(), "expected '}' to close the 'if' block, found end of file");
-      quantum_statement();
-    }
-    --open_braces_;
-    next();
-    if (peek().kind == Tok::Identifier && peek().text == "else") not_supported(peek(), "'else'");
-    return;
-  }
   const Token& t = peek();
   if (t.kind == Tok::Identifier && (t.text == "if" || t.text == "gate" || t.text == "qreg" || t.text == "creg" ||
                                     t.text == "include" || t.text == "opaque"))
     fail(t, "expected a quantum operation after 'if (...)', found '" + t.text + "'");
   quantum_statement();
-  if (peek().kind == Tok::Identifier && peek().text == "else" && version_ == 3) not_supported(peek(), "'else'");
 }
 
 }  // namespace qlasim::qasm::detail::qasm2

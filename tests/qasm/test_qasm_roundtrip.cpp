@@ -210,4 +210,13 @@ TEST(QasmRoundTrip, AReadThatFailsIsAnErrorNotAnEmptyProgram) {
   } catch (const IoError& e) {
     EXPECT_EQ(std::string(e.what()), std::string("cannot read '/proc/self/mem': ") + std::strerror(EIO));
   }
+  // An include that cannot be read is an error at the include, the same in both readers.
+  for (const std::string header : {"OPENQASM 2.0;\n", "OPENQASM 3.0;\n"}) {
+    try {
+      qasm::parse(header + "include \"/proc/self/mem\";\n", "t.qasm");
+      ADD_FAILURE() << "no error";
+    } catch (const ParseError& e) {
+      EXPECT_EQ(std::string(e.what()), std::string("t.qasm:2:9: cannot read '/proc/self/mem': ") + std::strerror(EIO)) << header;
+    }
+  }
 }
