@@ -30,16 +30,12 @@
 #include "circuit/qasm/lexer.hpp"
 #include "circuit/qasm/library.hpp"
 #include "circuit/qasm/qasm.hpp"
+#include "circuit/qasm/reader_internal.hpp"
 
-// A namespace of its own inside detail: the 3.0 front end's detail namespace has a Failure and an
-// Expr of its own.
+// A namespace of its own inside detail: the 3.0 front end's detail namespace has an Expr of its own.
+// Failure (reader_internal.hpp) is caught at statement level and recorded, then the parser skips to
+// the next statement.
 namespace qlasim::qasm::detail::qasm2 {
-
-// Thrown inside the parser for one error; caught at statement level, recorded, then the parser
-// skips to the next statement.
-struct Failure {
-  ParseError error;
-};
 
 // ---------------------------------------------------------------------------------------------
 // Parameter expressions (kept as trees inside gate definitions).

@@ -207,18 +207,9 @@ void Parser::include() {
 }
 
 Circuit Parser::build() {
-  Circuit c(num_qubits_, num_clbits_);
-  c.reserve(ops_.size());
-  for (std::size_t i = 0; i < ops_.size(); ++i) {
-    try {
-      c.append(std::move(ops_[i]));
-    } catch (const InvalidArgument& e) {
-      errors_.emplace_back(where_[i].file, where_[i].line, where_[i].column, e.what());
-      if (errors_.size() >= limits_.max_errors) break;
-    }
-  }
+  Circuit c = assemble(num_qubits_, num_clbits_, ops_, phase_, limits_.max_errors, errors_,
+                       [&](std::size_t i, const char* m) { return ParseError(where_[i].file, where_[i].line, where_[i].column, m); });
   if (!errors_.empty()) throw ParseErrors(errors_);
-  c.add_global_phase(reduce_angle(phase_));
   return c;
 }
 

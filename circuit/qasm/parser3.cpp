@@ -9,6 +9,7 @@
 #include <set>
 
 #include "circuit/qasm/lexer.hpp"
+#include "circuit/qasm/reader_internal.hpp"
 
 namespace qlasim::qasm::detail {
 namespace {
@@ -18,9 +19,6 @@ using ast::ExprPtr;
 using ast::Stmt;
 using ast::StmtPtr;
 
-struct Failure {
-  ParseError error;
-};
 struct StopParsing {};
 
 const std::set<std::string, std::less<>> kTypeWords = {"bool",     "bit",     "int",   "uint",  "float", "angle",

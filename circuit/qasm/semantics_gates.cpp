@@ -554,18 +554,8 @@ void Interpreter::push(Gate g, const ast::Pos& pos) {
 }
 
 Circuit Interpreter::build(std::vector<ParseError>& errors) {
-  Circuit c(num_qubits_, num_clbits_);
-  c.reserve(ops_.size());
-  for (std::size_t i = 0; i < ops_.size(); ++i) {
-    try {
-      c.append(std::move(ops_[i]));
-    } catch (const InvalidArgument& e) {
-      errors.push_back(error_at(where_[i], e.what()));
-      if (errors.size() >= p_.limits.max_errors) break;
-    }
-  }
-  c.add_global_phase(reduce_angle(phase_));
-  return c;
+  return assemble(num_qubits_, num_clbits_, ops_, phase_, p_.limits.max_errors, errors,
+                  [&](std::size_t i, const char* m) { return error_at(where_[i], m); });
 }
 
 }  // namespace qlasim::qasm::detail

@@ -16,6 +16,7 @@
 #include "circuit/qasm/ast.hpp"
 #include "circuit/qasm/library.hpp"
 #include "circuit/qasm/program.hpp"
+#include "circuit/qasm/reader_internal.hpp"
 #include "circuit/qasm/semantics.hpp"
 
 namespace qlasim::qasm::detail {
@@ -24,9 +25,6 @@ using ast::Expr;
 using ast::Stmt;
 inline constexpr double kTwoPi = 2 * std::numbers::pi;
 
-struct Failure {
-  ParseError error;
-};
 struct Suppressed {};  // follows only from an error already reported
 struct Ended {};       // `end;` ran: the program stops, from whatever scope (caught by run_top)
 struct Dynamic {
