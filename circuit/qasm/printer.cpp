@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <map>
+#include <numeric>
 #include <numbers>
 #include <set>
 #include <sstream>
@@ -142,8 +143,8 @@ class Writer2 {
     std::ostringstream out;
     out << "OPENQASM 2.0;\ninclude \"qelib1.inc\";\n";
     // Modulo 2 pi (accumulated phases grow: a register's 689*pi/13 = 53 pi is pi); none when that is 0.
-    if (const double phase = reduce_angle(c_.global_phase()); phase != 0.0)
-      out << "// global phase " << format_angle(phase) << " dropped (OpenQASM 2.0 cannot express it)\n";
+    if (const std::string phase = format_phase(c_.global_phase()); phase != "0")
+      out << "// global phase " << phase << " dropped (OpenQASM 2.0 cannot express it)\n";
     if (c_.num_qubits() > 0) out << "qreg q[" << c_.num_qubits() << "];\n";
     if (ancillas_ > 0)
       out << "qreg anc[" << ancillas_ << "];  // ancillas of decomposed gates, |0> before and after each use\n";
@@ -477,24 +478,51 @@ std::string shortest(double v) {
 
 }  // namespace
 
-std::string format_angle(double v) {
-  if (v == 0.0) return "0";
-  if (!std::isfinite(v)) throw InvalidArgument("format_angle: value is not finite");
+namespace {
+
+// k and m with (k * pi) / m == v exactly, as the parser reads "k*pi/m" (-pi/m as (-pi)/m), for
+// the smallest m <= 64 (|k| <= 4096); m = 0 when there are none.
+struct PiFraction {
+  long long k = 0;
+  int m = 0;
+};
+PiFraction pi_fraction(double v) {
   for (int m = 1; m <= 64; ++m) {
     const double k = std::round(v * m / pi);
     if (k == 0.0 || std::abs(k) > 4096) continue;
-    // Read back as the parser evaluates it: ((k * pi) / m), with -pi/m read as (-pi)/m.
-    const double back = (k * pi) / m;
-    if (back != v) continue;
-    std::string s;
-    const long long ki = static_cast<long long>(k);
-    if (ki == 1) s = "pi";
-    else if (ki == -1) s = "-pi";
-    else s = std::to_string(ki) + "*pi";
-    if (m != 1) s += "/" + std::to_string(m);
-    return s;
+    if ((k * pi) / m == v) return {static_cast<long long>(k), m};
   }
-  return shortest(v);
+  return {};
+}
+
+std::string fraction_text(long long k, int m) {
+  std::string s = k == 1 ? "pi" : k == -1 ? "-pi" : std::to_string(k) + "*pi";
+  if (m != 1) s += "/" + std::to_string(m);
+  return s;
+}
+
+}  // namespace
+
+std::string format_angle(double v) {
+  if (v == 0.0) return "0";
+  if (!std::isfinite(v)) throw InvalidArgument("format_angle: value is not finite");
+  const PiFraction f = pi_fraction(v);
+  return f.m != 0 ? fraction_text(f.k, f.m) : shortest(v);
+}
+
+std::string format_phase(double v) {
+  if (!std::isfinite(v)) throw InvalidArgument("format_phase: value is not finite");
+  if (const PiFraction f = pi_fraction(v); f.m != 0) {
+    // k pi / m modulo 2 pi, in whole numbers: k into (-m, m], then in lowest terms.
+    long long k = f.k % (2 * f.m);
+    if (k > f.m) k -= 2 * f.m;
+    if (k <= -f.m) k += 2 * f.m;
+    if (k == 0) return "0";
+    const long long g = std::gcd(k, static_cast<long long>(f.m));
+    return fraction_text(k / g, static_cast<int>(f.m / g));
+  }
+  const double r = reduce_angle(v);
+  return r == 0.0 ? "0" : shortest(r);
 }
 
 std::string to_qasm2(const Circuit& c) { return Writer2(c).run(); }

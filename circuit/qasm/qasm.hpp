@@ -69,5 +69,9 @@ std::string read_program(const std::string& path, const Limits& limits = {});
 // Shortest text that reads back as exactly `value`: a pi fraction ("pi/4", "-3*pi/2") when the
 // value is one, else the shortest round-trip decimal.
 std::string format_angle(double value);
+// A phase for reading (the dropped-phase comment of to_qasm2): modulo 2 pi into (-pi, pi], as a
+// pi fraction reduced in whole numbers when the value is one exactly (689*pi/13 = 53 pi is "pi"),
+// else the shortest decimal of the reduced value; "0" for whole turns.
+std::string format_phase(double value);
 
 }  // namespace qlasim::qasm

@@ -158,6 +158,15 @@ TEST(QasmRoundTrip, Qasm2StatesTheDroppedGlobalPhaseModuloTwoPi) {
   Circuit turns(1);
   turns.add_global_phase(2 * std::numbers::pi);
   EXPECT_EQ(qasm::to_qasm2(turns).find(head), std::string::npos) << qasm::to_qasm2(turns);
+  // A pi fraction is reduced in whole numbers, not as a double (whose rounding gave -3.14159...).
+  Circuit fraction(1);
+  fraction.add_global_phase(689 * std::numbers::pi / 13);
+  EXPECT_NE(qasm::to_qasm2(fraction).find(head + "pi dropped"), std::string::npos) << qasm::to_qasm2(fraction);
+  EXPECT_EQ(qasm::format_phase(-7 * std::numbers::pi / 4), "pi/4");
+  EXPECT_EQ(qasm::format_phase(5 * std::numbers::pi / 2), "pi/2");
+  EXPECT_EQ(qasm::format_phase(-std::numbers::pi), "pi");
+  EXPECT_EQ(qasm::format_phase(4 * std::numbers::pi), "0");
+  EXPECT_EQ(qasm::format_phase(0.25), "0.25");
 }
 
 TEST(QasmRoundTrip, ControlledU3IsWrittenSoBothCu3ConventionsAgree) {
