@@ -33,6 +33,7 @@ namespace {
 
 // The bits of a bitstring, leftmost first: "q[2]..q[0]", or "q[0]" for one bit.
 std::string bit_order(const std::string& reg, int bits) {
+  if (bits <= 0) return reg == "c" ? "empty (no classical bits)" : "empty (no qubits)";
   const std::string last = reg + "[" + std::to_string(bits - 1) + "]";
   return bits == 1 ? last : last + ".." + reg + "[0]";
 }

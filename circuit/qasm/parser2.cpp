@@ -48,7 +48,8 @@ namespace {
 // With POSIX read(), whose failure sets errno (an istream's need not), so the error names its cause.
 std::string read_up_to(const std::string& path, std::size_t max_bytes) {
   int fd = STDIN_FILENO;
-  if (path != "-") {
+  const bool own = path != "-";  // a file opened here (its fd may be 0 when standard input is closed)
+  if (own) {
     std::error_code ec;
     if (std::filesystem::is_directory(path, ec)) throw IoError("cannot read '" + path + "': it is a directory", EISDIR);
     fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
@@ -59,10 +60,11 @@ std::string read_up_to(const std::string& path, std::size_t max_bytes) {
   }
   struct Closer {
     int fd;
+    bool own;
     ~Closer() {
-      if (fd != STDIN_FILENO) ::close(fd);
+      if (own) ::close(fd);
     }
-  } closer{fd};
+  } closer{fd, own};
   std::string text;
   char buf[1 << 16];
   while (text.size() <= max_bytes) {

@@ -59,7 +59,7 @@ Circuit parse(std::string_view text, const std::string& filename = "<input>", co
 Circuit parse_file(const std::string& path, const Limits& limits = {});
 
 // Text of a file or of standard input ("-"), refusing more than max_bytes (ResourceLimit) and
-// reporting a file that cannot be read as InvalidArgument.
+// reporting a file that cannot be opened or read as IoError (with its errno).
 std::string read_source(const std::string& path, std::size_t max_bytes);
 // Text of an OpenQASM program file or of standard input ("-"): read_source, the size bounded by
 // the limit of the version its header declares (Limits::max_file_bytes_qasm2 / _qasm3; a larger

@@ -251,6 +251,10 @@ TEST(CliMessages, OneOfAThingIsSingularAndNoAngleIsMinusZero) {
   const std::string qasm = file("one-bit.qasm", "OPENQASM 2.0;\ninclude \"qelib1.inc\";\nqreg q[1];\nh q[0];\n");
   EXPECT_NE(sh("run " + q(qasm)).out.find("# 1 qubit; bitstrings are q[0]\n"), std::string::npos);
   EXPECT_NE(sh("run " + q(qasm) + " --shots 4 --seed 1").out.find("# 4 shots; bitstrings are q[0]\n"), std::string::npos);
+  // No qubits: the bitstrings are empty, not q[-1]..q[0].
+  const std::string none = file("no-qubits.qasm", "OPENQASM 3.0;\nbit[2] o = \"01\";\n");
+  EXPECT_NE(sh("run " + q(none) + " --shots 3 --seed 1").out.find("bitstrings are empty (no qubits)\n"), std::string::npos)
+      << sh("run " + q(none) + " --shots 3 --seed 1").out;
   const std::string map = file("two.map", "SG\n");
   const Outcome r = sh("learn --map " + q(map) + " --agent qla-q --agent qla-phase --episodes 3 --seeds 1 --quiet --out " +
                        q((kTmp / "singular").string()));

@@ -368,8 +368,8 @@ TEST(MeasureCollapse, SeveralQubitsAtOnceFollowTheJointDistribution) {
 // run_circuit builds them. The estimate is at least what the
 // table takes and at most 5% more.
 TEST(CountsMemory, EstimateCoversTheHeapOfARealTable) {
-#ifndef __GLIBC__
-  GTEST_SKIP() << "measures the heap with glibc's mallinfo2";
+#if !defined(__GLIBC__) || defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "measures the heap with glibc's mallinfo2 (AddressSanitizer's allocator reports nothing to it)";
 #else
   for (const int chars : {12, 15, 16, 22, 30, 64}) {
     const std::uint64_t entries = 4096;
