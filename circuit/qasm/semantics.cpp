@@ -316,10 +316,9 @@ Flow Interpreter::for_statement(const Stmt& s) {
     if (!it.args[0] || !it.args[2]) fail(it.pos, "a loop range needs a start and a stop");
     const long long a = value(it.args[0].get(), 0), st = value(it.args[1].get(), 1), b = value(it.args[2].get(), 0);
     if (st == 0) fail(it.args[1]->pos, "a range step cannot be 0");
-    for (long long i = a; st > 0 ? i <= b : i >= b; i += st) {
-      if (!iterate(make({B::Int, 0, false}, static_cast<std::uint64_t>(i)))) break;
-      if ((st > 0 && i > INT64_MAX - st) || (st < 0 && i < INT64_MIN - st)) break;
-    }
+    if (st > 0 ? a <= b : a >= b)
+      for (long long i = a; iterate(make({B::Int, 0, false}, static_cast<std::uint64_t>(i))) && range_next(i, st, b);) {
+      }
     return result;
   }
   std::vector<Val> values;

@@ -470,13 +470,16 @@ std::vector<long long> Interpreter::indices(const Expr& e, long long n, const st
   const long long step = e.args[1] ? value(*e.args[1]) : 1;
   const long long stop = e.args[2] ? check(value(*e.args[2]), e.args[2]->pos) : (step > 0 ? n - 1 : 0);
   if (step == 0) fail(e.args[1]->pos, "a range step cannot be 0");
-  for (long long i = start; step > 0 ? i <= stop : i >= stop; i += step) out.push_back(i);
+  if (step > 0 ? start <= stop : start >= stop)
+    for (long long i = start;;) {
+      out.push_back(i);
+      if (!range_next(i, step, stop)) break;
+    }
   return nonempty();
 }
 
 // `x in {a, b, ...}`, `x in [a:s:b]`: whether the integer x is in the index set (classical.rst).
-// Compared as 128-bit integers: every int and uint value, and their differences, fit.
-__extension__ using Wide = __int128;
+// Compared as 128-bit integers (Wide).
 Val Interpreter::membership(const Expr& e) {
   bool known = true;
   auto integer = [&](const Expr& a) -> Wide {

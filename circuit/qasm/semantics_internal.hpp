@@ -97,6 +97,18 @@ struct Symbol {
   std::uint64_t size = 1;  // operations one call expands to (a lower bound, saturated)
 };
 
+// 128-bit integers: every int and uint value, and their sums and differences, fit.
+__extension__ using Wide = __int128;
+
+// The next element of a range a:step:stop after i (step != 0): advances i and returns true, or
+// returns false when i + step would pass stop (computed without overflow).
+inline bool range_next(long long& i, long long step, long long stop) {
+  const Wide next = Wide{i} + step;
+  if (step > 0 ? next > stop : next < stop) return false;
+  i = static_cast<long long>(next);
+  return true;
+}
+
 inline constexpr std::uint64_t kHuge = std::uint64_t{1} << 62;
 inline std::uint64_t sat_add(std::uint64_t a, std::uint64_t b) { return a >= kHuge - std::min(b, kHuge) ? kHuge : a + b; }
 

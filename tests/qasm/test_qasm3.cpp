@@ -1032,6 +1032,22 @@ TEST(Qasm3, BitStringsInputsAndIndicesMustHaveTheirType) {
   EXPECT_EQ(holds("bool yes = true;\nbit[2] c = \"10\";", "c[int(yes)] == 1"), kTrue);
 }
 
+TEST(Qasm3, RangesWithHugeStepsStopAtTheirEnd) {
+  // 1 + (2^63 - 1) overflows: the range 1:2^63-1:1 is {1} (it pushed a negative index).
+  EXPECT_EQ(holds("bit[2] c = \"11\";\nc[1:9223372036854775807:1] = 0;", "c == 1"), kTrue);
+  EXPECT_EQ(holds("bit[3] c = \"111\";\nc[2:-9223372036854775807:0] = 0;", "c == 3"), kTrue);
+  const Circuit c = qasm::parse(S + "qubit[2] q;\nh q[1:9223372036854775807:1];\n", "t.qasm");
+  ASSERT_EQ(c.ops().size(), 1U);
+  EXPECT_EQ(c.ops()[0].targets, std::vector<Qubit>{1});
+  // A loop stops where the next value would pass its end or overflow: once each here.
+  const Circuit l = qasm::parse(S + "qubit q;\nfor int i in [-2:-9223372036854775807:-9223372036854775807] { x q; }\n"
+                                    "for int i in [9223372036854775806:9223372036854775807:9223372036854775807] { y q; }\n"
+                                    "for int i in [5:3:5] { z q; }\nfor int i in [5:3:4] { h q; }\n", "t.qasm");
+  std::vector<std::string> names;
+  for (const auto& g : l.ops()) names.push_back(g.name());
+  EXPECT_EQ(names, (std::vector<std::string>{"x", "y", "z"}));
+}
+
 TEST(Qasm3, CountsAreKeyedByQubitsWhenNothingIsMeasured) {
   // The documented rule, on both paths: counts by the qubits when the program never measures,
   // whatever values its bits were given ("01" makes the program run-time, "00" does not).
