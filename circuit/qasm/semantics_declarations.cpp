@@ -482,10 +482,11 @@ std::vector<long long> Interpreter::indices(const Expr& e, long long n, const st
 // Compared as 128-bit integers (Wide).
 Val Interpreter::membership(const Expr& e) {
   bool known = true;
-  auto integer = [&](const Expr& a) -> Wide {
+  auto integer = [&](const Expr& a, bool* a_known = nullptr) -> Wide {
     const Val v = eval(a);
     if (!is_integer(v.t.b)) fail(a.pos, "'in' tests integers against integers, found " + type_name(v.t));
     known = known && v.known;
+    if (a_known) *a_known = v.known;
     return v.t.b == B::Int ? Wide{as_int(v)} : Wide{v.u};
   };
   const Wide x = integer(*e.args[0]);
@@ -496,7 +497,10 @@ Val Interpreter::membership(const Expr& e) {
     return make_bool(in, known);
   }
   if (!set.args[0] || !set.args[2]) fail(set.pos, "a range after 'in' needs a start and a stop");
-  const Wide start = integer(*set.args[0]), step = set.args[1] ? integer(*set.args[1]) : 1, stop = integer(*set.args[2]);
+  bool step_known = true;
+  const Wide start = integer(*set.args[0]), step = set.args[1] ? integer(*set.args[1], &step_known) : 1,
+             stop = integer(*set.args[2]);
+  if (!step_known && mode_ == Mode::Lower) dynamic(set.args[1]->pos, "a range step (0 in some shots would be an error)");
   if (step == 0) fail(set.args[1]->pos, "a range step cannot be 0");
   const Wide lo = step > 0 ? start : stop, hi = step > 0 ? stop : start;
   in = lo <= x && x <= hi && (x - start) % step == 0;

@@ -1048,6 +1048,21 @@ TEST(Qasm3, RangesWithHugeStepsStopAtTheirEnd) {
   EXPECT_EQ(names, (std::vector<std::string>{"x", "y", "z"}));
 }
 
+TEST(Qasm3, MembershipInARangeWithAMeasuredStepRunsPerShot) {
+  EXPECT_EQ(holds("", "2 in [0:1:4] && !(3 in [0:2:4]) && 3 in [5:-2:1]"), kTrue);
+  EXPECT_EQ(error_of("int s = 0;\nbool b = 2 in [0:s:4];\n"), "t.qasm:2:18: a range step cannot be 0");
+  // m = 1 makes the step 1 and 2 is in [0:1:4]: x undoes the 1, so r is 0 in every shot (it
+  // would equal m if x were not applied).
+  const auto counts = shots_of(S + "qubit q;\nbit m;\nbit r;\nh q;\nm = measure q;\n"
+                                   "if (m) { if (2 in [0:int(m):4]) x q; }\nr = measure q;\n",
+                               200, 5);
+  EXPECT_EQ(counts.size(), 2U);
+  EXPECT_GT(counts.at("00"), 60U);  // binomial(200, 1/2): 60 is 5.7 sigma below the mean
+  EXPECT_GT(counts.at("01"), 60U);  // r m
+  // A step measured 0 is the run-time error in the shots where it is 0.
+  EXPECT_EQ(run_error_of(S + "qubit q;\nbit m = measure q;\nbool b = 2 in [0:int(m):4];\n"), "t.qasm:4:18: a range step cannot be 0");
+}
+
 TEST(Qasm3, CountsAreKeyedByQubitsWhenNothingIsMeasured) {
   // The documented rule, on both paths: counts by the qubits when the program never measures,
   // whatever values its bits were given ("01" makes the program run-time, "00" does not).
