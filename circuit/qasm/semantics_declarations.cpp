@@ -417,8 +417,9 @@ void Interpreter::assignment(const Stmt& s) {
   }
   if (t.kind == Expr::Name) return write(sym, base->text, v, t.pos);
   const std::vector<long long> bits = bit_indices(sym, base->text, t);
-  if (is_integer(v.t.b) || v.t.b == B::Angle) v = make({B::Bit, static_cast<int>(bits.size()), true}, v.u, v.known);
-  else fail(s.value->pos, "cannot assign a " + type_name(v.t) + " to bits");
+  if (!is_integer(v.t.b) && v.t.b != B::Angle) fail(s.value->pos, "cannot assign a " + type_name(v.t) + " to bits");
+  // A slice takes what a register of its width takes (bits of that width only, integers up to 64 bits).
+  v = convert(v, {B::Bit, static_cast<int>(bits.size()), true}, s.value->pos);
   write(sym, base->text, v, t.pos, bits);
 }
 

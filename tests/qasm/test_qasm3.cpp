@@ -1012,6 +1012,13 @@ TEST(Qasm3, BitStringsInputsAndIndicesMustHaveTheirType) {
             "t.qasm:4:12: cannot convert bit[3] to bit[2]" + widths + "1]");
   EXPECT_EQ(error_of("bit c = \"10\";\n"), "t.qasm:1:9: cannot convert bit[2] to bit" + widths + "0]");
   EXPECT_EQ(holds("bit[4] c = \"0101\";\nbit[4] d;\nd[0:2] = \"101\";", "c == 5 && d == 5"), kTrue);
+  // A slice obeys the register rule: bits of its own width only, integers up to 64 bits.
+  EXPECT_EQ(error_of("bit[4] c;\nc[0:1] = \"111\";\n"), "t.qasm:2:10: cannot convert bit[3] to bit[2]" + widths + "1]");
+  EXPECT_EQ(error_of("bit[4] c;\nbit[2] d;\nc[0:3] = d;\n"), "t.qasm:3:10: cannot convert bit[2] to bit[4]" + widths + "1]");
+  EXPECT_EQ(error_of("bit[4] c;\nbit[2] d;\nc = d;\n"), "t.qasm:3:1: cannot convert bit[2] to bit[4]" + widths + "1]");
+  EXPECT_EQ(error_of("bit[100] c;\nc[0:69] = 1;\n"),
+            "t.qasm:2:11: a bit register of 70 bits can only take a measurement or bits of the same width");
+  EXPECT_EQ(holds("bit[4] c;\nbit[2] d = \"10\";\nc[1:2] = d;\nc[3] = 3;", "c == 12"), kTrue);
   // An input outside its type's range is an error naming the input, the value and the range.
   const std::string in = "input uint[4] n;\ninput int[4] k;\n";
   EXPECT_EQ(error_of(in, {}, {{"n", "17"}, {"k", "0"}}), "t.qasm:1:1: input 'n': value 17 is out of the range of uint[4], allowed 0..15");
