@@ -311,6 +311,18 @@ static std::string operand_name(const Expr& e) {
   return x->text;
 }
 
+// The position in b of the first element of b that is also in a (elements >= 0), or b.size();
+// in time linear in the sizes and the largest element.
+static std::size_t first_shared(const std::vector<int>& a, const std::vector<int>& b) {
+  int top = 0;
+  for (int x : a) top = std::max(top, x + 1);
+  std::vector<bool> in_a(static_cast<std::size_t>(top));
+  for (int x : a) in_a[static_cast<std::size_t>(x)] = true;
+  for (std::size_t j = 0; j < b.size(); ++j)
+    if (b[j] < top && in_a[static_cast<std::size_t>(b[j])]) return j;
+  return b.size();
+}
+
 // The classical bits an alias expression names (a top-level bit register, a slice of one, a
 // concatenation of them), or nothing when it names qubits.
 std::optional<std::vector<int>> Interpreter::alias_bits(const Expr& e) {
@@ -321,10 +333,9 @@ std::optional<std::vector<int>> Interpreter::alias_bits(const Expr& e) {
       fail(e.pos, "'++' joins registers of the same type; this joins " + std::string(a ? "bits" : "qubits") + " and " +
                       (b ? "bits" : "qubits"));
     if (!a) return a;
-    for (int x : *b)
-      if (std::find(a->begin(), a->end(), x) != a->end())
-        fail(e.args[1]->pos, "a register cannot be concatenated with any part of itself: '" + operand_name(*e.args[1]) +
-                                 "' shares bits with the left side of '++'");
+    if (first_shared(*a, *b) < b->size())
+      fail(e.args[1]->pos, "a register cannot be concatenated with any part of itself: '" + operand_name(*e.args[1]) +
+                               "' shares bits with the left side of '++'");
     a->insert(a->end(), b->begin(), b->end());
     return a;
   }
@@ -517,10 +528,9 @@ QubitRef Interpreter::resolve(const Expr& e) {
   if (e.kind == Expr::Concat) {
     QubitRef a = resolve(*e.args[0]);
     const QubitRef b = resolve(*e.args[1]);
-    for (std::size_t j = 0; j < b.qubits.size(); ++j)
-      if (std::find(a.qubits.begin(), a.qubits.end(), b.qubits[j]) != a.qubits.end())
-        fail(e.args[1]->pos, "a register cannot be concatenated with any part of itself: qubit " + b.show(j) +
-                                 " is on both sides of '++'");
+    if (const std::size_t j = first_shared(a.qubits, b.qubits); j < b.qubits.size())
+      fail(e.args[1]->pos, "a register cannot be concatenated with any part of itself: qubit " + b.show(j) +
+                               " is on both sides of '++'");
     a.qubits.insert(a.qubits.end(), b.qubits.begin(), b.qubits.end());
     a.single = false;
     a.name = "concatenation";

@@ -1070,6 +1070,16 @@ TEST(Qasm3, MembershipInARangeWithAMeasuredStepRunsPerShot) {
   EXPECT_EQ(run_error_of(S + "qubit q;\nbit m = measure q;\nbool b = 2 in [0:int(m):4];\n"), "t.qasm:4:18: a range step cannot be 0");
 }
 
+TEST(Qasm3, ConcatenatingLargeRegistersIsLinear) {
+  // 2^18 elements on each side: comparing every pair (as the overlap check did) takes minutes.
+  const Circuit c = qasm::parse(S + "qubit[262144] a;\nqubit[262144] b;\nlet ab = a ++ b;\nx ab[524287];\n", "t.qasm");
+  ASSERT_EQ(c.ops().size(), 1U);
+  EXPECT_EQ(c.ops()[0].targets, std::vector<Qubit>{524287});
+  EXPECT_EQ(error_of("bit[262144] a;\nbit[262144] b;\nlet ab = a ++ b;\n"), "");
+  EXPECT_EQ(error_of("bit[262144] a;\nbit[262144] b;\nlet ab = a ++ b ++ a[262143];\n"),
+            "t.qasm:3:20: a register cannot be concatenated with any part of itself: 'a' shares bits with the left side of '++'");
+}
+
 TEST(Qasm3, CountsAreKeyedByQubitsWhenNothingIsMeasured) {
   // The documented rule, on both paths: counts by the qubits when the program never measures,
   // whatever values its bits were given ("01" makes the program run-time, "00" does not).
