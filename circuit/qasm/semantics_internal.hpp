@@ -156,6 +156,7 @@ class Interpreter {
     return ParseError(p_.file_names[static_cast<std::size_t>(p.file)], p.line, p.column, m);
   }
   [[noreturn]] void fail(const ast::Pos& p, const std::string& m) const { throw Failure{error_at(p, m)}; }
+  void refuse_bit_arithmetic(const std::string& op, const Val& a, const Val& b, const ast::Pos& pos) const;
   [[noreturn]] void dynamic(const ast::Pos& p, const std::string& what) const {
     throw Dynamic{error_at(p, what + " depends on a value measured at run time; the program needs run-time classical "
                                "control, which a Circuit cannot hold (qlasim run simulates it shot by shot)")};

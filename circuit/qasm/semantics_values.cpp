@@ -223,6 +223,7 @@ Val Interpreter::call(const Expr& e) {
         fail(e.args[i]->pos, "'" + e.text + "' takes " + (e.text == "mod" ? "integers or floats" : "a float") + ", found " +
                                  type_name(a[i].t) + "; cast it: float(...)");
   if (e.text == "mod") {
+    refuse_bit_arithmetic("mod", a[0], a[1], e.pos);
     if (is_integer(a[0].t.b) && is_integer(a[1].t.b)) {
       const std::int64_t x = as_int(a[0]), y = as_int(a[1]);
       if (!a[1].known) unknown_divisor(e.args[1]->pos);
@@ -282,6 +283,19 @@ Val Interpreter::unary(const std::string& op, const Val& a, const ast::Pos& pos)
   return make(int_result(a, a), ~a.u + 1, a.known);  // promoted first, as in C: -uint[8](1) is -1
 }
 
+
+// bit is a special type with bitwise operators, shifts and comparisons only (classical.rst); the
+// spec's types.rst: "Standard and special classical types may only mix in expressions with
+// operators defined for those mixed types, otherwise explicit casts must be provided". For the
+// arithmetic operators and mod().
+void Interpreter::refuse_bit_arithmetic(const std::string& op, const Val& a, const Val& b, const ast::Pos& pos) const {
+  if (a.t.b != B::Bit && b.t.b != B::Bit) return;
+  const Ty& bt = a.t.b == B::Bit ? a.t : b.t;
+  fail(pos, "'" + op + "' of " + type_name(a.t) + " and " + type_name(b.t) +
+                " needs a cast: OpenQASM 3 gives bits bitwise operators, shifts and comparisons only; write uint[" +
+                std::to_string(bits_of(bt)) + "](...) to compute with the bits as an integer");
+}
+
 Val Interpreter::binary(const std::string& op, const Val& a, const Val& b, const ast::Pos& pos) {
   const bool known = a.known && b.known;
   if (op == "&&") return make_bool(truthy(a) && truthy(b), known);
@@ -301,15 +315,7 @@ Val Interpreter::binary(const std::string& op, const Val& a, const Val& b, const
     return make_bool(compare(a.u, b.u), known);  // a signed operand converted modulo 2^64
   }
   const bool arith = op == "+" || op == "-" || op == "*" || op == "/" || op == "%" || op == "**";
-  // bit is a special type with bitwise operators, shifts and comparisons only (classical.rst); the
-  // spec's types.rst: "Standard and special classical types may only mix in expressions with
-  // operators defined for those mixed types, otherwise explicit casts must be provided".
-  if (arith && (a.t.b == B::Bit || b.t.b == B::Bit)) {
-    const Ty& bt = a.t.b == B::Bit ? a.t : b.t;
-    fail(pos, "'" + op + "' of " + type_name(a.t) + " and " + type_name(b.t) +
-                  " needs a cast: OpenQASM 3 gives bits bitwise operators, shifts and comparisons only; write uint[" +
-                  std::to_string(bits_of(bt)) + "](...) to compute with the bits as an integer");
-  }
+  if (arith) refuse_bit_arithmetic(op, a, b, pos);
   // Angles and floats mix only through a cast (the spec defines no angle-float operator). Inside
   // a gate body the parameters are angles held as doubles, so there they mix as doubles.
   if (arith && !gate_frame_ && ((a.t.b == B::Angle && b.t.b == B::Float) || (a.t.b == B::Float && b.t.b == B::Angle))) {

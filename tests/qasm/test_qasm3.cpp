@@ -1080,6 +1080,14 @@ TEST(Qasm3, ConcatenatingLargeRegistersIsLinear) {
             "t.qasm:3:20: a register cannot be concatenated with any part of itself: 'a' shares bits with the left side of '++'");
 }
 
+TEST(Qasm3, ModOfBitsNeedsACastAsPercentDoes) {
+  const std::string cast = " needs a cast: OpenQASM 3 gives bits bitwise operators, shifts and comparisons only; write uint[2](...) "
+                           "to compute with the bits as an integer";
+  EXPECT_EQ(error_of("bit[2] c;\nint x = mod(c, 2);\n"), "t.qasm:2:9: 'mod' of bit[2] and int" + cast);
+  EXPECT_EQ(error_of("bit[2] c;\nint x = c % 2;\n"), "t.qasm:2:11: '%' of bit[2] and int" + cast);
+  EXPECT_EQ(holds("bit[2] c = \"11\";", "mod(uint[2](c), 2) == 1"), kTrue);
+}
+
 TEST(Qasm3, CountsAreKeyedByQubitsWhenNothingIsMeasured) {
   // The documented rule, on both paths: counts by the qubits when the program never measures,
   // whatever values its bits were given ("01" makes the program run-time, "00" does not).
