@@ -163,7 +163,7 @@ void Parser::quantum_statement() {
 }
 
 void Parser::not_supported(const Token& t, const std::string& what) {
-  fail(t, what + " is not supported (qlasim reads OpenQASM 2.0 and the OpenQASM 3.0 subset it writes)");
+  fail(t, what + " is not part of OpenQASM 2.0 (a file with an 'OPENQASM 3.0;' header is read as OpenQASM 3.0)");
 }
 
 void Parser::include() {

@@ -1088,6 +1088,12 @@ TEST(Qasm3, ModOfBitsNeedsACastAsPercentDoes) {
   EXPECT_EQ(holds("bit[2] c = \"11\";", "mod(uint[2](c), 2) == 1"), kTrue);
 }
 
+TEST(Qasm2, ARangeIndexIsNotPartOfOpenQasm2) {
+  EXPECT_EQ(error_of("OPENQASM 2.0;\ninclude \"qelib1.inc\";\nqreg q[2];\nh q[0:1];\n"),
+            "t.qasm:4:6: indexing with a range or a list is not part of OpenQASM 2.0 (a file with an 'OPENQASM 3.0;' "
+            "header is read as OpenQASM 3.0)");
+}
+
 TEST(Qasm3, CountsAreKeyedByQubitsWhenNothingIsMeasured) {
   // The documented rule, on both paths: counts by the qubits when the program never measures,
   // whatever values its bits were given ("01" makes the program run-time, "00" does not).
