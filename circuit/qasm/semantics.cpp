@@ -481,9 +481,6 @@ std::shared_ptr<Loaded> load_program(std::string_view text, const std::string& f
       std::string body;
       try {
         body = read_file(path.string(), limits, 3);
-      } catch (const InvalidArgument& e) {
-        err(e.what());
-        continue;
       } catch (const IoError& e) {  // unreadable (permissions, a failed read): an include error too
         err(e.what());
         continue;
